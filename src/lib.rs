@@ -1,0 +1,21 @@
+//! # stardec — exact guarding, certified star decomposition and bijective ball maps of solids
+//!
+//! The pipeline (see `DESIGN.md` of the team) is a sequence of plain functions over plain data:
+//!
+//! ```text
+//!  input file ──► io ──► Surface | TetMesh ──► validate ──► tetrahedralize (surfaces)
+//!      ──► skeleton ──► candidates ──► visibility (exact) ──► guard ──► decompose ──► param
+//!      ──► report (result.json, parts.mesh, parts.vtu, param/, report.html, preview.png)
+//! ```
+//!
+//! Every geometric decision goes through [`geometry::predicates`] (exact adaptive predicates).
+
+#![allow(clippy::needless_range_loop)]
+
+pub mod error;
+pub mod geometry;
+pub mod mesh;
+pub mod progress;
+
+pub use error::{Error, Result};
+pub use mesh::{Point, Surface, TetMesh};
