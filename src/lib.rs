@@ -14,8 +14,10 @@
 
 pub mod error;
 pub mod geometry;
+pub mod io;
 pub mod mesh;
 pub mod progress;
+pub mod visibility;
 
 pub use error::{Error, Result};
 pub use mesh::{Point, Surface, TetMesh};
