@@ -5,7 +5,6 @@
 
 use crate::error::{Error, Result};
 use crate::mesh::Surface;
-use std::io::Write;
 use std::path::Path;
 
 /// Read an OBJ surface.
