@@ -1,0 +1,428 @@
+//! Visibility dependency of tets on a guard (paper §4.1) and the per-guard dependency DAG
+//! with its cost function.
+//!
+//! For a guard `g` and a tet `t`, the *predecessors* of `t` are the tets that must belong to
+//! `g`'s part before `t` may join it. Two rules, each decided with exact [`orient3d`]:
+//!
+//! - **Face rule** (certificate by construction): for each face `f` of `t` with `g` strictly
+//!   on its outer side (an *entry* face seen from `g`), the tet across `f`; if `f` is on the
+//!   solid's boundary (or outside the region being grown) `t` can never join `g`. With
+//!   `strict`, faces whose plane contains `g` count as entry faces too (the two tets across
+//!   such a face then depend on each other). A part closed under this rule only has boundary
+//!   faces with `g` on their inner side (strictly, with `strict`): it is star-shaped w.r.t. `g`
+//!   (the kernel of a polyhedron is the intersection of its faces' inner half-spaces) at every
+//!   step of the growth.
+//! - **Vertex rule** (the paper's `T̃(g, t)`): for each vertex `v ≠ g` of `t`, the tets of
+//!   `star(v)` that contain the points of the segment `g → v` just before `v` (the tets whose
+//!   cone at `v` contains the direction `g − v`: `g` on the inner side or on the plane of their
+//!   three faces through `v`); no predecessor when `t` is one of them, never joinable when there
+//!   is none (`v` is then hidden from `g` right at `v`). This rule alone does not guarantee a
+//!   star-shaped part (the segments to a tet's interior can leave the part between the
+//!   segments to its vertices); it is kept to measure the paper's variant.
+//!
+//! The predecessor relation can have cycles (a non-Delaunay mesh can have depth-order cycles
+//! seen from a point; `strict` pairs are 2-cycles), so strongly connected components (Tarjan)
+//! are contracted into single nodes that join a part together; the result is a DAG whose
+//! roots are `g`'s one-ring (its star). A node is *alive* when none of its members is blocked
+//! and all its predecessors are alive: exactly the tets `g` could colour if it had no rival.
+//!
+//! Cost function `f(g, n)` (paper §4.2): the number of tets depending on `n`, accumulated from
+//! the leaves on a spanning forest of the DAG in which each node hangs below the predecessor
+//! with the largest depth (the last one it waits for; ties by lowest node id). A shared
+//! descendant is counted once, under that single parent — the counts of a node's subtrees sum
+//! to the number of its forest descendants, so the total over the roots is the number of
+//! alive tets.
+//!
+//! Cost: O(r) orient3d tests and O(r) graph work for a region of r tets (face rule); the
+//! vertex rule adds O(Σ_v |star(v)|) tests. Memory O(r).
+
+use crate::geometry::predicates::{orient3d, Sign};
+use crate::mesh::{Csr, Point, TetMesh, NONE};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Which predecessors a tet has (see the module doc).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Rule {
+    /// Entry faces only: every part is certified by construction.
+    #[default]
+    Face,
+    /// The paper's vertex one-ring rule `T̃(g, t)` only (parts are certified afterwards and
+    /// repaired where needed).
+    Vertex,
+    /// Union of both: certified by construction, and every vertex's ray is respected too.
+    FaceAndVertex,
+}
+
+/// The tets a guard may grow into: `tets` (ascending global ids) and a shared map from
+/// global tet id to position in `tets` (`NONE` or a position of another region when the tet
+/// is not in this one). `allowed` masks positions out (claimed by a chosen leftover guard).
+#[derive(Clone, Copy)]
+pub(crate) struct Region<'a> {
+    pub tets: &'a [u32],
+    pub local: &'a [u32],
+    pub allowed: Option<&'a [bool]>,
+}
+
+impl Region<'_> {
+    /// Position of global tet `t` in this region, if it belongs to it (and is allowed).
+    #[inline]
+    pub fn index(&self, t: u32) -> Option<u32> {
+        if t == NONE {
+            return None;
+        }
+        let l = *self.local.get(t as usize)?;
+        if l == NONE || l as usize >= self.tets.len() || self.tets[l as usize] != t {
+            return None;
+        }
+        if let Some(a) = self.allowed {
+            if !a[l as usize] {
+                return None;
+            }
+        }
+        Some(l)
+    }
+}
+
+/// A guard's dependency DAG over the alive tets of a region.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Graph {
+    /// Region position → node, or `NONE` (not colourable by this guard).
+    pub node_of: Vec<u32>,
+    /// Node → its member tets (global ids, ascending).
+    pub members: Csr,
+    /// Node → the nodes that depend on it (ascending).
+    pub succ: Csr,
+    /// Node → number of distinct predecessor nodes.
+    pub n_pred: Vec<u32>,
+    /// Node → f(g, n): tets in its spanning-forest subtree (itself included).
+    pub cost: Vec<u64>,
+    /// Number of alive tets.
+    pub alive_tets: usize,
+}
+
+impl Graph {
+    pub fn n_nodes(&self) -> usize {
+        self.n_pred.len()
+    }
+}
+
+/// Everything a graph build reads.
+#[derive(Clone, Copy)]
+pub(crate) struct Context<'a> {
+    pub mesh: &'a TetMesh,
+    pub neighbors: &'a [[u32; 4]],
+    /// Vertex → incident tets; needed by the vertex rule only.
+    pub vertex_tets: Option<&'a Csr>,
+}
+
+#[inline]
+fn face_side(mesh: &TetMesh, t: usize, i: usize, g: &Point) -> Sign {
+    let f = mesh.face(t, i);
+    orient3d(
+        &mesh.positions[f[0] as usize],
+        &mesh.positions[f[1] as usize],
+        &mesh.positions[f[2] as usize],
+        g,
+    )
+}
+
+/// The tets of `star(v)` whose closed cone at `v` contains the direction `g − v`.
+fn cone_tets(ctx: &Context, vt: &Csr, v: u32, g: &Point, out: &mut Vec<u32>) {
+    out.clear();
+    for &t in vt.row(v as usize) {
+        let tet = &ctx.mesh.tets[t as usize];
+        let a = match tet.iter().position(|&x| x == v) {
+            Some(a) => a,
+            None => continue,
+        };
+        let inside = (0..4)
+            .filter(|&j| j != a)
+            .all(|j| face_side(ctx.mesh, t as usize, j, g) != Sign::Positive);
+        if inside {
+            out.push(t);
+        }
+    }
+}
+
+/// Predecessors (region positions) of region position `l`, or `None` when blocked.
+fn predecessors(
+    ctx: &Context,
+    region: &Region,
+    l: usize,
+    g: &Point,
+    rule: Rule,
+    strict: bool,
+    scratch: &mut Vec<u32>,
+    deps: &mut Vec<u32>,
+) -> bool {
+    deps.clear();
+    let t = region.tets[l] as usize;
+    if rule != Rule::Vertex {
+        for i in 0..4 {
+            let s = face_side(ctx.mesh, t, i, g);
+            if s == Sign::Positive || (strict && s == Sign::Zero) {
+                match region.index(ctx.neighbors[t][i]) {
+                    Some(n) => deps.push(n),
+                    None => return false,
+                }
+            }
+        }
+    }
+    if rule != Rule::Face {
+        let vt = match ctx.vertex_tets {
+            Some(vt) => vt,
+            None => return false,
+        };
+        for &v in &ctx.mesh.tets[t] {
+            if ctx.mesh.positions[v as usize] == *g {
+                continue;
+            }
+            cone_tets(ctx, vt, v, g, scratch);
+            if scratch.is_empty() {
+                return false;
+            }
+            if scratch.contains(&(t as u32)) {
+                continue;
+            }
+            for &c in scratch.iter() {
+                match region.index(c) {
+                    Some(n) => deps.push(n),
+                    None => return false,
+                }
+            }
+        }
+    }
+    deps.sort_unstable();
+    deps.dedup();
+    deps.retain(|&d| d as usize != l);
+    true
+}
+
+/// Build the dependency DAG of guard `g` over `region`.
+pub(crate) fn build(ctx: &Context, region: &Region, g: &Point, rule: Rule, strict: bool) -> Graph {
+    let n = region.tets.len();
+    // 1. Predecessor lists, in parallel chunks (deterministic concatenation).
+    const CHUNK: usize = 2048;
+    let chunks: Vec<(Vec<u32>, Vec<u32>, Vec<bool>)> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let lo = c * CHUNK;
+            let hi = (lo + CHUNK).min(n);
+            let mut counts = Vec::with_capacity(hi - lo);
+            let mut flat = Vec::with_capacity(4 * (hi - lo));
+            let mut blocked = Vec::with_capacity(hi - lo);
+            let (mut scratch, mut deps) = (Vec::new(), Vec::new());
+            for l in lo..hi {
+                let allowed = region.allowed.is_none_or(|a| a[l]);
+                let ok = allowed
+                    && predecessors(ctx, region, l, g, rule, strict, &mut scratch, &mut deps);
+                if ok {
+                    counts.push(deps.len() as u32);
+                    flat.extend_from_slice(&deps);
+                } else {
+                    counts.push(0);
+                }
+                blocked.push(!ok);
+            }
+            (counts, flat, blocked)
+        })
+        .collect();
+    let mut offsets = Vec::with_capacity(n + 1);
+    offsets.push(0usize);
+    let mut flat = Vec::new();
+    let mut blocked = Vec::with_capacity(n);
+    for (counts, f, b) in chunks {
+        let mut base = *offsets.last().unwrap_or(&0);
+        for c in counts {
+            base += c as usize;
+            offsets.push(base);
+        }
+        flat.extend_from_slice(&f);
+        blocked.extend_from_slice(&b);
+    }
+    let deps = Csr {
+        offsets,
+        indices: flat,
+    };
+
+    // 2. Strongly connected components (iterative Tarjan over "depends on" edges); they come
+    // out dependencies first.
+    let (comp_of, comps) = tarjan(&deps, n);
+    let n_comps = comps.rows();
+
+    // 3. Dead components: a blocked member, or a dependency on a dead component.
+    let mut dead = vec![false; n_comps];
+    for c in 0..n_comps {
+        let mut d = false;
+        for &l in comps.row(c) {
+            if blocked[l as usize] {
+                d = true;
+                break;
+            }
+            for &p in deps.row(l as usize) {
+                let pc = comp_of[p as usize] as usize;
+                if pc != c && dead[pc] {
+                    d = true;
+                    break;
+                }
+            }
+            if d {
+                break;
+            }
+        }
+        dead[c] = d;
+    }
+
+    // 4. Alive components become nodes, numbered in dependency-first order.
+    let mut node_of_comp = vec![NONE; n_comps];
+    let mut n_nodes = 0u32;
+    for c in 0..n_comps {
+        if !dead[c] {
+            node_of_comp[c] = n_nodes;
+            n_nodes += 1;
+        }
+    }
+    let n_nodes = n_nodes as usize;
+    let mut node_of = vec![NONE; n];
+    for l in 0..n {
+        node_of[l] = node_of_comp[comp_of[l] as usize];
+    }
+    let mut member_rows: Vec<Vec<u32>> = Vec::with_capacity(n_nodes);
+    let mut pred_rows: Vec<Vec<u32>> = Vec::with_capacity(n_nodes);
+    let mut alive_tets = 0usize;
+    for c in 0..n_comps {
+        if dead[c] {
+            continue;
+        }
+        let me = node_of_comp[c];
+        let mut m: Vec<u32> = comps.row(c).iter().map(|&l| region.tets[l as usize]).collect();
+        m.sort_unstable();
+        alive_tets += m.len();
+        member_rows.push(m);
+        let mut p: Vec<u32> = comps
+            .row(c)
+            .iter()
+            .flat_map(|&l| deps.row(l as usize).iter().map(|&d| node_of[d as usize]))
+            .filter(|&x| x != me)
+            .collect();
+        p.sort_unstable();
+        p.dedup();
+        pred_rows.push(p);
+    }
+    let members = Csr::from_rows(&member_rows);
+    let preds = Csr::from_rows(&pred_rows);
+    let succ = preds.transpose(n_nodes);
+    let n_pred: Vec<u32> = (0..n_nodes).map(|v| preds.row(v).len() as u32).collect();
+
+    // 5. Depth, spanning-forest parent (deepest predecessor), subtree sizes.
+    let mut depth = vec![0u32; n_nodes];
+    let mut parent = vec![NONE; n_nodes];
+    for v in 0..n_nodes {
+        let mut best: Option<(u32, u32)> = None;
+        for &p in preds.row(v) {
+            let d = depth[p as usize];
+            best = match best {
+                Some((bd, bp)) if bd > d || (bd == d && bp < p) => Some((bd, bp)),
+                _ => Some((d, p)),
+            };
+        }
+        if let Some((d, p)) = best {
+            depth[v] = d + 1;
+            parent[v] = p;
+        }
+    }
+    let mut cost: Vec<u64> = (0..n_nodes).map(|v| members.row(v).len() as u64).collect();
+    for v in (0..n_nodes).rev() {
+        if parent[v] != NONE {
+            cost[parent[v] as usize] += cost[v];
+        }
+    }
+    Graph {
+        node_of,
+        members,
+        succ,
+        n_pred,
+        cost,
+        alive_tets,
+    }
+}
+
+/// Iterative Tarjan SCC over the graph `deps` (row `v` = the nodes `v` points to). Returns the
+/// component of each node and the components' members, in order of completion (a component
+/// comes after every component it points to).
+fn tarjan(deps: &Csr, n: usize) -> (Vec<u32>, Csr) {
+    let mut index = vec![NONE; n];
+    let mut low = vec![0u32; n];
+    let mut on_stack = vec![false; n];
+    let mut stack: Vec<u32> = Vec::new();
+    let mut call: Vec<(u32, usize)> = Vec::new();
+    let mut comp_of = vec![NONE; n];
+    let mut offsets = vec![0usize];
+    let mut indices: Vec<u32> = Vec::with_capacity(n);
+    let mut counter = 0u32;
+    for s in 0..n {
+        if index[s] != NONE {
+            continue;
+        }
+        index[s] = counter;
+        low[s] = counter;
+        counter += 1;
+        stack.push(s as u32);
+        on_stack[s] = true;
+        call.push((s as u32, 0));
+        while let Some(top) = call.last_mut() {
+            let v = top.0 as usize;
+            let row = deps.row(v);
+            if top.1 < row.len() {
+                let w = row[top.1] as usize;
+                top.1 += 1;
+                if index[w] == NONE {
+                    index[w] = counter;
+                    low[w] = counter;
+                    counter += 1;
+                    stack.push(w as u32);
+                    on_stack[w] = true;
+                    call.push((w as u32, 0));
+                } else if on_stack[w] {
+                    low[v] = low[v].min(index[w]);
+                }
+            } else {
+                call.pop();
+                if let Some(&(u, _)) = call.last() {
+                    low[u as usize] = low[u as usize].min(low[v]);
+                }
+                if low[v] == index[v] {
+                    let c = (offsets.len() - 1) as u32;
+                    while let Some(w) = stack.pop() {
+                        on_stack[w as usize] = false;
+                        comp_of[w as usize] = c;
+                        indices.push(w);
+                        if w as usize == v {
+                            break;
+                        }
+                    }
+                    offsets.push(indices.len());
+                }
+            }
+        }
+    }
+    (comp_of, Csr { offsets, indices })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tarjan_finds_cycles_in_dependency_order() {
+        // 0 -> 1 -> 2 -> 1, 3 -> 0 (edges = "depends on").
+        let deps = Csr::from_rows([vec![1u32], vec![2], vec![1], vec![0]]);
+        let (comp_of, comps) = tarjan(&deps, 4);
+        assert_eq!(comps.rows(), 3);
+        assert_eq!(comp_of[1], comp_of[2]);
+        // {1,2} completes first, then 0, then 3.
+        assert!(comp_of[1] < comp_of[0]);
+        assert!(comp_of[0] < comp_of[3]);
+    }
+}

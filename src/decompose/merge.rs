@@ -1,0 +1,171 @@
+//! Part merging (beyond the paper): two face-adjacent parts are merged when their union is
+//! itself star-shaped with a kernel that has interior — decided exactly.
+//!
+//! For a candidate pair the union's outward boundary faces are collected; the union is kept
+//! with one of the two guards if that guard lies strictly inside every boundary face (the
+//! larger part's guard is tried first), otherwise with the Chebyshev centre of the union's
+//! kernel (see [`super::kernel`]) if the exact test accepts it; that point is then inserted
+//! into the mesh as the new guard vertex (strictly inside the union, so only the union's tets
+//! are split). Pairs are tried smallest part first (leftover slivers first), then by more
+//! shared faces, then by ids; a failed pair is not retried until one of its parts changes.
+//! Every accepted union is strict by construction of the test, so certificates stay valid.
+//!
+//! Cost: per tried pair O(size of the union) exact tests plus one LP; O(n) to rebuild the
+//! part adjacency after each merge.
+
+use super::certify::{boundary_faces, point_in_tets, strictly_inside_faces};
+use super::insert::MeshEditor;
+use super::kernel::chebyshev_centre;
+use crate::error::Result;
+use crate::mesh::{Point, NONE};
+use std::collections::{BTreeMap, HashSet};
+
+/// What the merge decided for a pair.
+pub(crate) enum NewGuard {
+    /// Keep the guard of this part.
+    Keep(u32),
+    /// A new guard at this point (and its LP radius).
+    Insert(Point, f64),
+}
+
+/// One accepted merge: `absorbed` joined `kept`.
+pub(crate) struct Merge {
+    pub kept: u32,
+    pub absorbed: u32,
+    pub guard: NewGuard,
+    /// When a new guard was inserted: its vertex.
+    pub vertex: Option<u32>,
+}
+
+fn part_tets(colour: &[u32], np: usize) -> Vec<Vec<u32>> {
+    let mut tets = vec![Vec::new(); np];
+    for (t, &p) in colour.iter().enumerate() {
+        if p != NONE {
+            tets[p as usize].push(t as u32);
+        }
+    }
+    tets
+}
+
+/// Shared face counts of adjacent parts `(a, b)` with `a < b`.
+pub(crate) fn part_pairs(neighbors: &[[u32; 4]], colour: &[u32]) -> BTreeMap<(u32, u32), usize> {
+    let mut pairs = BTreeMap::new();
+    for (t, nb) in neighbors.iter().enumerate() {
+        let a = colour[t];
+        if a == NONE {
+            continue;
+        }
+        for &n in nb {
+            if n == NONE || (n as usize) < t {
+                continue;
+            }
+            let b = colour[n as usize];
+            if b == NONE || b == a {
+                continue;
+            }
+            *pairs.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+        }
+    }
+    pairs
+}
+
+/// Merge parts greedily. `guards[p]` is the guard position of part `p`. Returns the merges
+/// in the order applied; `colour` and the mesh are updated (absorbed parts become empty).
+pub(crate) fn merge_parts(
+    ed: &mut MeshEditor,
+    colour: &mut Vec<u32>,
+    guards: &mut [Point],
+    use_lp: bool,
+) -> Result<Vec<Merge>> {
+    let np = guards.len();
+    let mut version = vec![0u32; np];
+    let mut failed: HashSet<(u32, u32, u32, u32)> = HashSet::new();
+    let mut merges = Vec::new();
+    loop {
+        let tets = part_tets(colour, np);
+        let pairs = part_pairs(&ed.neighbors, colour);
+        let mut cands: Vec<(usize, std::cmp::Reverse<usize>, u32, u32)> = pairs
+            .iter()
+            .filter(|(&(a, b), _)| {
+                !failed.contains(&(a, b, version[a as usize], version[b as usize]))
+            })
+            .map(|(&(a, b), &f)| {
+                let small = tets[a as usize].len().min(tets[b as usize].len());
+                (small, std::cmp::Reverse(f), a, b)
+            })
+            .collect();
+        cands.sort_unstable();
+        let mut done = None;
+        for &(_, _, a, b) in &cands {
+            let (big, small) = if tets[a as usize].len() >= tets[b as usize].len() {
+                (a, b)
+            } else {
+                (b, a)
+            };
+            let mut union: Vec<u32> = tets[a as usize]
+                .iter()
+                .chain(tets[b as usize].iter())
+                .copied()
+                .collect();
+            union.sort_unstable();
+            let col: &[u32] = colour;
+            let faces = boundary_faces(&ed.mesh, &ed.neighbors, &union, |t| {
+                col[t as usize] == a || col[t as usize] == b
+            });
+            let decision = if strictly_inside_faces(&ed.mesh, &faces, &guards[big as usize]) {
+                Some(NewGuard::Keep(big))
+            } else if strictly_inside_faces(&ed.mesh, &faces, &guards[small as usize]) {
+                Some(NewGuard::Keep(small))
+            } else if use_lp {
+                chebyshev_centre(&ed.mesh, &faces).and_then(|(c, r)| {
+                    (strictly_inside_faces(&ed.mesh, &faces, &c)
+                        && point_in_tets(&ed.mesh, union.iter().copied(), &c))
+                    .then_some(NewGuard::Insert(c, r))
+                })
+            } else {
+                None
+            };
+            match decision {
+                Some(d) => {
+                    done = Some((a, b, d));
+                    break;
+                }
+                None => {
+                    failed.insert((a, b, version[a as usize], version[b as usize]));
+                }
+            }
+        }
+        let Some((a, b, d)) = done else {
+            break;
+        };
+        let (kept, absorbed) = match d {
+            NewGuard::Keep(k) => (k, if k == a { b } else { a }),
+            NewGuard::Insert(..) => (a.min(b), a.max(b)),
+        };
+        for &t in &tets[absorbed as usize] {
+            colour[t as usize] = kept;
+        }
+        let mut vertex = None;
+        if let NewGuard::Insert(c, _) = &d {
+            let ins = ed.insert(c, "merged part centre")?;
+            colour.resize(ed.mesh.tets.len(), NONE);
+            for &(child, parent) in &ins.children {
+                colour[child as usize] = colour[parent as usize];
+            }
+            // Children of the parent that replaced it keep its colour; appended ones copy it.
+            guards[kept as usize] = *c;
+            vertex = Some(ins.vertex);
+        } else {
+            // Keep(k): guard position unchanged.
+        }
+        version[kept as usize] += 1;
+        version[absorbed as usize] += 1;
+        merges.push(Merge {
+            kept,
+            absorbed,
+            guard: d,
+            vertex,
+        });
+    }
+    Ok(merges)
+}

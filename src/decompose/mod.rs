@@ -1,0 +1,760 @@
+//! Star decomposition of a tet mesh with a certificate for every part (paper §4).
+//!
+//! Guarding is not decomposing: `n` guards that see the whole boundary need not give `n`
+//! star-shaped parts (paper Fig. 2). [`decompose`] splits the tets into face-connected parts,
+//! each star-shaped w.r.t. its own guard, and proves it:
+//!
+//! 1. **Insert** every guard as a mesh vertex (exact location; split 1→4, 2→6 or k→2k, or
+//!    reuse a coincident vertex; [`insert`]). Guards must be strictly inside the solid.
+//! 2. **Dependency** (paper §4.1): per guard, in parallel, the DAG of "tet `t` may join only
+//!    after its predecessors" ([`Rule`]: the face-based rule that makes every part star-shaped
+//!    *by construction*, the paper's vertex one-ring rule `T̃`, or both), cycles contracted,
+//!    and the cost `f(g, n)` on a spanning forest.
+//! 3. **Grow** (paper §4.2): pre-merge one-rings, then exclusive nodes, then the largest cost
+//!    difference first.
+//! 4. **Certify** every part exactly ([`certify()`]); a part that fails — or has no point
+//!    strictly inside its kernel — is *repaired*: reduced to its largest subset closed under
+//!    the strict face rule; the removed tets return to the leftovers. Never reported as
+//!    certified unless it is.
+//! 5. **Leftovers**: each face-connected component of uncoloured tets gets its own guard(s)
+//!    and grows again, until every tet has a part (`leftover_rounds` counts the rounds).
+//! 6. **Merge** (beyond the paper, optional): adjacent parts whose union is still star-shaped
+//!    with a kernel that has interior are merged (exact test; the new guard is an old guard or
+//!    the union's Chebyshev centre, inserted).
+//! 7. **Centres**: the Chebyshev centre of each part's kernel (LP, HiGHS), accepted only when
+//!    strictly inside every boundary face and inside the part (exact); otherwise the guard when
+//!    it is strict. The ball map needs such a point.
+//!
+//! Guarantees: every tet has exactly one part; every part is face-connected, certified
+//! star-shaped w.r.t. its guard, and has a centre strictly inside its kernel — all checked by
+//! a final exact audit (a failure is an error, never a silently wrong result). Deterministic:
+//! parallel stages combine results in a fixed order; ties break by index.
+//!
+//! Cost: O(k · n) exact tests and graph work for k guards over n tets (parallel over guards),
+//! O(n log n) for the growth's priority queue, one small LP per part; see each submodule.
+
+pub mod certify;
+mod dependency;
+mod grow;
+pub mod insert;
+mod kernel;
+mod leftovers;
+mod merge;
+
+pub use certify::{certify, certify_with_centres, Certificate};
+pub use dependency::Rule;
+
+use crate::error::{Error, Result};
+use crate::geometry::predicates::{orient3d, Sign};
+use crate::mesh::{pairwise_sum, tet_volume, triangle_area, validate, Csr, Point, TetMesh, NONE};
+use crate::progress::Progress;
+use dependency::{Context, Region};
+use insert::MeshEditor;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+/// Options of [`decompose`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Options {
+    /// Predecessor rule of the growth (default: face rule, certified by construction).
+    pub rule: Rule,
+    /// Count faces whose plane contains the guard as entry faces, so every part has its guard
+    /// strictly inside every boundary face (default true). With `false`, parts may have the
+    /// guard on boundary planes and rely on the Chebyshev centre for an interior kernel point.
+    pub strict: bool,
+    /// Merge adjacent parts whose union is still star-shaped (default true).
+    pub merge: bool,
+    /// Compute the Chebyshev centre of each part's kernel by LP (default true). Without it the
+    /// centre is the guard (strict parts only).
+    pub chebyshev: bool,
+    /// Candidates evaluated per leftover guard pick (default 16).
+    pub leftover_candidates: usize,
+    /// Give up (error) after this many leftover rounds (default 64).
+    pub max_rounds: usize,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            rule: Rule::Face,
+            strict: true,
+            merge: true,
+            chebyshev: true,
+            leftover_candidates: 16,
+            max_rounds: 64,
+        }
+    }
+}
+
+/// Where a part's guard came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum GuardOrigin {
+    /// Input guard number `index`.
+    Input { index: u32 },
+    /// Chosen for a leftover component in round `round` (1-based).
+    Leftover { round: u32 },
+    /// The Chebyshev centre of two merged parts.
+    Merge,
+}
+
+/// How a part's centre was obtained.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum CentreSource {
+    /// Chebyshev centre of the kernel (LP), verified exactly.
+    Chebyshev,
+    /// The guard itself (strictly inside the kernel).
+    Guard,
+}
+
+/// One star-shaped part.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Part {
+    pub id: u32,
+    /// Mesh vertex of the guard (in [`Decomposition::mesh`]).
+    pub guard_vertex: u32,
+    pub guard_position: Point,
+    pub origin: GuardOrigin,
+    /// A point strictly inside the kernel (and the part): the ball map's centre.
+    pub centre: Point,
+    pub centre_source: CentreSource,
+    /// Radius of the largest ball around `centre` inside the kernel's half-spaces as found by
+    /// the LP (floating point, informative); 0 when the centre is the guard.
+    pub kernel_radius: f64,
+    /// Number of tets.
+    pub tets: usize,
+    /// Volume (floating point, measurement).
+    pub volume: f64,
+    pub certificate: Certificate,
+}
+
+/// Two parts sharing faces (an edge of the guarding skeleton graph).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PartEdge {
+    pub a: u32,
+    pub b: u32,
+    /// Number of shared faces.
+    pub faces: usize,
+    /// Their total area.
+    pub area: f64,
+}
+
+/// Counters of the run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Stats {
+    pub input_guards: usize,
+    /// Input guards at the same vertex as an earlier one (ignored).
+    pub duplicate_guards: usize,
+    /// Vertices inserted into the mesh (guards and merge centres).
+    pub inserted_vertices: usize,
+    /// Non-empty parts after the first growth (before repairs).
+    pub grown_parts: usize,
+    /// Tets left uncoloured by the first growth.
+    pub first_leftover_tets: usize,
+    /// Guards added for leftovers.
+    pub leftover_guards: usize,
+    /// Parts that failed certification (or had no strict kernel point) and were repaired.
+    pub repaired_parts: usize,
+    /// Tets those repairs returned to the leftovers.
+    pub repaired_tets: usize,
+    /// Parts before merging.
+    pub parts_before_merge: usize,
+    /// Merges performed.
+    pub merges: usize,
+}
+
+/// Wall-clock seconds per stage.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Timings {
+    pub insert: f64,
+    pub dependency: f64,
+    pub grow: f64,
+    pub certify: f64,
+    pub leftovers: f64,
+    pub merge: f64,
+    pub centres: f64,
+    pub total: f64,
+}
+
+/// The result of [`decompose`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Decomposition {
+    /// The refined mesh: the input vertices in input order, inserted vertices appended; tets
+    /// split where guards were inserted (children keep the parent's label).
+    pub mesh: TetMesh,
+    /// Number of input vertices (vertices `input_vertices..` were inserted).
+    pub input_vertices: usize,
+    /// Part of each tet of `mesh`.
+    pub part_of_tet: Vec<u32>,
+    pub parts: Vec<Part>,
+    /// Adjacent parts, `a < b`, ascending.
+    pub part_graph: Vec<PartEdge>,
+    /// For each input guard: the part it ended in (its own, the one it was merged into, or
+    /// that of the earlier guard at the same vertex), or `None` when it got no tets.
+    pub guard_part: Vec<Option<u32>>,
+    /// Leftover rounds run after the first growth.
+    pub leftover_rounds: usize,
+    pub stats: Stats,
+    pub timings: Timings,
+}
+
+impl Decomposition {
+    /// Guard position of every part, by part id.
+    pub fn guard_positions(&self) -> Vec<Point> {
+        self.parts.iter().map(|p| p.guard_position).collect()
+    }
+
+    /// Centre of every part, by part id.
+    pub fn centres(&self) -> Vec<Point> {
+        self.parts.iter().map(|p| p.centre).collect()
+    }
+}
+
+/// A guard of the run (one per provisional part).
+#[derive(Clone, Debug)]
+struct GuardMeta {
+    vertex: u32,
+    position: Point,
+    origin: GuardOrigin,
+    /// Part it was merged into.
+    merged_into: Option<u32>,
+    /// A verified centre (point, source, radius) when known.
+    centre: Option<(Point, CentreSource, f64)>,
+}
+
+fn check_input(mesh: &TetMesh) -> Result<()> {
+    validate::check_tet_indices(mesh)?;
+    if mesh.tets.is_empty() {
+        return Err(Error::invalid("tet mesh", "it has no tets"));
+    }
+    if let Some(i) = mesh
+        .positions
+        .iter()
+        .position(|p| !p.iter().all(|c| c.is_finite()))
+    {
+        return Err(Error::invalid(
+            "tet mesh",
+            format!("vertex {i} has a non-finite coordinate"),
+        ));
+    }
+    let bad = (0..mesh.tets.len()).into_par_iter().find_first(|&t| {
+        let c = mesh.corners(t);
+        orient3d(c[0], c[1], c[2], c[3]) != Sign::Positive
+    });
+    if let Some(t) = bad {
+        let c = mesh.corners(t);
+        let s = orient3d(c[0], c[1], c[2], c[3]);
+        return Err(Error::invalid(
+            "tet mesh",
+            format!(
+                "tet {t} {:?} is {} (exact orient3d); decompose needs positively oriented tets",
+                mesh.tets[t],
+                if s == Sign::Zero {
+                    "degenerate (zero volume)"
+                } else {
+                    "negatively oriented"
+                }
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn boundary_vertex_flags(ed: &MeshEditor) -> Vec<bool> {
+    let mut on = vec![false; ed.mesh.positions.len()];
+    for (t, nb) in ed.neighbors.iter().enumerate() {
+        for i in 0..4 {
+            if nb[i] == NONE {
+                for v in ed.mesh.face(t, i) {
+                    on[v as usize] = true;
+                }
+            }
+        }
+    }
+    on
+}
+
+/// Grow `guards[r]` (guard indices into `metas`) over region tets `regions[r]`, for every
+/// region in parallel; write the winners into `colour`. Returns (dependency, grow) seconds.
+#[allow(clippy::too_many_arguments)]
+fn grow_regions(
+    ed: &MeshEditor,
+    vertex_tets: Option<&Csr>,
+    colour: &mut [u32],
+    regions: &[Vec<u32>],
+    guards: &[Vec<u32>],
+    metas: &[GuardMeta],
+    opts: &Options,
+) -> (f64, f64) {
+    let n = ed.mesh.tets.len();
+    let mut local = vec![NONE; n];
+    for r in regions {
+        for (i, &t) in r.iter().enumerate() {
+            local[t as usize] = i as u32;
+        }
+    }
+    let ctx = Context {
+        mesh: &ed.mesh,
+        neighbors: &ed.neighbors,
+        vertex_tets,
+    };
+    let t0 = Instant::now();
+    let graphs: Vec<Vec<dependency::Graph>> = regions
+        .par_iter()
+        .zip(guards.par_iter())
+        .map(|(r, gs)| {
+            let region = Region {
+                tets: r,
+                local: &local,
+                allowed: None,
+            };
+            gs.par_iter()
+                .map(|&k| {
+                    dependency::build(&ctx, &region, &metas[k as usize].position, opts.rule, opts.strict)
+                })
+                .collect()
+        })
+        .collect();
+    let t_dep = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    let results: Vec<Vec<u32>> = regions
+        .par_iter()
+        .zip(graphs.par_iter())
+        .map(|(r, gr)| {
+            let region = Region {
+                tets: r,
+                local: &local,
+                allowed: None,
+            };
+            grow::grow(&region, gr)
+        })
+        .collect();
+    for ((r, gs), res) in regions.iter().zip(guards).zip(&results) {
+        for (i, &c) in res.iter().enumerate() {
+            if c != NONE {
+                colour[r[i] as usize] = gs[c as usize];
+            }
+        }
+    }
+    (t_dep, t1.elapsed().as_secs_f64())
+}
+
+/// Certify the parts `parts` and repair those that fail or lack a strict kernel point.
+/// Returns (repaired parts, removed tets).
+fn certify_and_repair(
+    ed: &MeshEditor,
+    colour: &mut [u32],
+    metas: &mut [GuardMeta],
+    parts: std::ops::Range<usize>,
+    opts: &Options,
+) -> (usize, usize) {
+    let positions: Vec<Point> = metas.iter().map(|m| m.position).collect();
+    let certs = certify::audit(&ed.mesh, &ed.neighbors, colour, &positions, None);
+    let mut tets_of: BTreeMap<u32, Vec<u32>> = BTreeMap::new();
+    for (t, &p) in colour.iter().enumerate() {
+        if p != NONE && parts.contains(&(p as usize)) {
+            tets_of.entry(p).or_default().push(t as u32);
+        }
+    }
+    let mut repaired = 0;
+    let mut removed = 0;
+    for (p, tets) in tets_of {
+        let c = &certs[p as usize];
+        let mut ok = c.certified;
+        if ok && !c.strict {
+            // The guard is on some boundary planes: the part needs a verified interior point.
+            let col: &[u32] = colour;
+            let faces = certify::boundary_faces(&ed.mesh, &ed.neighbors, &tets, |t| {
+                col[t as usize] == p
+            });
+            let found = if opts.chebyshev {
+                kernel::chebyshev_centre(&ed.mesh, &faces).filter(|(x, _)| {
+                    certify::strictly_inside_faces(&ed.mesh, &faces, x)
+                        && certify::point_in_tets(&ed.mesh, tets.iter().copied(), x)
+                })
+            } else {
+                None
+            };
+            match found {
+                Some((x, r)) => metas[p as usize].centre = Some((x, CentreSource::Chebyshev, r)),
+                None => ok = false,
+            }
+        }
+        if !ok {
+            let g = metas[p as usize].position;
+            let gone = certify::strict_closure(&ed.mesh, &ed.neighbors, colour, p, &tets, &g);
+            repaired += 1;
+            removed += gone.len();
+            metas[p as usize].centre = None;
+        }
+    }
+    (repaired, removed)
+}
+
+/// Decompose `mesh` into star-shaped parts seeded by `guards` (see the module doc).
+///
+/// `guards` may be empty: the whole solid is then treated as a leftover. Errors: malformed
+/// mesh (indices, non-positive tets, non-manifold faces), a guard not strictly inside the
+/// solid, or (never expected) a failed final audit.
+pub fn decompose(
+    mesh: &TetMesh,
+    guards: &[Point],
+    opts: &Options,
+    progress: &Progress,
+) -> Result<Decomposition> {
+    let t_start = Instant::now();
+    let mut timings = Timings::default();
+    let mut stats = Stats {
+        input_guards: guards.len(),
+        ..Stats::default()
+    };
+    check_input(mesh)?;
+    let adj = mesh.adjacency()?;
+
+    // 1. Guard insertion.
+    let t0 = Instant::now();
+    let bar = progress.stage("insert guards", guards.len() as u64);
+    let mut ed = MeshEditor::new(mesh.clone(), adj.neighbors);
+    let mut metas: Vec<GuardMeta> = Vec::new();
+    let mut input_meta: Vec<Option<u32>> = Vec::with_capacity(guards.len());
+    for (i, g) in guards.iter().enumerate() {
+        let ins = ed.insert(g, &format!("guard {i}"))?;
+        if ins.created {
+            stats.inserted_vertices += 1;
+        }
+        if let Some(k) = metas.iter().position(|m| m.vertex == ins.vertex) {
+            stats.duplicate_guards += 1;
+            input_meta.push(Some(k as u32));
+        } else {
+            input_meta.push(Some(metas.len() as u32));
+            metas.push(GuardMeta {
+                vertex: ins.vertex,
+                position: *g,
+                origin: GuardOrigin::Input { index: i as u32 },
+                merged_into: None,
+                centre: None,
+            });
+        }
+        bar.inc(1);
+    }
+    bar.finish();
+    timings.insert = t0.elapsed().as_secs_f64();
+    let mut colour = vec![NONE; ed.mesh.tets.len()];
+    let needs_vt = opts.rule != Rule::Face;
+
+    // 2-4. First growth and certification.
+    if !metas.is_empty() {
+        let bar = progress.stage("grow", 1);
+        let vt = needs_vt.then(|| ed.mesh.vertex_tets());
+        let all: Vec<u32> = (0..ed.mesh.tets.len() as u32).collect();
+        let ids: Vec<u32> = (0..metas.len() as u32).collect();
+        let (td, tg) = grow_regions(&ed, vt.as_ref(), &mut colour, &[all], &[ids], &metas, opts);
+        timings.dependency += td;
+        timings.grow += tg;
+        let mut nonempty = vec![false; metas.len()];
+        for &c in &colour {
+            if c != NONE {
+                nonempty[c as usize] = true;
+            }
+        }
+        stats.grown_parts = nonempty.iter().filter(|&&x| x).count();
+        let t = Instant::now();
+        let nm = metas.len();
+        let (rp, rt) = certify_and_repair(&ed, &mut colour, &mut metas, 0..nm, opts);
+        stats.repaired_parts += rp;
+        stats.repaired_tets += rt;
+        timings.certify += t.elapsed().as_secs_f64();
+        bar.finish();
+    }
+    stats.first_leftover_tets = colour.iter().filter(|&&c| c == NONE).count();
+
+    // 5. Leftover rounds.
+    let mut rounds = 0usize;
+    let bar = progress.stage("leftovers", stats.first_leftover_tets as u64);
+    loop {
+        let left = colour.iter().filter(|&&c| c == NONE).count();
+        bar.set((stats.first_leftover_tets.saturating_sub(left)) as u64);
+        if left == 0 {
+            break;
+        }
+        rounds += 1;
+        if rounds > opts.max_rounds {
+            return Err(Error::stage(
+                "decompose",
+                format!(
+                    "{left} tets still have no part after {} leftover rounds",
+                    opts.max_rounds
+                ),
+            ));
+        }
+        let t = Instant::now();
+        let vt = ed.mesh.vertex_tets();
+        let on_boundary = boundary_vertex_flags(&ed);
+        let comps = leftovers::components(&ed.neighbors, &colour);
+        let mut local = vec![NONE; ed.mesh.tets.len()];
+        for c in &comps {
+            for (i, &tt) in c.iter().enumerate() {
+                local[tt as usize] = i as u32;
+            }
+        }
+        let ctx = Context {
+            mesh: &ed.mesh,
+            neighbors: &ed.neighbors,
+            vertex_tets: Some(&vt),
+        };
+        let choices: Vec<Vec<leftovers::Choice>> = comps
+            .par_iter()
+            .map(|c| {
+                leftovers::choose(
+                    &ctx,
+                    &vt,
+                    &on_boundary,
+                    c,
+                    &local,
+                    opts.rule,
+                    opts.strict,
+                    opts.leftover_candidates,
+                )
+            })
+            .collect();
+        let first_new = metas.len();
+        for ch in choices.iter().flatten() {
+            let vertex = match ch.vertex {
+                Some(v) => v,
+                None => {
+                    let ins = ed.insert(&ch.point, &format!("leftover guard (round {rounds})"))?;
+                    if ins.created {
+                        stats.inserted_vertices += 1;
+                    }
+                    colour.resize(ed.mesh.tets.len(), NONE);
+                    ins.vertex
+                }
+            };
+            metas.push(GuardMeta {
+                vertex,
+                position: ed.mesh.positions[vertex as usize],
+                origin: GuardOrigin::Leftover {
+                    round: rounds as u32,
+                },
+                merged_into: None,
+                centre: None,
+            });
+        }
+        stats.leftover_guards += metas.len() - first_new;
+        if metas.len() == first_new {
+            return Err(Error::stage(
+                "decompose",
+                format!("no leftover guard could be placed for {left} tets in round {rounds}"),
+            ));
+        }
+        // Regions after the splits, and the guards of each.
+        let comps = leftovers::components(&ed.neighbors, &colour);
+        let mut comp_of = vec![NONE; ed.mesh.tets.len()];
+        for (ci, c) in comps.iter().enumerate() {
+            for &tt in c {
+                comp_of[tt as usize] = ci as u32;
+            }
+        }
+        let vt = ed.mesh.vertex_tets();
+        let mut guards_of: Vec<Vec<u32>> = vec![Vec::new(); comps.len()];
+        for k in first_new..metas.len() {
+            let star = vt.row(metas[k].vertex as usize);
+            let ci = star
+                .iter()
+                .map(|&tt| comp_of[tt as usize])
+                .find(|&c| c != NONE)
+                .ok_or_else(|| {
+                    Error::stage("decompose", "internal: a leftover guard lies in no leftover")
+                })?;
+            guards_of[ci as usize].push(k as u32);
+        }
+        let keep: Vec<usize> = (0..comps.len()).filter(|&i| !guards_of[i].is_empty()).collect();
+        let regions: Vec<Vec<u32>> = keep.iter().map(|&i| comps[i].clone()).collect();
+        let gsets: Vec<Vec<u32>> = keep.iter().map(|&i| guards_of[i].clone()).collect();
+        timings.leftovers += t.elapsed().as_secs_f64();
+        let vtr = needs_vt.then_some(&vt);
+        let (td, tg) = grow_regions(&ed, vtr, &mut colour, &regions, &gsets, &metas, opts);
+        timings.dependency += td;
+        timings.grow += tg;
+        let t = Instant::now();
+        let nm = metas.len();
+        let (rp, rt) = certify_and_repair(&ed, &mut colour, &mut metas, first_new..nm, opts);
+        stats.repaired_parts += rp;
+        stats.repaired_tets += rt;
+        timings.certify += t.elapsed().as_secs_f64();
+    }
+    bar.finish();
+
+    // 6. Merging.
+    let mut sizes = vec![0usize; metas.len()];
+    for &c in &colour {
+        sizes[c as usize] += 1;
+    }
+    stats.parts_before_merge = sizes.iter().filter(|&&s| s > 0).count();
+    if opts.merge {
+        let t = Instant::now();
+        let mut positions: Vec<Point> = metas.iter().map(|m| m.position).collect();
+        let merges = merge::merge_parts(&mut ed, &mut colour, &mut positions, opts.chebyshev)?;
+        stats.merges = merges.len();
+        for m in &merges {
+            metas[m.absorbed as usize].merged_into = Some(m.kept);
+            if let (merge::NewGuard::Insert(c, r), Some(v)) = (&m.guard, m.vertex) {
+                stats.inserted_vertices += 1;
+                let k = &mut metas[m.kept as usize];
+                k.vertex = v;
+                k.position = *c;
+                k.origin = GuardOrigin::Merge;
+                k.centre = Some((*c, CentreSource::Chebyshev, *r));
+            } else {
+                metas[m.kept as usize].centre = None;
+            }
+        }
+        timings.merge = t.elapsed().as_secs_f64();
+    }
+
+    // 7. Compact parts, centres, final audit.
+    let t = Instant::now();
+    let mut sizes = vec![0usize; metas.len()];
+    for &c in &colour {
+        sizes[c as usize] += 1;
+    }
+    let mut new_id = vec![NONE; metas.len()];
+    let mut order: Vec<usize> = Vec::new();
+    for k in 0..metas.len() {
+        if sizes[k] > 0 {
+            new_id[k] = order.len() as u32;
+            order.push(k);
+        }
+    }
+    let part_of_tet: Vec<u32> = colour.iter().map(|&c| new_id[c as usize]).collect();
+    let positions: Vec<Point> = order.iter().map(|&k| metas[k].position).collect();
+    let pre = certify::audit(&ed.mesh, &ed.neighbors, &part_of_tet, &positions, None);
+    let mut tets_of: Vec<Vec<u32>> = vec![Vec::new(); order.len()];
+    for (tt, &p) in part_of_tet.iter().enumerate() {
+        tets_of[p as usize].push(tt as u32);
+    }
+    let centre_list: Vec<Option<(Point, CentreSource, f64)>> = (0..order.len())
+        .map(|p| {
+            let faces = certify::boundary_faces(&ed.mesh, &ed.neighbors, &tets_of[p], |tt| {
+                part_of_tet[tt as usize] == p as u32
+            });
+            let lp = if opts.chebyshev {
+                kernel::chebyshev_centre(&ed.mesh, &faces).filter(|(x, _)| {
+                    certify::strictly_inside_faces(&ed.mesh, &faces, x)
+                        && certify::point_in_tets(&ed.mesh, tets_of[p].iter().copied(), x)
+                })
+            } else {
+                None
+            };
+            match lp {
+                Some((x, r)) => Some((x, CentreSource::Chebyshev, r)),
+                None if pre[p].strict => Some((positions[p], CentreSource::Guard, 0.0)),
+                None => metas[order[p]].centre,
+            }
+        })
+        .collect();
+    let mut centres = Vec::with_capacity(order.len());
+    for (p, c) in centre_list.iter().enumerate() {
+        match c {
+            Some((x, _, _)) => centres.push(*x),
+            None => {
+                return Err(Error::stage(
+                    "decompose",
+                    format!("internal: part {p} has no verified point strictly inside its kernel"),
+                ))
+            }
+        }
+    }
+    let certs = certify::audit(&ed.mesh, &ed.neighbors, &part_of_tet, &positions, Some(&centres));
+    timings.centres = t.elapsed().as_secs_f64();
+    if let Some(c) = certs
+        .iter()
+        .find(|c| !c.certified || c.centre_strict != Some(true))
+    {
+        return Err(Error::stage(
+            "decompose",
+            format!("internal: final audit failed for part {}: {c:?}", c.part),
+        ));
+    }
+    let parts: Vec<Part> = order
+        .iter()
+        .enumerate()
+        .map(|(p, &k)| {
+            let vols: Vec<f64> = tets_of[p]
+                .iter()
+                .map(|&tt| {
+                    let c = ed.mesh.corners(tt as usize);
+                    tet_volume(c[0], c[1], c[2], c[3])
+                })
+                .collect();
+            let (centre, source, radius) = centre_list[p].unwrap_or((positions[p], CentreSource::Guard, 0.0));
+            Part {
+                id: p as u32,
+                guard_vertex: metas[k].vertex,
+                guard_position: metas[k].position,
+                origin: metas[k].origin,
+                centre,
+                centre_source: source,
+                kernel_radius: radius,
+                tets: tets_of[p].len(),
+                volume: pairwise_sum(&vols),
+                certificate: certs[p].clone(),
+            }
+        })
+        .collect();
+    let mut graph: BTreeMap<(u32, u32), (usize, f64)> = BTreeMap::new();
+    for (tt, nb) in ed.neighbors.iter().enumerate() {
+        let a = part_of_tet[tt];
+        for i in 0..4 {
+            let n = nb[i];
+            if n == NONE || (n as usize) < tt {
+                continue;
+            }
+            let b = part_of_tet[n as usize];
+            if a != b {
+                let f = ed.mesh.face(tt, i);
+                let area = triangle_area([
+                    &ed.mesh.positions[f[0] as usize],
+                    &ed.mesh.positions[f[1] as usize],
+                    &ed.mesh.positions[f[2] as usize],
+                ]);
+                let e = graph.entry((a.min(b), a.max(b))).or_insert((0, 0.0));
+                e.0 += 1;
+                e.1 += area;
+            }
+        }
+    }
+    let part_graph = graph
+        .into_iter()
+        .map(|((a, b), (faces, area))| PartEdge { a, b, faces, area })
+        .collect();
+    let guard_part = input_meta
+        .iter()
+        .map(|m| {
+            let mut k = (*m)? as usize;
+            let mut hops = 0;
+            while let Some(j) = metas[k].merged_into {
+                k = j as usize;
+                hops += 1;
+                if hops > metas.len() {
+                    return None;
+                }
+            }
+            let id = new_id[k];
+            (id != NONE).then_some(id)
+        })
+        .collect();
+    timings.total = t_start.elapsed().as_secs_f64();
+    Ok(Decomposition {
+        input_vertices: mesh.positions.len(),
+        mesh: ed.mesh,
+        part_of_tet,
+        parts,
+        part_graph,
+        guard_part,
+        leftover_rounds: rounds,
+        stats,
+        timings,
+    })
+}
