@@ -97,6 +97,12 @@ pub(crate) struct Graph {
     pub n_pred: Vec<u32>,
     /// Node → f(g, n): tets in its spanning-forest subtree (itself included).
     pub cost: Vec<u64>,
+    /// Node → its spanning-forest parent (the deepest predecessor), or `NONE` for roots.
+    /// Parents have smaller ids than their children.
+    pub parent: Vec<u32>,
+    /// Node → squared distance from the guard to the nearest member tet's centroid
+    /// (floating point; only orders the growth, never decides validity).
+    pub dist2: Vec<f64>,
     /// Number of alive tets.
     pub alive_tets: usize,
 }
@@ -338,12 +344,31 @@ pub(crate) fn build(ctx: &Context, region: &Region, g: &Point, rule: Rule, stric
             cost[parent[v] as usize] += cost[v];
         }
     }
+    let dist2: Vec<f64> = (0..n_nodes)
+        .map(|v| {
+            members
+                .row(v)
+                .iter()
+                .map(|&t| {
+                    let c = ctx.mesh.corners(t as usize);
+                    let mut d = 0.0;
+                    for k in 0..3 {
+                        let x = 0.25 * (c[0][k] + c[1][k] + c[2][k] + c[3][k]) - g[k];
+                        d += x * x;
+                    }
+                    d
+                })
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect();
     Graph {
         node_of,
         members,
         succ,
         n_pred,
         cost,
+        parent,
+        dist2,
         alive_tets,
     }
 }

@@ -8,27 +8,151 @@
 //! 1. pre-merges each guard's one-ring (the roots of its DAG), guards in order;
 //! 2. repeatedly merges the ready node with the highest priority: first nodes with a single
 //!    remaining colour (the paper's "visible from that guard alone", generalised to nodes that
-//!    become exclusive during the growth — merging those harms no one), then the node whose
-//!    cost `f(k, n)` exceeds the best cost among its other live colours by the most (the
-//!    paper's cost difference), into the colour with that cost.
+//!    become exclusive during the growth — merging those harms no one), then by [`Priority`]:
+//!    - `CostDifference` (the paper): the node whose cost `f(k, n)` exceeds the best cost
+//!      among its other live colours by the most, into the colour with that cost;
+//!    - `Distance`: the ready (node, guard) pair with the guard nearest to the node — fronts
+//!      advance at equal speed and meet half-way (Voronoi-like parts);
+//!    - `Exclusive` (default): the difference of *exclusive stakes* — the exclusive tets (no
+//!      other guard can ever take them: losing their predecessors is what creates leftovers)
+//!      that depend on the node, counted per exclusive component with exact reachability
+//!      (see `exclusive_stakes`); equal non-zero stakes go to the lower guard index
+//!      consistently (splitting such a region would cut both guards off), nodes with no stake
+//!      at all go to the nearest guard (fronts meet half-way).
 //!
 //! The priority queue is lazy (a node's key changes only when one of its tets loses a colour;
-//! a fresh entry is pushed then, stale ones are skipped). Ties break by larger cost, then
-//! lower guard index, then lower node id: the result is deterministic.
+//! a fresh entry is pushed then, stale ones are skipped). Remaining ties break by lower guard
+//! index, then lower node id: the result is deterministic.
 //!
 //! Cost: O((N + E) log N) over all guards' nodes N and edges E, plus the kills, each node
 //! killed at most once.
 
 use super::dependency::{Graph, Region};
 use crate::mesh::NONE;
+use serde::{Deserialize, Serialize};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-type Key = (bool, i64, u64, Reverse<u32>, Reverse<u32>);
+/// Order in which contested nodes are merged (see the module doc).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Priority {
+    /// The paper's cost difference on all descendants (spanning forest).
+    CostDifference,
+    /// Nearest guard first.
+    Distance,
+    /// Cost difference on exclusive descendants, then nearest guard.
+    #[default]
+    Exclusive,
+}
+
+/// (exclusive node, primary, class, secondary, guard, node); larger is merged first.
+type Key = (bool, i64, bool, i64, Reverse<u32>, Reverse<u32>);
+
+/// Bits available for exact exclusive-component reachability.
+const STAKE_BITS: usize = 64;
+
+/// Per node of `g`: the number of *exclusive* tets (tets no other guard can take, i.e. with a
+/// single option in `counts`) that depend on it. Exclusive nodes are grouped into components
+/// (connected through the DAG's edges); for the `STAKE_BITS` largest components reachability
+/// is exact (a bitmask propagated from the leaves: a node's stake includes a whole component
+/// as soon as any of its members depends on the node); smaller components are counted on the
+/// spanning forest. Linear in the size of the DAG.
+fn exclusive_stakes(g: &Graph, region: &Region, counts: &[usize]) -> Vec<u64> {
+    let n = g.n_nodes();
+    let w: Vec<u64> = (0..n)
+        .map(|v| {
+            g.members
+                .row(v)
+                .iter()
+                .filter(|&&t| {
+                    let l = region.local[t as usize] as usize;
+                    counts[l + 1] - counts[l] == 1
+                })
+                .count() as u64
+        })
+        .collect();
+    // Components of exclusive nodes.
+    let mut comp: Vec<u32> = (0..n as u32).collect();
+    fn find(c: &mut [u32], mut x: u32) -> u32 {
+        while c[x as usize] != x {
+            c[x as usize] = c[c[x as usize] as usize];
+            x = c[x as usize];
+        }
+        x
+    }
+    for v in 0..n {
+        if w[v] == 0 {
+            continue;
+        }
+        for &s in g.succ.row(v) {
+            if w[s as usize] > 0 {
+                let (a, b) = (find(&mut comp, v as u32), find(&mut comp, s));
+                if a != b {
+                    comp[a.max(b) as usize] = a.min(b);
+                }
+            }
+        }
+    }
+    let mut size = vec![0u64; n];
+    for v in 0..n {
+        if w[v] > 0 {
+            let r = find(&mut comp, v as u32);
+            size[r as usize] += w[v];
+        }
+    }
+    let mut roots: Vec<u32> = (0..n as u32).filter(|&r| size[r as usize] > 0).collect();
+    roots.sort_by_key(|&r| (Reverse(size[r as usize]), r));
+    roots.truncate(STAKE_BITS);
+    let mut bit_of = vec![u8::MAX; n];
+    for (b, &r) in roots.iter().enumerate() {
+        bit_of[r as usize] = b as u8;
+    }
+    let mut mask = vec![0u64; n];
+    let mut rest = vec![0u64; n];
+    for v in (0..n).rev() {
+        if w[v] > 0 {
+            let r = find(&mut comp, v as u32) as usize;
+            match bit_of[r] {
+                u8::MAX => rest[v] += w[v],
+                b => mask[v] |= 1u64 << b,
+            }
+        }
+        let mut m = mask[v];
+        for &s in g.succ.row(v) {
+            m |= mask[s as usize];
+        }
+        mask[v] = m;
+        let p = g.parent[v];
+        if p != NONE {
+            rest[p as usize] += rest[v];
+        }
+    }
+    (0..n)
+        .map(|v| {
+            let mut m = mask[v];
+            let mut total = rest[v];
+            while m != 0 {
+                let b = m.trailing_zeros() as usize;
+                total += size[roots[b] as usize];
+                m &= m - 1;
+            }
+            total
+        })
+        .collect()
+}
+
+/// A non-negative float as an order-preserving integer.
+#[inline]
+fn ord(x: f64) -> i64 {
+    (x.max(0.0).to_bits() >> 1) as i64
+}
 
 struct State<'a> {
     region: &'a Region<'a>,
     graphs: &'a [Graph],
+    priority: Priority,
+    /// Per guard, per node: exclusive tets in its spanning-forest subtree.
+    excl_cost: Vec<Vec<u64>>,
     /// Colour (guard index) per region position.
     colour: Vec<u32>,
     alive: Vec<Vec<bool>>,
@@ -40,7 +164,7 @@ struct State<'a> {
 }
 
 impl<'a> State<'a> {
-    fn new(region: &'a Region<'a>, graphs: &'a [Graph]) -> State<'a> {
+    fn new(region: &'a Region<'a>, graphs: &'a [Graph], priority: Priority) -> State<'a> {
         let n = region.tets.len();
         let mut counts = vec![0usize; n + 1];
         for g in graphs {
@@ -64,9 +188,19 @@ impl<'a> State<'a> {
                 }
             }
         }
+        let excl_cost = if priority == Priority::Exclusive {
+            graphs
+                .iter()
+                .map(|g| exclusive_stakes(g, region, &counts))
+                .collect()
+        } else {
+            Vec::new()
+        };
         State {
             region,
             graphs,
+            priority,
+            excl_cost,
             colour: vec![NONE; n],
             alive: graphs.iter().map(|g| vec![true; g.n_nodes()]).collect(),
             remaining: graphs.iter().map(|g| g.n_pred.clone()).collect(),
@@ -89,24 +223,39 @@ impl<'a> State<'a> {
 
     fn key(&self, k: u32, v: u32) -> Key {
         let g = &self.graphs[k as usize];
+        let cost = |j: u32, w: u32| -> u64 {
+            match self.priority {
+                Priority::Exclusive => self.excl_cost[j as usize][w as usize],
+                _ => self.graphs[j as usize].cost[w as usize],
+            }
+        };
         let mut exclusive = true;
         let mut best_other = 0u64;
         for &t in g.members.row(v as usize) {
             for &(j, w) in self.options(self.pos(t)) {
                 if j != k && self.alive[j as usize][w as usize] {
                     exclusive = false;
-                    best_other = best_other.max(self.graphs[j as usize].cost[w as usize]);
+                    best_other = best_other.max(cost(j, w));
                 }
             }
         }
-        let c = g.cost[v as usize];
-        (
-            exclusive,
-            c as i64 - best_other as i64,
-            c,
-            Reverse(k),
-            Reverse(v),
-        )
+        let c = cost(k, v);
+        let near = -ord(g.dist2[v as usize]);
+        let (a, b, d) = match self.priority {
+            Priority::CostDifference => (c as i64 - best_other as i64, false, c as i64),
+            Priority::Distance => (near, false, 0),
+            // Equal non-zero stakes: the lower guard index wins consistently (splitting a
+            // contested region by distance would cut both guards' exclusive regions).
+            Priority::Exclusive => {
+                let stake = c > 0 || best_other > 0;
+                (
+                    c as i64 - best_other as i64,
+                    stake,
+                    if stake { -(k as i64) } else { near },
+                )
+            }
+        };
+        (exclusive, a, b, d, Reverse(k), Reverse(v))
     }
 
     fn push(&mut self, k: u32, v: u32) {
@@ -188,8 +337,8 @@ impl<'a> State<'a> {
 
 /// Grow the guards of `graphs` (guard `k` = `graphs[k]`) over `region`. Returns the guard
 /// index of each region position, or `NONE` for tets no guard could take.
-pub(crate) fn grow(region: &Region, graphs: &[Graph]) -> Vec<u32> {
-    let mut st = State::new(region, graphs);
+pub(crate) fn grow(region: &Region, graphs: &[Graph], priority: Priority) -> Vec<u32> {
+    let mut st = State::new(region, graphs, priority);
     // 1. One-rings: the roots of each guard's DAG, guards in order.
     for (k, g) in graphs.iter().enumerate() {
         for v in 0..g.n_nodes() {

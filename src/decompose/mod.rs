@@ -43,6 +43,7 @@ mod merge;
 
 pub use certify::{certify, certify_with_centres, Certificate};
 pub use dependency::Rule;
+pub use grow::Priority;
 
 use crate::error::{Error, Result};
 use crate::geometry::predicates::{orient3d, Sign};
@@ -60,6 +61,8 @@ use std::time::Instant;
 pub struct Options {
     /// Predecessor rule of the growth (default: face rule, certified by construction).
     pub rule: Rule,
+    /// Merge order of contested tets (default: exclusive-descendant cost, then distance).
+    pub priority: Priority,
     /// Count faces whose plane contains the guard as entry faces, so every part has its guard
     /// strictly inside every boundary face (default true). With `false`, parts may have the
     /// guard on boundary planes and rely on the Chebyshev centre for an interior kernel point.
@@ -79,6 +82,7 @@ impl Default for Options {
     fn default() -> Self {
         Options {
             rule: Rule::Face,
+            priority: Priority::Exclusive,
             strict: true,
             merge: true,
             chebyshev: true,
@@ -327,7 +331,7 @@ fn grow_regions(
                 local: &local,
                 allowed: None,
             };
-            grow::grow(&region, gr)
+            grow::grow(&region, gr, opts.priority)
         })
         .collect();
     for ((r, gs), res) in regions.iter().zip(guards).zip(&results) {
