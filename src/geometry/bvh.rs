@@ -8,7 +8,7 @@
 //! conservativeness against rounding (e.g. boxes derived from computed points) enlarge their
 //! boxes before building; the boxes of input triangles are exact (min/max of coordinates).
 
-use crate::mesh::Aabb;
+use crate::mesh::{Aabb, Point};
 use std::ops::ControlFlow;
 
 /// One node: its box, and either two children or a range of `items`.
@@ -152,6 +152,108 @@ impl Bvh {
             } else {
                 stack.push(node.first + 1);
                 stack.push(node.first);
+            }
+        }
+        ControlFlow::Continue(())
+    }
+}
+
+/// A segment `p + t (q - p)`, `t` in `[0, 1]`, prepared for conservative box tests.
+#[derive(Clone, Copy, Debug)]
+pub struct SegmentRay {
+    pub origin: Point,
+    pub inv_dir: Point,
+    /// Per axis: the direction component is exactly zero.
+    pub flat: [bool; 3],
+}
+
+/// Relative widening applied to slab parameters: covers the rounding of `(bound - o)`,
+/// of `1 / d` and of their product (3 roundings, `gamma_3 = 3u / (1 - 3u)`), with margin,
+/// plus the rounding of the widening itself.
+const T_WIDEN: f64 = 8.0 * f64::EPSILON;
+
+impl SegmentRay {
+    /// Prepare the segment from `p` to `q`.
+    #[inline]
+    pub fn new(p: &Point, q: &Point) -> SegmentRay {
+        let mut inv_dir = [0.0; 3];
+        let mut flat = [false; 3];
+        for k in 0..3 {
+            let d = q[k] - p[k];
+            // `q[k] - p[k]` rounds to zero only when q[k] == p[k] (Sterbenz / gradual
+            // underflow), so `flat` is exact.
+            flat[k] = d == 0.0;
+            inv_dir[k] = if flat[k] { 0.0 } else { 1.0 / d };
+        }
+        SegmentRay {
+            origin: *p,
+            inv_dir,
+            flat,
+        }
+    }
+
+    /// Conservative test: `false` only if the closed segment certainly misses the closed box.
+    /// (It may answer `true` for a box the segment misses by a few ulps.)
+    #[inline]
+    pub fn may_hit(&self, b: &Aabb) -> bool {
+        let mut t0 = 0.0f64;
+        let mut t1 = 1.0f64;
+        for k in 0..3 {
+            if self.flat[k] {
+                if self.origin[k] < b.min[k] || self.origin[k] > b.max[k] {
+                    return false;
+                }
+                continue;
+            }
+            let ta = (b.min[k] - self.origin[k]) * self.inv_dir[k];
+            let tb = (b.max[k] - self.origin[k]) * self.inv_dir[k];
+            let (lo, hi) = if ta <= tb { (ta, tb) } else { (tb, ta) };
+            // Relative widening for the roundings, absolute for gradual underflow.
+            let lo = lo - T_WIDEN * lo.abs() - f64::MIN_POSITIVE;
+            let hi = hi + T_WIDEN * hi.abs() + f64::MIN_POSITIVE;
+            t0 = t0.max(lo);
+            t1 = t1.min(hi);
+        }
+        t0 <= t1
+    }
+}
+
+impl Bvh {
+    /// Visit every item in a leaf whose box the segment `[p, q]` may touch (conservative
+    /// boxes test: never skips a box the exact segment touches), until `f` breaks.
+    /// Visiting order is fixed (left child first); callers must not rely on it.
+    pub fn for_each_segment_candidate<F>(&self, ray: &SegmentRay, mut f: F) -> ControlFlow<()>
+    where
+        F: FnMut(u32) -> ControlFlow<()>,
+    {
+        if self.nodes.is_empty() {
+            return ControlFlow::Continue(());
+        }
+        if !ray.may_hit(&self.nodes[0].bbox) {
+            return ControlFlow::Continue(());
+        }
+        let mut stack: Vec<u32> = Vec::with_capacity(64);
+        stack.push(0);
+        while let Some(ni) = stack.pop() {
+            let node = &self.nodes[ni as usize];
+            if node.count > 0 {
+                let s = node.first as usize;
+                for &it in &self.items[s..s + node.count as usize] {
+                    if ray.may_hit(&self.boxes[it as usize]) {
+                        f(it)?;
+                    }
+                }
+            } else {
+                let l = node.first;
+                let r = l + 1;
+                let hl = ray.may_hit(&self.nodes[l as usize].bbox);
+                let hr = ray.may_hit(&self.nodes[r as usize].bbox);
+                if hr {
+                    stack.push(r);
+                }
+                if hl {
+                    stack.push(l);
+                }
             }
         }
         ControlFlow::Continue(())

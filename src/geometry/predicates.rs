@@ -84,6 +84,28 @@ pub fn orient2d_projected(a: &Point, b: &Point, c: &Point, drop_axis: usize) -> 
     Sign::of(robust::orient2d(p(a), p(b), p(c)))
 }
 
+/// Sign of `orient3d(a, b, c, d + δ)` for the infinitesimal displacement
+/// `δ = (ε, ε², ε³)`, `ε → 0⁺` (simulation of simplicity on `d` alone).
+///
+/// `orient3d(a, b, c, d + δ) = orient3d(a, b, c, d) + δ · ((b − a) × (c − a))`, so the sign is
+/// that of the first non-zero among `orient3d(a, b, c, d)` and the three components of the
+/// normal `(b − a) × (c − a)`, which are the exact projected orientations of `(a, b, c)`.
+/// Zero only when `a, b, c` are collinear and `d` is in their (degenerate) plane. Exact.
+#[inline]
+pub fn orient3d_perturbed(a: &Point, b: &Point, c: &Point, d: &Point) -> Sign {
+    let s = orient3d(a, b, c, d);
+    if s != Sign::Zero {
+        return s;
+    }
+    for axis in 0..3 {
+        let n = orient2d_projected(a, b, c, axis);
+        if n != Sign::Zero {
+            return n;
+        }
+    }
+    Sign::Zero
+}
+
 /// Exact 2D orientation of planar points `(a, b, c)` given as `[x, y]`. Positive when
 /// counter-clockwise.
 #[inline]
@@ -228,6 +250,40 @@ mod tests {
             // 0.1 - 1e-17 rounds to the double just below 0.1: the exact dot is negative.
             dot_sign(&[0.1, 0.2, 0.3], &[0.4, 0.2, 0.3], &[0.1 - 1e-17, 5.0, 0.3]),
             Sign::Negative
+        );
+    }
+
+    #[test]
+    fn perturbed_orient3d_breaks_ties_like_a_small_displacement() {
+        let a = [0.0, 0.0, 0.0];
+        let b = [1.0, 0.0, 0.0];
+        let c = [0.0, 1.0, 0.0];
+        // Normal +z; d in the plane: the displacement's z part (ε³) decides.
+        assert_eq!(
+            orient3d_perturbed(&a, &b, &c, &[5.0, 5.0, 0.0]),
+            Sign::Positive
+        );
+        assert_eq!(
+            orient3d_perturbed(&b, &a, &c, &[5.0, 5.0, 0.0]),
+            Sign::Negative
+        );
+        // Plane x = 0 with normal +x: the ε term decides.
+        let e = [0.0, 0.0, 1.0];
+        assert_eq!(
+            orient3d_perturbed(&a, &c, &e, &[0.0, 3.0, 3.0]),
+            Sign::Positive
+        );
+        // Check against an actual small displacement.
+        let d = [0.0, 3.0, 3.0];
+        let dd = [1e-6, 3.0 + 1e-12, 3.0];
+        assert_eq!(
+            orient3d(&a, &c, &e, &dd),
+            orient3d_perturbed(&a, &c, &e, &d)
+        );
+        // Collinear a, b, c: no plane.
+        assert_eq!(
+            orient3d_perturbed(&a, &b, &[2.0, 0.0, 0.0], &[1.0, 1.0, 1.0]),
+            Sign::Zero
         );
     }
 
