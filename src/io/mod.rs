@@ -9,6 +9,7 @@
 //! | `.obj` | surface | [`obj`] |
 
 pub mod atomic;
+pub mod mtx;
 pub mod obj;
 
 use crate::error::{Error, Result};
