@@ -11,7 +11,6 @@
 
 use crate::error::{Error, Result};
 use crate::visibility::VisibilityMatrix;
-use std::io::Write;
 use std::path::Path;
 
 /// Write `m` as a Matrix Market pattern matrix; see the module doc. Fails (without writing)
