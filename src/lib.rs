@@ -17,6 +17,7 @@ pub mod geometry;
 pub mod io;
 pub mod mesh;
 pub mod progress;
+pub mod shapes;
 pub mod tetrahedralize;
 pub mod visibility;
 
