@@ -10,21 +10,19 @@
 //! an interior edge (ring of k tets → 2k); `p` at an existing vertex reuses it. Points outside
 //! the solid or on its boundary are refused.
 //!
-//! Children of a tet stay inside it, so location uses a BVH over the *original* tets plus
-//! the list of current tets descended from each. Face adjacency is updated locally.
+//! Children of a tet stay inside it, so location asks the crate's exact tet locator
+//! ([`TetLocator`], a BVH over the *original* tets) for the original tets whose closure holds
+//! `p`, then tests the current tets descended from each ([`point_in_tet`]). Face adjacency is
+//! updated locally.
 //!
 //! Cost: location O(log n + k) (k = tets whose box contains `p`, a handful); a split
 //! O(ring size). No global rebuild.
-//!
-//! Written here because the crate's tet point location (`geometry::locate`) is not in main
-//! yet; the split itself (keeping adjacency and parent links) is specific to this stage.
 
 use crate::error::{Error, Result};
-use crate::geometry::bvh::Bvh;
+use crate::geometry::locate::{point_in_tet, InTet, TetLocator};
 use crate::geometry::predicates::{orient3d, Sign};
-use crate::mesh::{Aabb, Point, TetMesh, NONE, TET_FACES};
+use crate::mesh::{Point, TetMesh, NONE, TET_FACES};
 use std::collections::HashMap;
-use std::ops::ControlFlow;
 
 /// Where a point lies relative to a tet mesh (decided exactly).
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -43,32 +41,22 @@ pub enum Located {
 /// Zero-mask of `p` in the closed tet `t` (bit `i` set when `p` lies on the plane of face
 /// `i`), or `None` when `p` is strictly outside one face.
 pub(crate) fn closed_tet_mask(mesh: &TetMesh, t: usize, p: &Point) -> Option<u8> {
-    let mut mask = 0u8;
-    for i in 0..4 {
-        let f = mesh.face(t, i);
-        let s = orient3d(
-            &mesh.positions[f[0] as usize],
-            &mesh.positions[f[1] as usize],
-            &mesh.positions[f[2] as usize],
-            p,
-        );
-        match s {
-            Sign::Positive => return None,
-            Sign::Zero => mask |= 1 << i,
-            Sign::Negative => {}
-        }
-    }
-    Some(mask)
+    point_in_tet(mesh.corners(t), p).map(|pos| match pos {
+        InTet::Interior => 0,
+        InTet::Face(i) => 1 << i,
+        InTet::Edge(a, b) => 0b1111 & !(1 << a) & !(1 << b),
+        InTet::Vertex(i) => 0b1111 & !(1 << i),
+    })
 }
 
 /// A tet mesh being refined by point insertion, with its face adjacency kept current.
 #[derive(Clone, Debug)]
-pub(crate) struct MeshEditor {
+pub(crate) struct MeshEditor<'a> {
     pub mesh: TetMesh,
     /// `neighbors[t][i]`: tet across local face `i` of `t`, or [`NONE`] on the boundary.
     pub neighbors: Vec<[u32; 4]>,
-    /// BVH over the boxes of the original tets.
-    bvh: Bvh,
+    /// Exact location in the original mesh.
+    locator: TetLocator<'a>,
     n_original: usize,
     /// Original tet → the current tets created by splitting it (beyond its own index).
     extra: HashMap<u32, Vec<u32>>,
@@ -88,18 +76,15 @@ pub(crate) struct Insertion {
     pub children: Vec<(u32, u32)>,
 }
 
-impl MeshEditor {
-    /// Take ownership of `mesh` with its face adjacency `neighbors`.
-    pub fn new(mesh: TetMesh, neighbors: Vec<[u32; 4]>) -> MeshEditor {
-        let boxes: Vec<Aabb> = (0..mesh.tets.len())
-            .map(|t| Aabb::of_points(mesh.corners(t)))
-            .collect();
-        let bvh = Bvh::build(&boxes);
-        let n_original = mesh.tets.len();
+impl<'a> MeshEditor<'a> {
+    /// Start refining a copy of `original` (positively oriented tets) with its face adjacency
+    /// `neighbors`.
+    pub fn new(original: &'a TetMesh, neighbors: Vec<[u32; 4]>) -> MeshEditor<'a> {
+        let n_original = original.tets.len();
         MeshEditor {
-            mesh,
+            mesh: original.clone(),
             neighbors,
-            bvh,
+            locator: TetLocator::new(original),
             n_original,
             extra: HashMap::new(),
             origin_extra: Vec::new(),
@@ -116,9 +101,9 @@ impl MeshEditor {
 
     /// Every current tet whose closure contains `p`, with its zero mask, ascending by tet.
     fn containing(&self, p: &Point) -> Vec<(u32, u8)> {
-        let q = Aabb { min: *p, max: *p };
         let mut found = Vec::new();
-        let _ = self.bvh.for_each_overlap(&q, |o| {
+        for hit in self.locator.containing_tets(p) {
+            let o = hit.tet;
             let mut visit = |t: u32| {
                 if let Some(m) = closed_tet_mask(&self.mesh, t as usize, p) {
                     found.push((t, m));
@@ -130,8 +115,7 @@ impl MeshEditor {
                     visit(t);
                 }
             }
-            ControlFlow::Continue(())
-        });
+        }
         found.sort_unstable();
         found
     }
@@ -324,7 +308,7 @@ mod tests {
         m
     }
 
-    fn editor(m: TetMesh) -> MeshEditor {
+    fn editor(m: &TetMesh) -> MeshEditor<'_> {
         let adj = m.adjacency().unwrap();
         MeshEditor::new(m, adj.neighbors)
     }
@@ -340,7 +324,8 @@ mod tests {
 
     #[test]
     fn locate_cases() {
-        let ed = editor(two_tets());
+        let m = two_tets();
+        let ed = editor(&m);
         assert_eq!(ed.locate(&[5.0, 5.0, 5.0]), Located::Outside);
         assert_eq!(ed.locate(&[0.0, 0.0, 0.0]), Located::OnBoundary);
         assert_eq!(ed.locate(&[0.1, 0.1, 0.0]), Located::OnBoundary);
@@ -359,7 +344,7 @@ mod tests {
     fn split_interior_and_face() {
         let m = two_tets();
         let vol = m.volume();
-        let mut ed = editor(m);
+        let mut ed = editor(&m);
         let ins = ed.insert(&[0.1, 0.1, 0.1], "guard 0").unwrap();
         assert!(ins.created);
         assert_eq!(ins.children.len(), 4);
@@ -412,7 +397,7 @@ mod tests {
             m.tets.push(t);
         }
         let vol = m.volume();
-        let mut ed = editor(m);
+        let mut ed = editor(&m);
         let ins = ed.insert(&[0.0, 0.0, 0.25], "guard").unwrap();
         assert_eq!(ins.children.len(), 8);
         check_consistent(&ed);

@@ -419,7 +419,7 @@ pub fn decompose(
     // 1. Guard insertion.
     let t0 = Instant::now();
     let bar = progress.stage("insert guards", guards.len() as u64);
-    let mut ed = MeshEditor::new(mesh.clone(), adj.neighbors);
+    let mut ed = MeshEditor::new(mesh, adj.neighbors);
     let mut metas: Vec<GuardMeta> = Vec::new();
     let mut input_meta: Vec<Option<u32>> = Vec::with_capacity(guards.len());
     for (i, g) in guards.iter().enumerate() {
