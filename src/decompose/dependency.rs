@@ -57,11 +57,14 @@ pub enum Rule {
 /// The tets a guard may grow into: `tets` (ascending global ids) and a shared map from
 /// global tet id to position in `tets` (`NONE` or a position of another region when the tet
 /// is not in this one). `allowed` masks positions out (claimed by a chosen leftover guard).
+/// `colour` (global part per tet), when given, lets a guard that already owns a part grow
+/// on: a predecessor already in the guard's own part is satisfied.
 #[derive(Clone, Copy)]
 pub(crate) struct Region<'a> {
     pub tets: &'a [u32],
     pub local: &'a [u32],
     pub allowed: Option<&'a [bool]>,
+    pub colour: Option<&'a [u32]>,
 }
 
 impl Region<'_> {
@@ -81,6 +84,20 @@ impl Region<'_> {
             }
         }
         Some(l)
+    }
+
+    /// A predecessor `t` for a guard owning part `own`: `Ok(None)` when already satisfied
+    /// (in `own`), `Ok(Some(position))` when in the region, `Err(())` when it can never be.
+    #[inline]
+    fn dependency(&self, t: u32, own: u32) -> Result<Option<u32>, ()> {
+        if own != NONE && t != NONE {
+            if let Some(c) = self.colour {
+                if c[t as usize] == own {
+                    return Ok(None);
+                }
+            }
+        }
+        self.index(t).map(Some).ok_or(())
     }
 }
 
@@ -152,9 +169,11 @@ fn cone_tets(ctx: &Context, vt: &Csr, v: u32, g: &Point, out: &mut Vec<u32>) {
 }
 
 /// Predecessors (region positions) of region position `l`, or `None` when blocked.
+#[allow(clippy::too_many_arguments)]
 fn predecessors(
     ctx: &Context,
     region: &Region,
+    own: u32,
     l: usize,
     g: &Point,
     rule: Rule,
@@ -168,9 +187,10 @@ fn predecessors(
         for i in 0..4 {
             let s = face_side(ctx.mesh, t, i, g);
             if s == Sign::Positive || (strict && s == Sign::Zero) {
-                match region.index(ctx.neighbors[t][i]) {
-                    Some(n) => deps.push(n),
-                    None => return false,
+                match region.dependency(ctx.neighbors[t][i], own) {
+                    Ok(Some(n)) => deps.push(n),
+                    Ok(None) => {}
+                    Err(()) => return false,
                 }
             }
         }
@@ -192,9 +212,10 @@ fn predecessors(
                 continue;
             }
             for &c in scratch.iter() {
-                match region.index(c) {
-                    Some(n) => deps.push(n),
-                    None => return false,
+                match region.dependency(c, own) {
+                    Ok(Some(n)) => deps.push(n),
+                    Ok(None) => {}
+                    Err(()) => return false,
                 }
             }
         }
@@ -205,8 +226,16 @@ fn predecessors(
     true
 }
 
-/// Build the dependency DAG of guard `g` over `region`.
-pub(crate) fn build(ctx: &Context, region: &Region, g: &Point, rule: Rule, strict: bool) -> Graph {
+/// Build the dependency DAG of guard `g` over `region`. `own` is the part the guard already
+/// owns (its tets are satisfied predecessors), or `NONE`.
+pub(crate) fn build(
+    ctx: &Context,
+    region: &Region,
+    own: u32,
+    g: &Point,
+    rule: Rule,
+    strict: bool,
+) -> Graph {
     let n = region.tets.len();
     // 1. Predecessor lists, in parallel chunks (deterministic concatenation).
     const CHUNK: usize = 2048;
@@ -222,7 +251,7 @@ pub(crate) fn build(ctx: &Context, region: &Region, g: &Point, rule: Rule, stric
             for l in lo..hi {
                 let allowed = region.allowed.is_none_or(|a| a[l]);
                 let ok = allowed
-                    && predecessors(ctx, region, l, g, rule, strict, &mut scratch, &mut deps);
+                    && predecessors(ctx, region, own, l, g, rule, strict, &mut scratch, &mut deps);
                 if ok {
                     counts.push(deps.len() as u32);
                     flat.extend_from_slice(&deps);

@@ -51,26 +51,18 @@ type Key = (bool, i64, bool, i64, Reverse<u32>, Reverse<u32>);
 /// Bits available for exact exclusive-component reachability.
 const STAKE_BITS: usize = 64;
 
-/// Per node of `g`: the number of *exclusive* tets (tets no other guard can take, i.e. with a
-/// single option in `counts`) that depend on it. Exclusive nodes are grouped into components
+/// The exclusive stakes are recomputed each time `1 / REFRESHES` of the region has newly
+/// become exclusive (one live option left).
+const REFRESHES: usize = 128;
+
+/// Per node of `g`: the number of *exclusive* tets (tets no other guard can take any more,
+/// weighted per node by `w`) that depend on it. Exclusive nodes are grouped into components
 /// (connected through the DAG's edges); for the `STAKE_BITS` largest components reachability
 /// is exact (a bitmask propagated from the leaves: a node's stake includes a whole component
 /// as soon as any of its members depends on the node); smaller components are counted on the
-/// spanning forest. Linear in the size of the DAG.
-fn exclusive_stakes(g: &Graph, region: &Region, counts: &[usize]) -> Vec<u64> {
+/// spanning forest. Dead nodes (`alive` false) carry nothing. Linear in the size of the DAG.
+fn exclusive_stakes(g: &Graph, w: &[u64], alive: &[bool]) -> Vec<u64> {
     let n = g.n_nodes();
-    let w: Vec<u64> = (0..n)
-        .map(|v| {
-            g.members
-                .row(v)
-                .iter()
-                .filter(|&&t| {
-                    let l = region.local[t as usize] as usize;
-                    counts[l + 1] - counts[l] == 1
-                })
-                .count() as u64
-        })
-        .collect();
     // Components of exclusive nodes.
     let mut comp: Vec<u32> = (0..n as u32).collect();
     fn find(c: &mut [u32], mut x: u32) -> u32 {
@@ -110,6 +102,9 @@ fn exclusive_stakes(g: &Graph, region: &Region, counts: &[usize]) -> Vec<u64> {
     let mut mask = vec![0u64; n];
     let mut rest = vec![0u64; n];
     for v in (0..n).rev() {
+        if !alive[v] {
+            continue;
+        }
         if w[v] > 0 {
             let r = find(&mut comp, v as u32) as usize;
             match bit_of[r] {
@@ -123,12 +118,15 @@ fn exclusive_stakes(g: &Graph, region: &Region, counts: &[usize]) -> Vec<u64> {
         }
         mask[v] = m;
         let p = g.parent[v];
-        if p != NONE {
+        if p != NONE && alive[p as usize] {
             rest[p as usize] += rest[v];
         }
     }
     (0..n)
         .map(|v| {
+            if !alive[v] {
+                return 0;
+            }
             let mut m = mask[v];
             let mut total = rest[v];
             while m != 0 {
@@ -161,6 +159,12 @@ struct State<'a> {
     opt_offsets: Vec<usize>,
     opts: Vec<(u32, u32)>,
     heap: BinaryHeap<(Key, u32, u32)>,
+    /// Live options per region position.
+    live: Vec<u32>,
+    /// Uncoloured tets that became exclusive (one live option) since the last refresh.
+    new_exclusive: usize,
+    /// Guards that gained exclusive tets since the last refresh.
+    dirty: Vec<bool>,
 }
 
 impl<'a> State<'a> {
@@ -188,25 +192,71 @@ impl<'a> State<'a> {
                 }
             }
         }
-        let excl_cost = if priority == Priority::Exclusive {
-            graphs
-                .iter()
-                .map(|g| exclusive_stakes(g, region, &counts))
-                .collect()
-        } else {
-            Vec::new()
-        };
         State {
             region,
             graphs,
             priority,
-            excl_cost,
+            excl_cost: graphs.iter().map(|g| vec![0; g.n_nodes()]).collect(),
             colour: vec![NONE; n],
             alive: graphs.iter().map(|g| vec![true; g.n_nodes()]).collect(),
             remaining: graphs.iter().map(|g| g.n_pred.clone()).collect(),
+            live: (0..n).map(|l| (counts[l + 1] - counts[l]) as u32).collect(),
             opt_offsets: counts,
             opts,
             heap: BinaryHeap::new(),
+            new_exclusive: 0,
+            dirty: vec![true; graphs.len()],
+        }
+    }
+
+    /// Recompute the exclusive stakes from the current live options (a tet is exclusive to
+    /// `k` when it is uncoloured and `k` is its only live option) and re-key every ready node.
+    fn refresh(&mut self) {
+        if self.priority != Priority::Exclusive {
+            return;
+        }
+        self.new_exclusive = 0;
+        let n = self.colour.len();
+        let mut only = vec![NONE; n];
+        for l in 0..n {
+            if self.colour[l] != NONE || self.live[l] != 1 {
+                continue;
+            }
+            if let Some(&(j, _)) = self
+                .options(l)
+                .iter()
+                .find(|&&(j, w)| self.alive[j as usize][w as usize])
+            {
+                only[l] = j;
+            }
+        }
+        let graphs = self.graphs;
+        for (k, g) in graphs.iter().enumerate() {
+            if !self.dirty[k] {
+                continue;
+            }
+            self.dirty[k] = false;
+            let w: Vec<u64> = (0..g.n_nodes())
+                .map(|v| {
+                    if !self.alive[k][v] {
+                        return 0;
+                    }
+                    g.members
+                        .row(v)
+                        .iter()
+                        .filter(|&&t| only[self.pos(t)] == k as u32)
+                        .count() as u64
+                })
+                .collect();
+            self.excl_cost[k] = exclusive_stakes(g, &w, &self.alive[k]);
+        }
+        self.heap.clear();
+        for (k, g) in graphs.iter().enumerate() {
+            for v in 0..g.n_nodes() {
+                if self.ready(k as u32, v as u32) {
+                    self.push(k as u32, v as u32);
+                }
+            }
         }
     }
 
@@ -248,10 +298,11 @@ impl<'a> State<'a> {
             // contested region by distance would cut both guards' exclusive regions).
             Priority::Exclusive => {
                 let stake = c > 0 || best_other > 0;
+                let consistent = std::env::var("STARDEC_IDX").is_ok();
                 (
                     c as i64 - best_other as i64,
                     stake,
-                    if stake { -(k as i64) } else { near },
+                    if stake || consistent { -(k as i64) } else { near },
                 )
             }
         };
@@ -284,8 +335,18 @@ impl<'a> State<'a> {
             }
             for &t in g.members.row(x as usize) {
                 let l = self.pos(t);
+                self.live[l] -= 1;
                 if self.colour[l] != NONE {
                     continue;
+                }
+                if self.live[l] == 1 {
+                    self.new_exclusive += 1;
+                    if let Some(&(i, _)) = self.opts[self.opt_offsets[l]..self.opt_offsets[l + 1]]
+                        .iter()
+                        .find(|&&(i, w)| i != j && self.alive[i as usize][w as usize])
+                    {
+                        self.dirty[i as usize] = true;
+                    }
                 }
                 for &(i, w) in self.options(l) {
                     if i != j && self.ready(i, w) {
@@ -310,6 +371,7 @@ impl<'a> State<'a> {
         for &t in g.members.row(v as usize) {
             let l = self.pos(t);
             self.colour[l] = k;
+            self.live[l] -= 1;
         }
         for &t in g.members.row(v as usize) {
             let l = self.pos(t);
@@ -336,23 +398,36 @@ impl<'a> State<'a> {
 }
 
 /// Grow the guards of `graphs` (guard `k` = `graphs[k]`) over `region`. Returns the guard
-/// index of each region position, or `NONE` for tets no guard could take.
-pub(crate) fn grow(region: &Region, graphs: &[Graph], priority: Priority) -> Vec<u32> {
+/// index of each region position, or `NONE` for tets no guard could take. With `premerge`
+/// the roots of every DAG (the guards' one-rings) are merged first, guards in order;
+/// without (regrowth of existing parts, whose roots are the tets along their border), roots
+/// compete in the queue like every other node.
+pub(crate) fn grow(region: &Region, graphs: &[Graph], priority: Priority, premerge: bool) -> Vec<u32> {
     let mut st = State::new(region, graphs, priority);
     // 1. One-rings: the roots of each guard's DAG, guards in order.
     for (k, g) in graphs.iter().enumerate() {
         for v in 0..g.n_nodes() {
             if g.n_pred[v] == 0 && st.alive[k][v] {
-                st.merge(k as u32, v as u32);
+                if premerge {
+                    st.merge(k as u32, v as u32);
+                } else {
+                    st.push(k as u32, v as u32);
+                }
             }
         }
     }
-    // 2. Priority merging.
+    // 2. Priority merging; the exclusive stakes are refreshed whenever enough tets have
+    // newly become exclusive (at most about `REFRESHES` times).
+    st.refresh();
+    let threshold = (region.tets.len() / REFRESHES).max(32);
     while let Some((key, k, v)) = st.heap.pop() {
         if !st.ready(k, v) || st.key(k, v) != key {
             continue;
         }
         st.merge(k, v);
+        if st.new_exclusive >= threshold {
+            st.refresh();
+        }
     }
     st.colour
 }

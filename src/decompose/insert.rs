@@ -58,6 +58,7 @@ pub(crate) struct MeshEditor<'a> {
     /// Exact location in the original mesh.
     locator: TetLocator<'a>,
     n_original: usize,
+    n_original_vertices: usize,
     /// Original tet → the current tets created by splitting it (beyond its own index).
     extra: HashMap<u32, Vec<u32>>,
     /// For tets appended by splits: the original tet they descend from.
@@ -86,9 +87,15 @@ impl<'a> MeshEditor<'a> {
             neighbors,
             locator: TetLocator::new(original),
             n_original,
+            n_original_vertices: original.positions.len(),
             extra: HashMap::new(),
             origin_extra: Vec::new(),
         }
+    }
+
+    /// Number of vertices of the original mesh.
+    pub fn input_vertices(&self) -> usize {
+        self.n_original_vertices
     }
 
     fn origin(&self, t: u32) -> u32 {

@@ -81,9 +81,9 @@ fn centroid(c: [&Point; 4]) -> Point {
     p
 }
 
-/// Choose guards for one component `comp` (ascending tets; `local` maps tets to positions in
-/// it). `vertex_tets` is the mesh's vertex → tets map and `on_boundary` flags the vertices
-/// of the solid's boundary.
+/// Choose up to `max_picks` guards for one component `comp` (ascending tets; `local` maps
+/// tets to positions in it). `vertex_tets` is the mesh's vertex → tets map and `on_boundary`
+/// flags the vertices of the solid's boundary.
 pub(crate) fn choose(
     ctx: &Context,
     vertex_tets: &Csr,
@@ -93,17 +93,19 @@ pub(crate) fn choose(
     rule: Rule,
     strict: bool,
     max_candidates: usize,
+    max_picks: usize,
 ) -> Vec<Choice> {
     let n = comp.len();
     let mut allowed = vec![true; n];
     let mut left = n;
     let mut choices = Vec::new();
     let m = max_candidates.max(2);
-    while left > 0 {
+    while left > 0 && choices.len() < max_picks {
         let region = Region {
             tets: comp,
             local,
             allowed: Some(&allowed),
+            colour: None,
         };
         let free: Vec<u32> = (0..n as u32).filter(|&l| allowed[l as usize]).collect();
         let mut verts: Vec<u32> = free
@@ -160,7 +162,7 @@ pub(crate) fn choose(
         let scored: Vec<(usize, Vec<u32>)> = cands
             .par_iter()
             .map(|c| {
-                let g = dependency::build(ctx, &region, &c.point, rule, strict);
+                let g = dependency::build(ctx, &region, NONE, &c.point, rule, strict);
                 let mut cover: Vec<u32> = Vec::with_capacity(g.alive_tets);
                 for v in 0..g.n_nodes() {
                     cover.extend_from_slice(g.members.row(v));

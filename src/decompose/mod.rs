@@ -72,9 +72,15 @@ pub struct Options {
     /// Compute the Chebyshev centre of each part's kernel by LP (default true). Without it the
     /// centre is the guard (strict parts only).
     pub chebyshev: bool,
+    /// Global rounds: while a leftover component has at least `global_min_tets` tets, give
+    /// each such component one new guard and regrow *all* parts from scratch with the larger
+    /// guard set (default 8 rounds).
+    pub global_rounds: usize,
+    /// Smallest leftover component that gets a guard in a global round (default 16 tets).
+    pub global_min_tets: usize,
     /// Candidates evaluated per leftover guard pick (default 16).
     pub leftover_candidates: usize,
-    /// Give up (error) after this many leftover rounds (default 64).
+    /// Give up (error) after this many local leftover rounds (default 64).
     pub max_rounds: usize,
 }
 
@@ -86,6 +92,8 @@ impl Default for Options {
             strict: true,
             merge: true,
             chebyshev: true,
+            global_rounds: 8,
+            global_min_tets: 16,
             leftover_candidates: 16,
             max_rounds: 64,
         }
@@ -97,7 +105,10 @@ impl Default for Options {
 pub enum GuardOrigin {
     /// Input guard number `index`.
     Input { index: u32 },
-    /// Chosen for a leftover component in round `round` (1-based).
+    /// Chosen for a leftover component in global round `round` (1-based): all parts were
+    /// then regrown from scratch.
+    Global { round: u32 },
+    /// Chosen for a leftover component in local round `round` (1-based), grown only there.
     Leftover { round: u32 },
     /// The Chebyshev centre of two merged parts.
     Merge,
@@ -156,7 +167,15 @@ pub struct Stats {
     pub grown_parts: usize,
     /// Tets left uncoloured by the first growth.
     pub first_leftover_tets: usize,
-    /// Guards added for leftovers.
+    /// Global rounds run (each regrew every part with more guards).
+    pub global_rounds: usize,
+    /// Guards added by global rounds.
+    pub global_guards: usize,
+    /// Tets left uncoloured after the last global round.
+    pub global_leftover_tets: usize,
+    /// Local leftover rounds run (new guards grown inside the leftovers only).
+    pub local_rounds: usize,
+    /// Guards added by local rounds.
     pub leftover_guards: usize,
     /// Parts that failed certification (or had no strict kernel point) and were repaired.
     pub repaired_parts: usize,
@@ -197,7 +216,7 @@ pub struct Decomposition {
     /// For each input guard: the part it ended in (its own, the one it was merged into, or
     /// that of the earlier guard at the same vertex), or `None` when it got no tets.
     pub guard_part: Vec<Option<u32>>,
-    /// Leftover rounds run after the first growth.
+    /// Leftover rounds run after the first growth (global + local).
     pub leftover_rounds: usize,
     pub stats: Stats,
     pub timings: Timings,
@@ -279,9 +298,18 @@ fn boundary_vertex_flags(ed: &MeshEditor) -> Vec<bool> {
     on
 }
 
+/// Per-round context: the dependency rule's inputs.
+fn context<'m>(ed: &'m MeshEditor, vertex_tets: Option<&'m Csr>) -> Context<'m> {
+    Context {
+        mesh: &ed.mesh,
+        neighbors: &ed.neighbors,
+        vertex_tets,
+    }
+}
+
 /// Grow `guards[r]` (guard indices into `metas`) over region tets `regions[r]`, for every
-/// region in parallel; write the winners into `colour`. Returns (dependency, grow) seconds.
-#[allow(clippy::too_many_arguments)]
+/// region in parallel, starting from the guards' one-rings; write the winners into `colour`.
+/// Returns (dependency, grow) seconds.
 fn grow_regions(
     ed: &MeshEditor,
     vertex_tets: Option<&Csr>,
@@ -298,11 +326,7 @@ fn grow_regions(
             local[t as usize] = i as u32;
         }
     }
-    let ctx = Context {
-        mesh: &ed.mesh,
-        neighbors: &ed.neighbors,
-        vertex_tets,
-    };
+    let ctx = context(ed, vertex_tets);
     let t0 = Instant::now();
     let graphs: Vec<Vec<dependency::Graph>> = regions
         .par_iter()
@@ -312,10 +336,12 @@ fn grow_regions(
                 tets: r,
                 local: &local,
                 allowed: None,
+                colour: None,
             };
             gs.par_iter()
                 .map(|&k| {
-                    dependency::build(&ctx, &region, &metas[k as usize].position, opts.rule, opts.strict)
+                    let g = &metas[k as usize].position;
+                    dependency::build(&ctx, &region, NONE, g, opts.rule, opts.strict)
                 })
                 .collect()
         })
@@ -330,8 +356,9 @@ fn grow_regions(
                 tets: r,
                 local: &local,
                 allowed: None,
+                colour: None,
             };
-            grow::grow(&region, gr, opts.priority)
+            grow::grow(&region, gr, opts.priority, true)
         })
         .collect();
     for ((r, gs), res) in regions.iter().zip(guards).zip(&results) {
@@ -344,20 +371,20 @@ fn grow_regions(
     (t_dep, t1.elapsed().as_secs_f64())
 }
 
-/// Certify the parts `parts` and repair those that fail or lack a strict kernel point.
-/// Returns (repaired parts, removed tets).
+/// Certify the parts `parts` (ascending ids) and repair those that fail or lack a strict
+/// kernel point. Returns (repaired parts, removed tets).
 fn certify_and_repair(
     ed: &MeshEditor,
     colour: &mut [u32],
     metas: &mut [GuardMeta],
-    parts: std::ops::Range<usize>,
+    parts: &[u32],
     opts: &Options,
 ) -> (usize, usize) {
     let positions: Vec<Point> = metas.iter().map(|m| m.position).collect();
     let certs = certify::audit(&ed.mesh, &ed.neighbors, colour, &positions, None);
     let mut tets_of: BTreeMap<u32, Vec<u32>> = BTreeMap::new();
     for (t, &p) in colour.iter().enumerate() {
-        if p != NONE && parts.contains(&(p as usize)) {
+        if p != NONE && parts.binary_search(&p).is_ok() {
             tets_of.entry(p).or_default().push(t as u32);
         }
     }
@@ -394,6 +421,70 @@ fn certify_and_repair(
         }
     }
     (repaired, removed)
+}
+
+/// Leftover components and, for each, one new guard (global rounds) or a full greedy cover
+/// (local rounds). Components smaller than `min_tets` get none. Choices are in component
+/// order.
+fn choose_leftover_guards(
+    ed: &MeshEditor,
+    colour: &[u32],
+    opts: &Options,
+    min_tets: usize,
+    max_picks: usize,
+) -> Vec<leftovers::Choice> {
+    let vt = ed.mesh.vertex_tets();
+    let on_boundary = boundary_vertex_flags(ed);
+    let comps: Vec<Vec<u32>> = leftovers::components(&ed.neighbors, colour)
+        .into_iter()
+        .filter(|c| c.len() >= min_tets)
+        .collect();
+    let mut local = vec![NONE; ed.mesh.tets.len()];
+    for c in &comps {
+        for (i, &t) in c.iter().enumerate() {
+            local[t as usize] = i as u32;
+        }
+    }
+    let ctx = context(ed, Some(&vt));
+    let choices: Vec<Vec<leftovers::Choice>> = comps
+        .par_iter()
+        .map(|c| {
+            leftovers::choose(
+                &ctx,
+                &vt,
+                &on_boundary,
+                c,
+                &local,
+                opts.rule,
+                opts.strict,
+                opts.leftover_candidates,
+                max_picks,
+            )
+        })
+        .collect();
+    choices.into_iter().flatten().collect()
+}
+
+/// Insert the guard of `meta` if it is not a mesh vertex yet, keeping `colour` per tet.
+fn insert_guard(
+    ed: &mut MeshEditor,
+    colour: &mut Vec<u32>,
+    meta: &mut GuardMeta,
+    stats: &mut Stats,
+) -> Result<()> {
+    if meta.vertex != NONE {
+        return Ok(());
+    }
+    let ins = ed.insert(&meta.position, "leftover guard")?;
+    if ins.created {
+        stats.inserted_vertices += 1;
+    }
+    colour.resize(ed.mesh.tets.len(), NONE);
+    for &(child, parent) in &ins.children {
+        colour[child as usize] = colour[parent as usize];
+    }
+    meta.vertex = ins.vertex;
+    Ok(())
 }
 
 /// Decompose `mesh` into star-shaped parts seeded by `guards` (see the module doc).
@@ -444,46 +535,115 @@ pub fn decompose(
     }
     bar.finish();
     timings.insert = t0.elapsed().as_secs_f64();
-    let mut colour = vec![NONE; ed.mesh.tets.len()];
     let needs_vt = opts.rule != Rule::Face;
+    let n = ed.mesh.tets.len();
 
-    // 2-4. First growth and certification.
-    if !metas.is_empty() {
-        let bar = progress.stage("grow", 1);
-        let vt = needs_vt.then(|| ed.mesh.vertex_tets());
-        let all: Vec<u32> = (0..ed.mesh.tets.len() as u32).collect();
-        let ids: Vec<u32> = (0..metas.len() as u32).collect();
-        let (td, tg) = grow_regions(&ed, vt.as_ref(), &mut colour, &[all], &[ids], &metas, opts);
-        timings.dependency += td;
-        timings.grow += tg;
-        let mut nonempty = vec![false; metas.len()];
-        for &c in &colour {
-            if c != NONE {
-                nonempty[c as usize] = true;
-            }
-        }
-        stats.grown_parts = nonempty.iter().filter(|&&x| x).count();
+    // 2-3. Growth from the guards, then global rounds: one new guard per large leftover
+    // component and a regrowth of everything. New guards are not inserted yet (the rule works
+    // for any point strictly inside a tet), so the mesh and the cached DAGs stay valid.
+    let bar = progress.stage("grow", opts.global_rounds as u64 + 1);
+    let vt = needs_vt.then(|| ed.mesh.vertex_tets());
+    let all: Vec<u32> = (0..n as u32).collect();
+    let identity: Vec<u32> = all.clone();
+    let mut graphs: Vec<dependency::Graph> = Vec::new();
+    let mut colour = vec![NONE; n];
+    let mut round = 0usize;
+    loop {
         let t = Instant::now();
-        let nm = metas.len();
-        let (rp, rt) = certify_and_repair(&ed, &mut colour, &mut metas, 0..nm, opts);
-        stats.repaired_parts += rp;
-        stats.repaired_tets += rt;
-        timings.certify += t.elapsed().as_secs_f64();
-        bar.finish();
+        let region = Region {
+            tets: &all,
+            local: &identity,
+            allowed: None,
+            colour: None,
+        };
+        let ctx = context(&ed, vt.as_ref());
+        let fresh: Vec<dependency::Graph> = metas[graphs.len()..]
+            .par_iter()
+            .map(|m| dependency::build(&ctx, &region, NONE, &m.position, opts.rule, opts.strict))
+            .collect();
+        graphs.extend(fresh);
+        timings.dependency += t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        colour = if graphs.is_empty() {
+            vec![NONE; n]
+        } else {
+            grow::grow(&region, &graphs, opts.priority, true)
+        };
+        timings.grow += t.elapsed().as_secs_f64();
+        let left = colour.iter().filter(|&&c| c == NONE).count();
+        if round == 0 {
+            let mut nonempty = vec![false; metas.len()];
+            for &c in &colour {
+                if c != NONE {
+                    nonempty[c as usize] = true;
+                }
+            }
+            stats.grown_parts = nonempty.iter().filter(|&&x| x).count();
+            stats.first_leftover_tets = left;
+        }
+        bar.inc(1);
+        if left == 0 || round >= opts.global_rounds {
+            break;
+        }
+        let t = Instant::now();
+        let min_tets = if metas.is_empty() { 1 } else { opts.global_min_tets.max(1) };
+        let choices = choose_leftover_guards(&ed, &colour, opts, min_tets, 1);
+        timings.leftovers += t.elapsed().as_secs_f64();
+        if choices.is_empty() {
+            break;
+        }
+        round += 1;
+        stats.global_rounds += 1;
+        stats.global_guards += choices.len();
+        for ch in choices {
+            metas.push(GuardMeta {
+                vertex: ch.vertex.unwrap_or(NONE),
+                position: ch.point,
+                origin: GuardOrigin::Global {
+                    round: round as u32,
+                },
+                merged_into: None,
+                centre: None,
+            });
+        }
     }
-    stats.first_leftover_tets = colour.iter().filter(|&&c| c == NONE).count();
+    bar.finish();
+    drop(graphs);
+    stats.global_leftover_tets = colour.iter().filter(|&&c| c == NONE).count();
+    // Insert the new guards that won a part (their home tet, strictly containing them, is in
+    // their part: one-rings are merged first).
+    let t = Instant::now();
+    let mut has_part = vec![false; metas.len()];
+    for &c in &colour {
+        if c != NONE {
+            has_part[c as usize] = true;
+        }
+    }
+    for k in 0..metas.len() {
+        if has_part[k] {
+            insert_guard(&mut ed, &mut colour, &mut metas[k], &mut stats)?;
+        }
+    }
+    timings.insert += t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let ids: Vec<u32> = (0..metas.len() as u32).filter(|&k| has_part[k as usize]).collect();
+    let (rp, rt) = certify_and_repair(&ed, &mut colour, &mut metas, &ids, opts);
+    stats.repaired_parts += rp;
+    stats.repaired_tets += rt;
+    timings.certify += t.elapsed().as_secs_f64();
 
-    // 5. Leftover rounds.
-    let mut rounds = 0usize;
-    let bar = progress.stage("leftovers", stats.first_leftover_tets as u64);
+    // 4. Local leftover rounds: new guards grown inside the (small) leftovers only.
+    let first_local_left = colour.iter().filter(|&&c| c == NONE).count();
+    let bar = progress.stage("leftovers", first_local_left as u64);
+    let mut local_rounds = 0usize;
     loop {
         let left = colour.iter().filter(|&&c| c == NONE).count();
-        bar.set((stats.first_leftover_tets.saturating_sub(left)) as u64);
+        bar.set(first_local_left.saturating_sub(left) as u64);
         if left == 0 {
             break;
         }
-        rounds += 1;
-        if rounds > opts.max_rounds {
+        local_rounds += 1;
+        if local_rounds > opts.max_rounds {
             return Err(Error::stage(
                 "decompose",
                 format!(
@@ -493,63 +653,26 @@ pub fn decompose(
             ));
         }
         let t = Instant::now();
-        let vt = ed.mesh.vertex_tets();
-        let on_boundary = boundary_vertex_flags(&ed);
-        let comps = leftovers::components(&ed.neighbors, &colour);
-        let mut local = vec![NONE; ed.mesh.tets.len()];
-        for c in &comps {
-            for (i, &tt) in c.iter().enumerate() {
-                local[tt as usize] = i as u32;
-            }
-        }
-        let ctx = Context {
-            mesh: &ed.mesh,
-            neighbors: &ed.neighbors,
-            vertex_tets: Some(&vt),
-        };
-        let choices: Vec<Vec<leftovers::Choice>> = comps
-            .par_iter()
-            .map(|c| {
-                leftovers::choose(
-                    &ctx,
-                    &vt,
-                    &on_boundary,
-                    c,
-                    &local,
-                    opts.rule,
-                    opts.strict,
-                    opts.leftover_candidates,
-                )
-            })
-            .collect();
+        let choices = choose_leftover_guards(&ed, &colour, opts, 1, usize::MAX);
         let first_new = metas.len();
-        for ch in choices.iter().flatten() {
-            let vertex = match ch.vertex {
-                Some(v) => v,
-                None => {
-                    let ins = ed.insert(&ch.point, &format!("leftover guard (round {rounds})"))?;
-                    if ins.created {
-                        stats.inserted_vertices += 1;
-                    }
-                    colour.resize(ed.mesh.tets.len(), NONE);
-                    ins.vertex
-                }
-            };
-            metas.push(GuardMeta {
-                vertex,
-                position: ed.mesh.positions[vertex as usize],
+        for ch in &choices {
+            let mut meta = GuardMeta {
+                vertex: ch.vertex.unwrap_or(NONE),
+                position: ch.point,
                 origin: GuardOrigin::Leftover {
-                    round: rounds as u32,
+                    round: local_rounds as u32,
                 },
                 merged_into: None,
                 centre: None,
-            });
+            };
+            insert_guard(&mut ed, &mut colour, &mut meta, &mut stats)?;
+            metas.push(meta);
         }
         stats.leftover_guards += metas.len() - first_new;
         if metas.len() == first_new {
             return Err(Error::stage(
                 "decompose",
-                format!("no leftover guard could be placed for {left} tets in round {rounds}"),
+                format!("no leftover guard could be placed for {left} tets in round {local_rounds}"),
             ));
         }
         // Regions after the splits, and the guards of each.
@@ -582,15 +705,32 @@ pub fn decompose(
         timings.dependency += td;
         timings.grow += tg;
         let t = Instant::now();
-        let nm = metas.len();
-        let (rp, rt) = certify_and_repair(&ed, &mut colour, &mut metas, first_new..nm, opts);
+        let ids: Vec<u32> = (first_new as u32..metas.len() as u32).collect();
+        let (rp, rt) = certify_and_repair(&ed, &mut colour, &mut metas, &ids, opts);
         stats.repaired_parts += rp;
         stats.repaired_tets += rt;
         timings.certify += t.elapsed().as_secs_f64();
     }
     bar.finish();
+    stats.local_rounds = local_rounds;
+    finish(ed, colour, metas, input_meta, round + local_rounds, stats, timings, t_start, opts)
+}
 
-    // 6. Merging.
+/// Merging, compaction, centres, final audit and the result.
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    mut ed: MeshEditor,
+    mut colour: Vec<u32>,
+    mut metas: Vec<GuardMeta>,
+    input_meta: Vec<Option<u32>>,
+    rounds: usize,
+    mut stats: Stats,
+    mut timings: Timings,
+    t_start: Instant,
+    opts: &Options,
+) -> Result<Decomposition> {
+    let input_vertices = ed.input_vertices();
+    // 5. Merging.
     let mut sizes = vec![0usize; metas.len()];
     for &c in &colour {
         sizes[c as usize] += 1;
@@ -617,7 +757,7 @@ pub fn decompose(
         timings.merge = t.elapsed().as_secs_f64();
     }
 
-    // 7. Compact parts, centres, final audit.
+    // 6. Compact parts, centres, final audit.
     let t = Instant::now();
     let mut sizes = vec![0usize; metas.len()];
     for &c in &colour {
@@ -751,7 +891,7 @@ pub fn decompose(
         .collect();
     timings.total = t_start.elapsed().as_secs_f64();
     Ok(Decomposition {
-        input_vertices: mesh.positions.len(),
+        input_vertices,
         mesh: ed.mesh,
         part_of_tet,
         parts,

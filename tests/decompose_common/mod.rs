@@ -326,3 +326,59 @@ pub fn check_decomposition(input: &TetMesh, d: &Decomposition, samples_per_part:
         }
     }
 }
+
+/// A quick guard set for tests and benchmarks (stands in for skeleton + guard stages):
+/// candidates are the centroids of every `step`-th tet, visibility to the boundary vertices
+/// is exact ([`stardec::visibility::compute`]), and the cover is a plain greedy one (most new
+/// vertices first, lowest candidate id on ties). Returns the guards and how many boundary
+/// vertices no candidate sees.
+pub fn greedy_guards(mesh: &TetMesh, max_candidates: usize) -> (Vec<Point>, usize) {
+    let adj = mesh.adjacency().expect("adjacency");
+    let b = mesh.boundary(&adj);
+    let step = (mesh.tets.len() / max_candidates.max(1)).max(1);
+    let cands: Vec<Point> = (0..mesh.tets.len())
+        .step_by(step)
+        .map(|t| {
+            let c = mesh.corners(t);
+            let mut p = [0.0; 3];
+            for k in 0..3 {
+                p[k] = 0.25 * (c[0][k] + c[1][k] + c[2][k] + c[3][k]);
+            }
+            p
+        })
+        .collect();
+    let vis = stardec::visibility::compute(
+        &b.surface,
+        &cands,
+        &stardec::visibility::Options::default(),
+        &stardec::progress::Progress::hidden(),
+    );
+    let nv = vis.n_vertices;
+    let mut covered = vec![false; nv];
+    let unseen = vis.unseen_vertices();
+    for &v in &unseen {
+        covered[v as usize] = true;
+    }
+    let mut left = nv - unseen.len();
+    let mut guards = Vec::new();
+    while left > 0 {
+        let (best, gain) = (0..vis.n_candidates)
+            .map(|c| {
+                let g = vis.seen_by(c).iter().filter(|&&v| !covered[v as usize]).count();
+                (c, g)
+            })
+            .max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0)))
+            .expect("candidates");
+        if gain == 0 {
+            break;
+        }
+        for &v in vis.seen_by(best) {
+            if !covered[v as usize] {
+                covered[v as usize] = true;
+                left -= 1;
+            }
+        }
+        guards.push(cands[best]);
+    }
+    (guards, unseen.len())
+}
