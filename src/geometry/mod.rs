@@ -3,3 +3,4 @@
 
 pub mod bvh;
 pub mod predicates;
+pub mod tritri;
