@@ -285,10 +285,28 @@ fn sorted(t: [u32; 3]) -> [u32; 3] {
 fn finish_plc(surface: &Surface, raw: Raw, preserve_boundary: bool) -> Result<TetMesh> {
     let n = surface.positions.len();
     let stage = "tetrahedralize";
-    if raw.positions.len() < n || raw.positions[..n] != surface.positions[..] {
+    if raw.tets.is_empty() {
         return Err(Error::stage(
             stage,
-            "TetGen did not keep the input vertices in place (were there duplicated vertices?)",
+            "TetGen produced no tets: the surface encloses no volume (is it closed?)",
+        ));
+    }
+    if raw.positions.len() < n {
+        return Err(Error::stage(
+            stage,
+            format!(
+                "TetGen returned {} vertices for {n} input vertices",
+                raw.positions.len()
+            ),
+        ));
+    }
+    if let Some(v) = (0..n).find(|&v| raw.positions[v] != surface.positions[v]) {
+        return Err(Error::stage(
+            stage,
+            format!(
+                "TetGen moved input vertex {v} from {:?} to {:?}",
+                surface.positions[v], raw.positions[v]
+            ),
         ));
     }
     let mut mesh = TetMesh {
@@ -296,9 +314,6 @@ fn finish_plc(surface: &Surface, raw: Raw, preserve_boundary: bool) -> Result<Te
         tets: raw.tets,
         labels: None,
     };
-    if mesh.tets.is_empty() {
-        return Err(Error::stage(stage, "TetGen produced no tets"));
-    }
     orient_positive(&mut mesh, stage)?;
     let adjacency = mesh.adjacency()?;
 

@@ -69,6 +69,19 @@ fn check(name: &str, s: &Surface, options: &Options) -> usize {
     got.sort_unstable();
     want.sort_unstable();
     assert_eq!(got, want, "{name}: boundary equals input surface");
+    let mut m = m;
+    let r = stardec::mesh::validate::tet_mesh(&mut m).unwrap_or_else(|e| panic!("{name}: {e}"));
+    assert!(
+        r.warnings.is_empty() && !r.flipped,
+        "{name}: {:?}",
+        r.warnings
+    );
+    assert_eq!(r.boundary_vertices, s.positions.len(), "{name}");
+    assert_eq!(
+        r.interior_vertices,
+        m.positions.len() - s.positions.len(),
+        "{name}"
+    );
     println!(
         "{name}: {} boundary vertices, {} vertices, {} tets",
         s.positions.len(),
@@ -88,5 +101,65 @@ fn tetrahedralize_models() {
             (50_000..=400_000).contains(&n),
             "{name}: {n} tets with default options"
         );
+    }
+}
+
+/// TetGen's failures come back as errors, never as an abort of the process.
+#[test]
+fn bad_input_is_an_error_not_an_abort() {
+    let bad = |name: &str| {
+        let p = Path::new(MODELS).join("bad").join(name);
+        assert!(p.is_file(), "missing {}", p.display());
+        stardec::io::read_surface(&p).unwrap()
+    };
+    // Self-intersecting: TetGen detects it (it throws) or our boundary check refuses.
+    let e = tetrahedralize(&bad("self-intersecting-cow.obj"), &Options::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("tetrahedralize:"), "{e}");
+    println!("cow: {e}");
+    // Open surface: no enclosed solid with the input boundary.
+    let e = tetrahedralize(&bad("open-alligator.obj"), &Options::default())
+        .unwrap_err()
+        .to_string();
+    println!("alligator: {e}");
+    // A cube with a missing triangle: TetGen's mesh cannot have the input as boundary.
+    let mut open = stardec::shapes::cube(2);
+    open.triangles.remove(5);
+    let e = tetrahedralize(&open, &Options::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("tetrahedralize:"), "{e}");
+    println!("open cube: {e}");
+    // Inside-out: refused before TetGen (validation flips it first).
+    let e = tetrahedralize(&bad("inside-out-horse.obj"), &Options::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("outward-oriented"), "{e}");
+    // Bad options.
+    let o = Options {
+        radius_edge_ratio: Some(f64::NAN),
+        ..Options::default()
+    };
+    let s = stardec::shapes::cube(1);
+    assert!(matches!(
+        tetrahedralize(&s, &o),
+        Err(stardec::Error::Option(_))
+    ));
+}
+
+/// Concurrent calls are serialized and give the same result as sequential ones.
+#[test]
+fn concurrent_calls_are_safe_and_deterministic() {
+    let s = stardec::shapes::torus_cone(20);
+    let want = tetrahedralize(&s, &Options::default()).unwrap();
+    let results: Vec<_> = std::thread::scope(|sc| {
+        let hs: Vec<_> = (0..3)
+            .map(|_| sc.spawn(|| tetrahedralize(&s, &Options::default()).unwrap()))
+            .collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for m in results {
+        assert_eq!(m, want);
     }
 }

@@ -737,7 +737,10 @@ fn check_edges(
         }
         i = j;
     }
-    let e = |key: u64| (name((key >> 32) as u32), name(key as u32));
+    let e = |key: u64| {
+        let (a, b) = (name((key >> 32) as u32), name(key as u32));
+        (a.min(b), a.max(b))
+    };
     let nonmanifold_note = |n: usize| {
         if n > 0 {
             format!("; also {n} edges are shared by more than two triangles")
@@ -768,7 +771,7 @@ fn check_edges(
             kind,
             format!(
                 "{what} is not edge-manifold: edge ({a}, {b}) is shared by {} triangles ({}); \
-                 {nonmanifold_count} edges are shared by more than two",
+                 edges shared by more than two triangles: {nonmanifold_count}",
                 faces.len(),
                 list.join(", ")
             ),
