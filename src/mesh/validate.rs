@@ -937,6 +937,14 @@ impl UnionFind {
 // ---------------------------------------------------------------------------------------
 // Self-intersection.
 
+/// The lexicographically smallest pair `(i, j)`, `i < j`, of triangles of `surface` that
+/// intersect other than in the vertices or edge they share (exact, BVH-accelerated, parallel,
+/// deterministic). Triangles must be non-degenerate and indices in range (see [`surface`]).
+pub fn self_intersection(surface: &Surface) -> Option<(u32, u32)> {
+    let bvh = triangle_bvh(&surface.positions, &surface.triangles);
+    first_self_intersection(&surface.positions, &surface.triangles, &bvh)
+}
+
 fn triangle_bvh(positions: &[super::Point], triangles: &[[u32; 3]]) -> Bvh {
     let boxes: Vec<Aabb> = triangles
         .par_iter()
