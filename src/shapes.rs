@@ -106,7 +106,7 @@ pub fn cube(subdivisions: u32) -> Surface {
 }
 
 /// L-block: `[0,2]×[0,1]×[0,1] ∪ [0,1]×[0,2]×[0,1]` (three unit cubes in an L). Star-shaped
-/// with kernel `[0,1]³`: **1 guard**, genus 0.
+/// with kernel `[0,1]³`: **1 guard** (e.g. `(1/2, 1/2, 1/2)`), genus 0.
 pub fn l_block(subdivisions: u32) -> Surface {
     voxel_union(
         &[[[0, 0, 0], [2, 1, 1]], [[0, 1, 0], [1, 2, 1]]],
@@ -116,8 +116,9 @@ pub fn l_block(subdivisions: u32) -> Surface {
 
 /// Square frame: `[0,3]×[0,3]×[0,1]` minus the hole `[1,2]×[1,2]×[0,1]`. Genus 1. **2
 /// guards**: a point in a corner block sees the two arms meeting there (an L, star-shaped
-/// w.r.t. the corner block), so two opposite corners suffice; no single point sees the far
-/// side of the hole.
+/// w.r.t. the interior of the corner block), so `(1/2, 1/2, 1/2)` and `(5/2, 5/2, 1/2)`
+/// suffice; no single point sees every face of the hole (the hole face across the hole from
+/// the point is seen only through the hole, which is outside).
 pub fn square_frame(subdivisions: u32) -> Surface {
     voxel_union(
         &[
@@ -138,9 +139,11 @@ pub fn square_frame(subdivisions: u32) -> Surface {
 /// height 5) only if the segment crosses the tooth's root `y = 1` inside `[2i, 2i+1]`,
 /// which forces `p_x ∈ [2i − 1/4, 2i + 1 + 1/4]` (base height 1, tooth length 4); these
 /// intervals are disjoint for different teeth, and a point inside a tooth sees no other
-/// tooth. So no point sees the tips of two teeth: at least `k` guards. The `k` points at the
-/// centres of the tooth roots, `(2i + 1/2, 1, 1/2)`, each see the whole (convex) base and
-/// their whole (convex) tooth: `k` guards suffice.
+/// tooth. So no point sees the tips of two teeth: at least `k` guards. The `k` points
+/// `(2i + 1/2, 1/2, 1/2)` in the base under each tooth each see the whole (convex) base and
+/// their whole tooth (every segment to the tooth crosses its root strictly inside): `k`
+/// guards suffice, also under the strict visibility of [`crate::visibility`] (an open
+/// segment may not touch the boundary).
 pub fn comb(teeth: u32, subdivisions: u32) -> Surface {
     let k = teeth.max(1) as i32;
     let mut boxes = vec![[[0, 0, 0], [2 * k - 1, 1, 1]]];
