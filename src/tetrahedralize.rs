@@ -31,7 +31,7 @@
 //!
 //! Why a binding of our own: the `tritet` crate hard-codes its switches (`pzAf` + `q`) and
 //! cannot preserve the input boundary. stardec ships a small C++ shim (`csrc/tetgen_shim.cpp`,
-//! MIT/Apache-2.0) that fills a `tetgenio`, calls `tetrahedralize("pYzQ…")`, catches every C++
+//! MIT/Apache-2.0) that fills a `tetgenio`, calls `tetrahedralize("pzQJY…")`, catches every C++
 //! exception TetGen throws (it reports errors by `throw int`), and copies the result out. The
 //! shim is compiled by `build.rs` against `tetgen.h` from tritet's sources and linked to the
 //! TetGen objects tritet compiles — a single copy of TetGen in the binary. TetGen keeps
@@ -98,9 +98,10 @@ impl Default for Options {
 
 impl Options {
     /// The TetGen switch string for a solid of enclosed volume `volume` (always starts with
-    /// `pzQ`: PLC input, zero-based ids, quiet).
+    /// `pzQJ`: PLC input, zero-based ids, quiet, and no jettisoning of duplicated or unused
+    /// input points, which would renumber the vertices).
     pub fn switches(&self, volume: f64) -> Result<String> {
-        let mut s = String::from("pzQ");
+        let mut s = String::from("pzQJ");
         if self.preserve_boundary {
             s.push('Y');
         }
@@ -197,7 +198,8 @@ pub fn delaunay(points: &[Point]) -> Result<Vec<[u32; 4]>> {
             ),
         ));
     }
-    let raw = backend::run("zQ", points, &[])?;
+    // J: keep duplicated points in the output list (unreferenced) instead of renumbering.
+    let raw = backend::run("zQJ", points, &[])?;
     if raw.positions.len() < points.len() {
         return Err(Error::stage(
             "delaunay",
@@ -639,7 +641,7 @@ mod tests {
     fn switches_render() {
         let o = Options::default();
         let s = o.switches(4.0).unwrap();
-        assert_eq!(s, "pzQYq1.414a6.666667e-5");
+        assert_eq!(s, "pzQJYq1.414a6.666667e-5");
         let bad = Options {
             radius_edge_ratio: Some(0.5),
             ..Options::default()

@@ -163,3 +163,33 @@ fn concurrent_calls_are_safe_and_deterministic() {
         assert_eq!(m, want);
     }
 }
+
+/// Unused input vertices keep their ids: one outside the solid is in no tet, one inside
+/// becomes an interior vertex. A duplicated vertex (refused by validation) is an error here.
+#[test]
+fn unused_and_duplicated_input_vertices() {
+    let mut s = stardec::shapes::cube(2);
+    s.positions.push([5.0, 5.0, 5.0]);
+    s.positions.push([0.3, 0.4, 0.6]);
+    for t in &mut s.triangles {
+        // Shift ids by 2 to put the unused vertices first.
+        *t = t.map(|v| v + 2);
+    }
+    s.positions.rotate_right(2);
+    let m = tetrahedralize(&s, &Options::default()).unwrap();
+    assert_eq!(&m.positions[..s.positions.len()], &s.positions[..]);
+    assert!(
+        m.tets.iter().all(|t| !t.contains(&0)),
+        "outside point unused"
+    );
+    assert!(m.tets.iter().any(|t| t.contains(&1)), "inside point used");
+    assert!((m.volume() - 1.0).abs() < 1e-12);
+
+    // A second copy of vertex 2's position, used by one triangle instead of vertex 2.
+    let mut d = stardec::shapes::cube(2);
+    let v = d.triangles[0][0];
+    d.positions.push(d.positions[v as usize]);
+    d.triangles[0][0] = d.positions.len() as u32 - 1;
+    let e = tetrahedralize(&d, &Options::default()).unwrap_err();
+    assert!(e.to_string().starts_with("tetrahedralize:"), "{e}");
+}
