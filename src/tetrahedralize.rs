@@ -69,7 +69,9 @@ pub enum MaxVolume {
 pub struct Options {
     /// Keep the input surface exactly (TetGen `-Y`): no Steiner points on the boundary.
     /// Default `true`. With `false`, TetGen may split boundary triangles (the boundary then
-    /// covers the same surface but with more vertices and triangles).
+    /// covers the same surface up to the rounding of the new boundary points, with more
+    /// vertices and triangles); that mode accepts a
+    /// single shell only, because cavities are recognised through the input triangles.
     pub preserve_boundary: bool,
     /// Maximal radius-edge ratio of a tet (TetGen `-q`); `None` disables quality refinement.
     /// Must be ≥ 1.0 (TetGen may not terminate below); default `Some(1.414)`.
@@ -178,6 +180,15 @@ pub fn tetrahedralize(surface: &Surface, options: &Options) -> Result<TetMesh> {
                 "enclosed volume is {volume:e}; tetrahedralize needs an outward-oriented closed \
                  surface (run validation first, which flips inside-out input)"
             ),
+        ));
+    }
+    if !options.preserve_boundary
+        && validate::shells(&surface.triangles, surface.positions.len()).1 > 1
+    {
+        return Err(Error::Option(
+            "a surface with several shells needs preserve_boundary (cavities are recognised \
+             through the unsplit input triangles)"
+                .into(),
         ));
     }
     let switches = options.switches(volume)?;

@@ -193,3 +193,40 @@ fn unused_and_duplicated_input_vertices() {
     let e = tetrahedralize(&d, &Options::default()).unwrap_err();
     assert!(e.to_string().starts_with("tetrahedralize:"), "{e}");
 }
+
+/// Without boundary preservation TetGen may add boundary Steiner points: the volume and the
+/// boundary's area are still the surface's (a flat-faced solid, so Steiner points on its
+/// faces are exact up to rounding in the face plane); several shells are refused.
+#[test]
+fn without_boundary_preservation() {
+    let o = Options {
+        preserve_boundary: false,
+        max_volume: stardec::tetrahedralize::MaxVolume::Absolute(0.01),
+        ..Options::default()
+    };
+    let s = stardec::shapes::square_frame(2);
+    let mut m = tetrahedralize(&s, &o).unwrap();
+    let rel = ((m.volume() - s.signed_volume()) / s.signed_volume()).abs();
+    println!(
+        "without -Y: {} tets, relative volume difference {rel:e}",
+        m.tets.len()
+    );
+    assert!(rel < 1e-9, "{rel}");
+    let r = stardec::mesh::validate::tet_mesh(&mut m).unwrap();
+    // TetGen split the boundary (Steiner points on the faces).
+    assert!(r.boundary_vertices > s.positions.len());
+    assert_eq!(r.boundary_genus, vec![1]);
+    let adj = m.adjacency().unwrap();
+    let area = m.boundary(&adj).surface.area();
+    assert!(
+        ((area - s.area()) / s.area()).abs() < 1e-9,
+        "{area} vs {}",
+        s.area()
+    );
+    // Two disjoint cubes.
+    let two = stardec::shapes::voxel_union(&[[[0, 0, 0], [1, 1, 1]], [[2, 0, 0], [3, 1, 1]]], 1);
+    assert!(matches!(
+        tetrahedralize(&two, &o),
+        Err(stardec::Error::Option(_))
+    ));
+}

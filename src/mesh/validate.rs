@@ -870,8 +870,8 @@ fn vertex_fan_problem(
 }
 
 /// Connected components of triangles (through shared vertices), numbered in order of their
-/// smallest triangle index.
-fn shells(triangles: &[[u32; 3]], n_vertices: usize) -> (Vec<u32>, usize) {
+/// smallest triangle index: the component of each triangle, and the number of components.
+pub(crate) fn shells(triangles: &[[u32; 3]], n_vertices: usize) -> (Vec<u32>, usize) {
     let mut uf = UnionFind::new(n_vertices);
     for t in triangles {
         uf.union(t[0] as usize, t[1] as usize);
