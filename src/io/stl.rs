@@ -221,8 +221,19 @@ pub fn write_to(w: &mut dyn Write, s: &Surface) -> std::io::Result<()> {
     w.write_all(&n.to_le_bytes())?;
     let mut rec = [0u8; 50];
     for t in &s.triangles {
-        let p = |i: u32| s.positions[i as usize];
-        let (a, b, c) = (p(t[0]), p(t[1]), p(t[2]));
+        let p = |i: u32| {
+            s.positions.get(i as usize).copied().ok_or_else(|| {
+                std::io::Error::other(format!("triangle references missing vertex {i}"))
+            })
+        };
+        let (a, b, c) = (p(t[0])?, p(t[1])?, p(t[2])?);
+        for q in [a, b, c] {
+            if q.iter().any(|&x| x.is_finite() && !(x as f32).is_finite()) {
+                return Err(std::io::Error::other(format!(
+                    "coordinate of {q:?} is beyond the f32 range of binary STL"
+                )));
+            }
+        }
         let nrm = cross(&sub(&b, &a), &sub(&c, &a));
         let len = (nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]).sqrt();
         let nrm = if len > 0.0 {
