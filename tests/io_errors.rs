@@ -91,7 +91,9 @@ fn tetgen_pair(dir: &Path, stem: &str, x: &str, i: &str) {
 #[test]
 fn non_finite_coordinates_in_text() {
     let d = tempfile::tempdir().unwrap();
-    for x in ["nan", "NaN", "inf", "-inf", "infinity", "1e999", "1.0.0", "0x10"] {
+    for x in [
+        "nan", "NaN", "inf", "-inf", "infinity", "1e999", "1.0.0", "0x10",
+    ] {
         for (ext, t, i) in templates() {
             let p = put(d.path(), &format!("nan.{ext}"), &fill(t, x, i));
             let e = expect_err(io::read(&p), &p);
@@ -155,15 +157,24 @@ fn out_of_range_and_non_finite_in_binary_formats() {
         let p = d.path().join(format!("nan.{ext}"));
         io::write_surface(&p, &s).unwrap();
         let e = expect_err(io::read(&p), &p);
-        assert!(e.contains("non-finite") || e.contains("number"), "{ext}: {e}");
+        assert!(
+            e.contains("non-finite") || e.contains("number"),
+            "{ext}: {e}"
+        );
     }
     let mut m = cube_tets(1);
     m.tets[3][2] = m.positions.len() as u32;
     for ext in ["mesh", "msh", "vtk", "vtu", "node"] {
         let p = d.path().join(format!("oob.{ext}"));
         io::write_tet_mesh(&p, &m).unwrap();
-        let e = expect_err(io::read(&p), &p.with_extension(if ext == "node" { "ele" } else { ext }));
-        assert!(e.contains("range") || e.contains("not defined"), "{ext}: {e}");
+        let e = expect_err(
+            io::read(&p),
+            &p.with_extension(if ext == "node" { "ele" } else { ext }),
+        );
+        assert!(
+            e.contains("range") || e.contains("not defined"),
+            "{ext}: {e}"
+        );
     }
     let mut m = cube_tets(1);
     m.positions[5][0] = f64::INFINITY;
@@ -171,7 +182,10 @@ fn out_of_range_and_non_finite_in_binary_formats() {
         let p = d.path().join(format!("inf.{ext}"));
         io::write_tet_mesh(&p, &m).unwrap();
         let e = expect_err(io::read(&p), &p);
-        assert!(e.contains("non-finite") || e.contains("number"), "{ext}: {e}");
+        assert!(
+            e.contains("non-finite") || e.contains("number"),
+            "{ext}: {e}"
+        );
     }
     // VTU base64 with NaN bits.
     let mut m = cube_tets(1);
@@ -199,7 +213,11 @@ fn valid_files(dir: &Path) -> Vec<PathBuf> {
     let mut out = Vec::new();
     for ext in ["obj", "off", "stl", "ply"] {
         let p = dir.join(format!("v.{ext}"));
-        let s = if ext == "stl" { f32_surface(6) } else { s.clone() };
+        let s = if ext == "stl" {
+            f32_surface(6)
+        } else {
+            s.clone()
+        };
         io::write_surface(&p, &s).unwrap();
         out.push(p);
     }
@@ -209,8 +227,10 @@ fn valid_files(dir: &Path) -> Vec<PathBuf> {
         out.push(p);
     }
     out.push(dir.join("v.node"));
-    let mut opts = io::VtuOptions::default();
-    opts.compress = true;
+    let mut opts = io::VtuOptions {
+        compress: true,
+        ..Default::default()
+    };
     let p = dir.join("z.vtu");
     io::write_vtu_with(&p, &m, &[], &opts).unwrap();
     out.push(p);
@@ -244,10 +264,21 @@ fn truncated_files_fail_cleanly_at_every_cut() {
             let k = b.len() * frac / 100;
             let q = if name.ends_with(".node") || name.ends_with(".ele") {
                 // Truncate one file of the pair, keep the sibling intact.
-                let other = if name.ends_with(".node") { "ele" } else { "node" };
-                std::fs::copy(p.with_extension(other), cut.path().join(format!("c.{other}")))
-                    .unwrap();
-                put(cut.path(), &format!("c.{}", p.extension().unwrap().to_string_lossy()), &b[..k])
+                let other = if name.ends_with(".node") {
+                    "ele"
+                } else {
+                    "node"
+                };
+                std::fs::copy(
+                    p.with_extension(other),
+                    cut.path().join(format!("c.{other}")),
+                )
+                .unwrap();
+                put(
+                    cut.path(),
+                    &format!("c.{}", p.extension().unwrap().to_string_lossy()),
+                    &b[..k],
+                )
             } else {
                 put(cut.path(), &name, &b[..k])
             };
@@ -268,7 +299,9 @@ fn truncated_files_fail_cleanly_at_every_cut() {
 #[test]
 fn empty_garbage_and_non_files() {
     let d = tempfile::tempdir().unwrap();
-    let exts = ["obj", "off", "stl", "ply", "mesh", "msh", "vtk", "vtu", "node", "ele"];
+    let exts = [
+        "obj", "off", "stl", "ply", "mesh", "msh", "vtk", "vtu", "node", "ele",
+    ];
     for ext in exts {
         let p = put(d.path(), &format!("empty.{ext}"), b"");
         if ext == "ele" {
@@ -304,10 +337,16 @@ fn empty_garbage_and_non_files() {
         ("obj", b"v "),
         ("off", b"OFF\n"),
         ("stl", b"solid "),
-        ("ply", b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"),
+        (
+            "ply",
+            b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n",
+        ),
         ("mesh", b"MeshVersionFormatted 2\n"),
         ("msh", b"$MeshFormat\n2.2 0 8\n$EndMeshFormat\n"),
-        ("vtk", b"# vtk DataFile Version 4.2\nx\nBINARY\nDATASET UNSTRUCTURED_GRID\nPOINTS 9 float\n"),
+        (
+            "vtk",
+            b"# vtk DataFile Version 4.2\nx\nBINARY\nDATASET UNSTRUCTURED_GRID\nPOINTS 9 float\n",
+        ),
         ("vtu", b"<VTKFile type=\"UnstructuredGrid\">"),
         ("node", b"3 3 0 0\n"),
         ("ele", b"1 4 0\n"),
@@ -319,7 +358,11 @@ fn empty_garbage_and_non_files() {
                 b.extend(rnd(n));
                 let p = put(d.path(), &format!("junk.{ext}"), &b);
                 if ext == "ele" || ext == "node" {
-                    put(d.path(), &format!("junk.{}", if ext == "ele" { "node" } else { "ele" }), b"");
+                    put(
+                        d.path(),
+                        &format!("junk.{}", if ext == "ele" { "node" } else { "ele" }),
+                        b"",
+                    );
                 }
                 let r = io::read(&p);
                 assert!(r.is_err(), "{ext} garbage of {n} bytes parsed");
@@ -387,7 +430,7 @@ fn huge_header_counts_with_short_bodies() {
         (
             "vtu".into(),
             // A base64 header claiming 2^40 bytes.
-            format!("<VTKFile type=\"UnstructuredGrid\" header_type=\"UInt64\"><UnstructuredGrid><Piece NumberOfPoints=\"1\" NumberOfCells=\"1\"><Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"binary\">AAAAAAAB AAA=</DataArray></Points></Piece></UnstructuredGrid></VTKFile>").into_bytes(),
+            b"<VTKFile type=\"UnstructuredGrid\" header_type=\"UInt64\"><UnstructuredGrid><Piece NumberOfPoints=\"1\" NumberOfCells=\"1\"><Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"binary\">AAAAAAAB AAA=</DataArray></Points></Piece></UnstructuredGrid></VTKFile>".to_vec(),
         ),
         ("node".into(), format!("{N} 3 0 0\n0 0 0 0\n").into_bytes()),
     ];
@@ -438,16 +481,36 @@ fn non_utf8_text_is_refused_with_its_line() {
 fn wrong_or_missing_headers() {
     let d = tempfile::tempdir().unwrap();
     let cases: [(&str, &[u8], &str); 10] = [
-        ("off", b"3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", "OFF header"),
+        (
+            "off",
+            b"3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
+            "OFF header",
+        ),
         ("ply", b"format ascii 1.0\nend_header\n", "ply"),
-        ("ply", b"ply\nformat ascii 2.0 x\nelement vertex 0\nend_header\n", "face"),
-        ("ply", b"ply\nformat middle_endian 1.0\nend_header\n", "format"),
+        (
+            "ply",
+            b"ply\nformat ascii 2.0 x\nelement vertex 0\nend_header\n",
+            "face",
+        ),
+        (
+            "ply",
+            b"ply\nformat middle_endian 1.0\nend_header\n",
+            "format",
+        ),
         ("mesh", b"Dimension 3\nVertices 0\n", "MeshVersionFormatted"),
-        ("mesh", b"MeshVersionFormatted 2\nDimension 2\n", "Dimension 2"),
+        (
+            "mesh",
+            b"MeshVersionFormatted 2\nDimension 2\n",
+            "Dimension 2",
+        ),
         ("msh", b"$Nodes\n0\n$EndNodes\n", "$MeshFormat"),
         ("msh", b"$MeshFormat\n3.0 0 8\n$EndMeshFormat\n", "version"),
         ("vtk", b"vtk file\nx\nASCII\n", "header"),
-        ("vtu", b"<VTKFile type=\"PolyData\"></VTKFile>", "UnstructuredGrid"),
+        (
+            "vtu",
+            b"<VTKFile type=\"PolyData\"></VTKFile>",
+            "UnstructuredGrid",
+        ),
     ];
     for (ext, b, needle) in cases {
         let p = put(d.path(), &format!("head.{ext}"), b);

@@ -113,7 +113,16 @@ fn vtu_every_encoding_with_cell_data() {
         (VtuEncoding::Base64, true),
     ] {
         let p = dir.path().join(format!("c-{enc:?}-{compress}.vtu"));
-        io::write_vtu_with(&p, &m, &data, &VtuOptions { encoding: enc, compress }).unwrap();
+        io::write_vtu_with(
+            &p,
+            &m,
+            &data,
+            &VtuOptions {
+                encoding: enc,
+                compress,
+            },
+        )
+        .unwrap();
         let r = io::read_tet_mesh(&p).unwrap_or_else(|e| panic!("{enc:?} {compress}: {e}"));
         check_tets(&format!("vtu {enc:?} {compress}"), &r, &m);
     }
@@ -141,7 +150,10 @@ fn cell_data_is_checked() {
         vec![CellData::i32("part", vec![1, 2])],
         vec![CellData::i32("label", vec![0; 6])],
         vec![CellData::i32("has space", vec![0; 6])],
-        vec![CellData::i32("a", vec![0; 6]), CellData::f64("a", vec![0.0; 6])],
+        vec![
+            CellData::i32("a", vec![0; 6]),
+            CellData::f64("a", vec![0.0; 6]),
+        ],
     ] {
         let e = io::write_vtu(&p, &m, &data).unwrap_err().to_string();
         assert!(e.contains("bad.vtu"), "{e}");

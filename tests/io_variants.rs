@@ -36,7 +36,8 @@ fn obj_variants() {
 fn off_variants() {
     let d = tempfile::tempdir().unwrap();
     let plain = "OFF\n# c\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n";
-    let coff = "COFF\n4 2 5\n\n0 0 0 255 0 0 255\n1 0 0 0 255 0 255\n1 1 0 1 1 1 1\n0 1 0 0 0 0 0\n\
+    let coff =
+        "COFF\n4 2 5\n\n0 0 0 255 0 0 255\n1 0 0 0 255 0 255\n1 1 0 1 1 1 1\n0 1 0 0 0 0 0\n\
                 3 0 1 2 255 0 0\n3 0 2 3 # comment\n";
     let noff = "NOFF 4 2 0\n0 0 0 0 0 1\n1 0 0 0 0 1\n1 1 0 0 0 1\n0 1 0 0 0 1\n3 0 1 2\n3 0 2 3\n";
     for (name, src) in [("p.off", plain), ("c.off", coff), ("n.off", noff)] {
@@ -96,7 +97,11 @@ fn stl_ascii_and_binary_starting_with_solid() {
 }
 
 fn ply_binary(big: bool) -> Vec<u8> {
-    let fmt = if big { "binary_big_endian" } else { "binary_little_endian" };
+    let fmt = if big {
+        "binary_big_endian"
+    } else {
+        "binary_little_endian"
+    };
     let mut b = format!(
         "ply\nformat {fmt} 1.0\ncomment extra elements and properties\nobj_info x\n\
          element vertex 4\nproperty float x\nproperty uchar red\nproperty double y\n\
@@ -211,7 +216,9 @@ fn gmsh_41_entities_blocks_and_physical_tags() {
     // Volume 1 has physical tag 42; volume 2 has none, so its entity tag is the label.
     assert_eq!(m.labels, Some(vec![42, 2]));
     let bin = b"$MeshFormat\n4.1 1 8\n\x01\x00\x00\x00\n$EndMeshFormat\n";
-    let e = io::read_tet_mesh(&put(d.path(), "b.msh", bin)).unwrap_err().to_string();
+    let e = io::read_tet_mesh(&put(d.path(), "b.msh", bin))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("binary"), "{e}");
 }
 
@@ -239,10 +246,14 @@ fn be<T: Copy>(v: &[T], f: impl Fn(T) -> Vec<u8>) -> Vec<u8> {
 fn vtk_legacy_binary_42_and_51() {
     let d = tempfile::tempdir().unwrap();
     let pts: Vec<f64> = ONE_TET_PTS.iter().flatten().copied().collect();
-    let mut b = b"# vtk DataFile Version 4.2\nbin\nBINARY\nDATASET UNSTRUCTURED_GRID\nPOINTS 5 double\n".to_vec();
+    let mut b =
+        b"# vtk DataFile Version 4.2\nbin\nBINARY\nDATASET UNSTRUCTURED_GRID\nPOINTS 5 double\n"
+            .to_vec();
     b.extend(be(&pts, |x: f64| x.to_be_bytes().to_vec()));
     b.extend_from_slice(b"\nCELLS 2 10\n");
-    b.extend(be(&[4, 0, 1, 2, 3, 4, 1, 2, 3, 4], |x: i32| x.to_be_bytes().to_vec()));
+    b.extend(be(&[4, 0, 1, 2, 3, 4, 1, 2, 3, 4], |x: i32| {
+        x.to_be_bytes().to_vec()
+    }));
     b.extend_from_slice(b"\nCELL_TYPES 2\n");
     b.extend(be(&[10, 10], |x: i32| x.to_be_bytes().to_vec()));
     b.extend_from_slice(b"\nCELL_DATA 2\nSCALARS label int 1\nLOOKUP_TABLE default\n");
@@ -253,12 +264,16 @@ fn vtk_legacy_binary_42_and_51() {
     assert_eq!(m.tets, vec![[0, 1, 2, 3], [1, 2, 3, 4]]);
     assert_eq!(m.labels, Some(vec![-1, 6]));
 
-    let mut b = b"# vtk DataFile Version 5.1\nbin\nBINARY\nDATASET UNSTRUCTURED_GRID\nPOINTS 5 float\n".to_vec();
+    let mut b =
+        b"# vtk DataFile Version 5.1\nbin\nBINARY\nDATASET UNSTRUCTURED_GRID\nPOINTS 5 float\n"
+            .to_vec();
     b.extend(be(&pts, |x: f64| (x as f32).to_be_bytes().to_vec()));
     b.extend_from_slice(b"\nCELLS 3 8\nOFFSETS vtktypeint64\n");
     b.extend(be(&[0i64, 4, 8], |x: i64| x.to_be_bytes().to_vec()));
     b.extend_from_slice(b"\nCONNECTIVITY vtktypeint64\n");
-    b.extend(be(&[0i64, 1, 2, 3, 1, 2, 3, 4], |x: i64| x.to_be_bytes().to_vec()));
+    b.extend(be(&[0i64, 1, 2, 3, 1, 2, 3, 4], |x: i64| {
+        x.to_be_bytes().to_vec()
+    }));
     b.extend_from_slice(b"\nCELL_TYPES 2\n");
     b.extend(be(&[10, 10], |x: i32| x.to_be_bytes().to_vec()));
     b.extend_from_slice(b"\n\nMETADATA\nINFORMATION 0\n\n");
@@ -272,14 +287,24 @@ fn vtk_legacy_binary_42_and_51() {
 fn vtu_appended_raw_and_base64_big_endian_uint32() {
     use base64::Engine as _;
     let d = tempfile::tempdir().unwrap();
-    let pts: Vec<u8> = ONE_TET_PTS.iter().flatten().flat_map(|x| x.to_le_bytes()).collect();
+    let pts: Vec<u8> = ONE_TET_PTS
+        .iter()
+        .flatten()
+        .flat_map(|x| x.to_le_bytes())
+        .collect();
     let conn: Vec<u8> = [0i32, 1, 2, 3, 4, 0, 1, 2, 1, 2, 3, 4]
         .iter()
         .flat_map(|x| x.to_le_bytes())
         .collect();
-    let offs: Vec<u8> = [4i32, 5, 8, 12].iter().flat_map(|x| x.to_le_bytes()).collect();
+    let offs: Vec<u8> = [4i32, 5, 8, 12]
+        .iter()
+        .flat_map(|x| x.to_le_bytes())
+        .collect();
     let types = [10u8, 1, 5, 10];
-    let lab: Vec<u8> = [3i16, 0, 0, -2].iter().flat_map(|x| x.to_le_bytes()).collect();
+    let lab: Vec<u8> = [3i16, 0, 0, -2]
+        .iter()
+        .flat_map(|x| x.to_le_bytes())
+        .collect();
     let arrays = [&pts[..], &conn, &offs, &types, &lab];
     let mut raw = Vec::new();
     let mut offsets = Vec::new();
@@ -329,8 +354,15 @@ fn vtu_appended_raw_and_base64_big_endian_uint32() {
         h.extend(v);
         e.encode(h)
     };
-    let pts_be: Vec<u8> = ONE_TET_PTS.iter().flatten().flat_map(|x| x.to_be_bytes()).collect();
-    let conn_be: Vec<u8> = [0u64, 1, 2, 3, 1, 2, 3, 4].iter().flat_map(|x| x.to_be_bytes()).collect();
+    let pts_be: Vec<u8> = ONE_TET_PTS
+        .iter()
+        .flatten()
+        .flat_map(|x| x.to_be_bytes())
+        .collect();
+    let conn_be: Vec<u8> = [0u64, 1, 2, 3, 1, 2, 3, 4]
+        .iter()
+        .flat_map(|x| x.to_be_bytes())
+        .collect();
     let offs_be: Vec<u8> = [4u64, 8].iter().flat_map(|x| x.to_be_bytes()).collect();
     let file = format!(
         "<VTKFile type=\"UnstructuredGrid\" byte_order=\"BigEndian\">\n<UnstructuredGrid><Piece NumberOfPoints=\"5\" NumberOfCells=\"2\">\n\

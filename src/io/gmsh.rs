@@ -227,7 +227,9 @@ fn nodes_v4(lx: &mut Lexer, m: &mut TetMesh, ids: &mut NodeIds) -> Result<()> {
         let parametric = lx.i64("parametric flag")?;
         let k = lx.count("nodes in block")?;
         if k > n - seen.min(n) {
-            return Err(lx.err(format!("node blocks hold more than the {n} nodes announced")));
+            return Err(lx.err(format!(
+                "node blocks hold more than the {n} nodes announced"
+            )));
         }
         tags.clear();
         tags.reserve(reserve_cap(k, lx.remaining(), 2));
@@ -300,9 +302,11 @@ fn tet_nodes(lx: &mut Lexer, ids: &NodeIds) -> Result<[u32; 4]> {
     for c in &mut t {
         let tok = lx.token_in_line("tet node tag")?;
         let tag = lx.parse_i64(tok, "tet node tag")?;
-        *c = ids
-            .get(tag)
-            .ok_or_else(|| lx.err(format!("tet references node tag {tag}, which is not defined")))?;
+        *c = ids.get(tag).ok_or_else(|| {
+            lx.err(format!(
+                "tet references node tag {tag}, which is not defined"
+            ))
+        })?;
     }
     Ok(t)
 }

@@ -32,8 +32,14 @@ fn skip_width(kw: &str, d: usize) -> Option<usize> {
         "prisms" | "pentahedra" => 7,
         "pyramids" => 6,
         "hexahedra" => 9,
-        "corners" | "ridges" | "requiredvertices" | "requirededges" | "requiredtriangles"
-        | "requiredquadrilaterals" | "requiredtetrahedra" | "requiredhexahedra" => 1,
+        "corners"
+        | "ridges"
+        | "requiredvertices"
+        | "requirededges"
+        | "requiredtriangles"
+        | "requiredquadrilaterals"
+        | "requiredtetrahedra"
+        | "requiredhexahedra" => 1,
         "normals" | "tangents" => d,
         "normalatvertices" | "tangentatvertices" => 2,
         "normalattrianglevertices" | "normalatquadrilateralvertices" | "tangentatedges" => 3,
@@ -172,7 +178,11 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<TetMesh> {
     }
     if m.tets.is_empty() {
         return Err(lx.err_at(
-            if tet_line > 0 { tet_line } else { lx.cur_line() },
+            if tet_line > 0 {
+                tet_line
+            } else {
+                lx.cur_line()
+            },
             "no tetrahedra",
         ));
     }

@@ -108,9 +108,7 @@ fn parse_header(path: &Path, bytes: &[u8]) -> Result<Header> {
                     "ascii" => Encoding::Ascii,
                     "binary_little_endian" => Encoding::Le,
                     "binary_big_endian" => Encoding::Be,
-                    _ => {
-                        return Err(Error::parse(path, loc, format!("unknown PLY format {f:?}")))
-                    }
+                    _ => return Err(Error::parse(path, loc, format!("unknown PLY format {f:?}"))),
                 });
             }
             "comment" | "obj_info" | "" => {}
@@ -130,9 +128,9 @@ fn parse_header(path: &Path, bytes: &[u8]) -> Result<Header> {
                 });
             }
             "property" => {
-                let el = elements.last_mut().ok_or_else(|| {
-                    Error::parse(path, &loc, "property before any element")
-                })?;
+                let el = elements
+                    .last_mut()
+                    .ok_or_else(|| Error::parse(path, &loc, "property before any element"))?;
                 let ty = |name: Option<&str>| -> Result<Scalar> {
                     let name = name.unwrap_or("");
                     Scalar::from_ply(name).ok_or_else(|| {
@@ -244,7 +242,16 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<Surface> {
         }
         Encoding::Le | Encoding::Be => {
             let mut cur = Cursor::new(path, bytes, h.body);
-            read_binary(&mut cur, &h, vi, fi, xyz, list, h.enc == Encoding::Be, &mut s)?;
+            read_binary(
+                &mut cur,
+                &h,
+                vi,
+                fi,
+                xyz,
+                list,
+                h.enc == Encoding::Be,
+                &mut s,
+            )?;
         }
     }
     if s.triangles.is_empty() {
@@ -267,9 +274,11 @@ fn read_ascii(
     for (ei, el) in h.elements.iter().enumerate() {
         let what = |i: usize| format!("{} {i} of {}", el.name, el.count);
         if ei == vi {
-            s.positions.reserve(reserve_cap(el.count, lx.remaining(), 6));
+            s.positions
+                .reserve(reserve_cap(el.count, lx.remaining(), 6));
         } else if ei == fi {
-            s.triangles.reserve(reserve_cap(el.count, lx.remaining(), 8));
+            s.triangles
+                .reserve(reserve_cap(el.count, lx.remaining(), 8));
         }
         for i in 0..el.count {
             let mut p = [0.0; 3];

@@ -165,7 +165,15 @@ pub fn write_ele_to(w: &mut dyn Write, m: &TetMesh) -> std::io::Result<()> {
     let na = usize::from(m.labels.is_some());
     writeln!(w, "# written by stardec\n{} 4 {na}", m.tets.len())?;
     for (i, t) in m.tets.iter().enumerate() {
-        write!(w, "{} {} {} {} {}", i + 1, t[0] + 1, t[1] + 1, t[2] + 1, t[3] + 1)?;
+        write!(
+            w,
+            "{} {} {} {} {}",
+            i + 1,
+            t[0] + 1,
+            t[1] + 1,
+            t[2] + 1,
+            t[3] + 1
+        )?;
         if let Some(l) = &m.labels {
             write!(w, " {}", l[i])?;
         }

@@ -60,6 +60,8 @@ pub(crate) struct Lexer<'a> {
     comment: Option<u8>,
     /// Report byte offsets instead of lines (for files that mix text and binary data).
     bytes_loc: bool,
+    /// Bytes that end a token: whitespace and the comment byte.
+    delim: [bool; 256],
 }
 
 impl<'a> Lexer<'a> {
@@ -75,6 +77,16 @@ impl<'a> Lexer<'a> {
             tok_start: 0,
             comment,
             bytes_loc: false,
+            delim: {
+                let mut d = [false; 256];
+                for c in [b' ', b'\t', b'\n', b'\r', 0x0b, 0x0c] {
+                    d[c as usize] = true;
+                }
+                if let Some(c) = comment {
+                    d[c as usize] = true;
+                }
+                d
+            },
         }
     }
 
@@ -183,7 +195,7 @@ impl<'a> Lexer<'a> {
         let start = self.pos;
         let b = self.b;
         let mut p = self.pos;
-        while p < b.len() && !is_ws(b[p]) && Some(b[p]) != self.comment {
+        while p < b.len() && !self.delim[b[p] as usize] {
             p += 1;
         }
         self.pos = p;

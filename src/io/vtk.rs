@@ -61,14 +61,22 @@ pub(crate) fn assemble(path: &Path, g: RawGrid) -> Result<TetMesh> {
         ));
     }
     if g.points.len() % 3 != 0 {
-        return Err(Error::parse(path, "points", "point array length is not a multiple of 3"));
+        return Err(Error::parse(
+            path,
+            "points",
+            "point array length is not a multiple of 3",
+        ));
     }
     let nv = g.points.len() / 3;
     if nv >= u32::MAX as usize {
         return Err(Error::parse(path, "points", "too many points"));
     }
     let mut m = TetMesh {
-        positions: g.points.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+        positions: g
+            .points
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect(),
         ..TetMesh::default()
     };
     for (i, p) in m.positions.iter().enumerate() {
@@ -82,7 +90,11 @@ pub(crate) fn assemble(path: &Path, g: RawGrid) -> Result<TetMesh> {
     }
     let label_arr = LABEL_NAMES
         .iter()
-        .find_map(|n| g.int_arrays.iter().find(|(a, v)| a == n && v.len() == cells))
+        .find_map(|n| {
+            g.int_arrays
+                .iter()
+                .find(|(a, v)| a == n && v.len() == cells)
+        })
         .or_else(|| g.int_arrays.iter().find(|(_, v)| v.len() == cells));
     let mut labels = Vec::new();
     for i in 0..cells {
@@ -91,7 +103,10 @@ pub(crate) fn assemble(path: &Path, g: RawGrid) -> Result<TetMesh> {
             return Err(Error::parse(
                 path,
                 format!("cell {i}"),
-                format!("bad offsets {a}..{b} (connectivity has {} entries)", g.conn.len()),
+                format!(
+                    "bad offsets {a}..{b} (connectivity has {} entries)",
+                    g.conn.len()
+                ),
             ));
         }
         if g.types[i] != VTK_TETRA {
@@ -121,7 +136,10 @@ pub(crate) fn assemble(path: &Path, g: RawGrid) -> Result<TetMesh> {
                 Error::parse(
                     path,
                     format!("cell {i}"),
-                    format!("cell data {name:?} value {} does not fit a 32-bit label", v[i]),
+                    format!(
+                        "cell data {name:?} value {} does not fit a 32-bit label",
+                        v[i]
+                    ),
                 )
             })?);
         }
@@ -159,7 +177,13 @@ impl<'a> Reader<'a> {
     }
 
     /// `count` values of type `ty`: as integers if `int`, floats otherwise, or skipped.
-    fn array(&mut self, ty: Scalar, count: usize, what: &str, keep: Option<bool>) -> Result<Values> {
+    fn array(
+        &mut self,
+        ty: Scalar,
+        count: usize,
+        what: &str,
+        keep: Option<bool>,
+    ) -> Result<Values> {
         if self.binary {
             self.lx.skip_line();
             let mut cur = Cursor::new(self.lx.path(), self.lx.bytes(), self.lx.pos());
@@ -451,14 +475,18 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<TetMesh> {
                 let name = r.word("array name")?;
                 let k = r.count("component count")?;
                 let ty = if binary { Scalar::U8 } else { Scalar::F32 };
-                let count = n.checked_mul(k).ok_or_else(|| r.lx.err("array too large"))?;
+                let count = n
+                    .checked_mul(k)
+                    .ok_or_else(|| r.lx.err("array too large"))?;
                 r.array(ty, count, &name, None)?;
             }
             "LOOKUP_TABLE" => {
                 let name = r.word("table name")?;
                 let n = r.count("table size")?;
                 let ty = if binary { Scalar::U8 } else { Scalar::F32 };
-                let count = n.checked_mul(4).ok_or_else(|| r.lx.err("table too large"))?;
+                let count = n
+                    .checked_mul(4)
+                    .ok_or_else(|| r.lx.err("table too large"))?;
                 r.array(ty, count, &name, None)?;
             }
             "METADATA" => {
@@ -475,7 +503,9 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<TetMesh> {
                 }
             }
             _ => {
-                return Err(r.lx.err(format!("unknown or unsupported VTK keyword {kw:?}")));
+                return Err(r
+                    .lx
+                    .err(format!("unknown or unsupported VTK keyword {kw:?}")));
             }
         }
     }
@@ -507,14 +537,20 @@ pub(crate) fn check_cell_data(path: &Path, m: &TetMesh, data: &[CellData]) -> Re
         if d.name.is_empty() || d.name.chars().any(|c| c.is_whitespace() || c == '"') {
             return Err(Error::invalid(
                 "cell data",
-                format!("array name {:?} must be non-empty, without spaces or quotes", d.name),
+                format!(
+                    "array name {:?} must be non-empty, without spaces or quotes",
+                    d.name
+                ),
             )
             .with_path(path));
         }
         if names.contains(&d.name.as_str()) {
             return Err(Error::invalid(
                 "cell data",
-                format!("two arrays named {:?} (\"label\" holds the mesh labels)", d.name),
+                format!(
+                    "two arrays named {:?} (\"label\" holds the mesh labels)",
+                    d.name
+                ),
             )
             .with_path(path));
         }

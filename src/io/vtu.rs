@@ -95,14 +95,22 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<TetMesh> {
             .iter()
             .position(|&c| c == b'>')
             .map(|k| a + k)
-            .ok_or_else(|| Error::parse(path, format!("byte {a}"), "unterminated AppendedData tag"))?;
+            .ok_or_else(|| {
+                Error::parse(path, format!("byte {a}"), "unterminated AppendedData tag")
+            })?;
         let tag = String::from_utf8_lossy(&bytes[a..gt]);
         let base64 = !tag.contains("\"raw\"") && !tag.contains("'raw'");
         let us = bytes[gt..]
             .iter()
             .position(|&c| c == b'_')
             .map(|k| gt + k)
-            .ok_or_else(|| Error::parse(path, format!("byte {gt}"), "AppendedData without '_' marker"))?;
+            .ok_or_else(|| {
+                Error::parse(
+                    path,
+                    format!("byte {gt}"),
+                    "AppendedData without '_' marker",
+                )
+            })?;
         let end = rfind(&bytes[us..], b"</AppendedData>")
             .map(|k| us + k)
             .ok_or_else(|| {
@@ -120,14 +128,22 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<TetMesh> {
     let text = std::str::from_utf8(&xml).map_err(|e| {
         let at = e.valid_up_to();
         let line = 1 + xml[..at].iter().filter(|&&c| c == b'\n').count();
-        Error::parse(path, format!("line {line} (byte {at})"), "not UTF-8 XML text")
+        Error::parse(
+            path,
+            format!("line {line} (byte {at})"),
+            "not UTF-8 XML text",
+        )
     })?;
     let opts = roxmltree::ParsingOptions {
         allow_dtd: true,
         ..Default::default()
     };
     let doc = roxmltree::Document::parse_with_options(text, opts).map_err(|e| {
-        Error::parse(path, format!("line {}", e.pos().row), format!("bad XML: {e}"))
+        Error::parse(
+            path,
+            format!("line {}", e.pos().row),
+            format!("bad XML: {e}"),
+        )
     })?;
     let app = appended.map(|(a, b, base64)| Appended {
         data: &bytes[a..b],
@@ -144,7 +160,13 @@ fn read_doc(path: &Path, doc: &roxmltree::Document, app: Option<&Appended>) -> R
     let root = doc.root_element();
     let at = |n: roxmltree::Node, msg: String| Error::parse(path, line_of(doc, n), msg);
     if root.tag_name().name() != "VTKFile" {
-        return Err(at(root, format!("root element is <{}>, not <VTKFile>", root.tag_name().name())));
+        return Err(at(
+            root,
+            format!(
+                "root element is <{}>, not <VTKFile>",
+                root.tag_name().name()
+            ),
+        ));
     }
     if root.attribute("type") != Some("UnstructuredGrid") {
         return Err(at(
@@ -206,9 +228,14 @@ fn read_doc(path: &Path, doc: &roxmltree::Document, app: Option<&Appended>) -> R
             .ok_or_else(|| at(points, "<Points> without a DataArray".into()))?;
         let ncomp = pa.attribute("NumberOfComponents").unwrap_or("1");
         if ncomp.trim() != "3" {
-            return Err(at(pa, format!("points have {ncomp} components, 3 expected")));
+            return Err(at(
+                pa,
+                format!("points have {ncomp} components, 3 expected"),
+            ));
         }
-        let n3 = np.checked_mul(3).ok_or_else(|| at(pa, "too many points".into()))?;
+        let n3 = np
+            .checked_mul(3)
+            .ok_or_else(|| at(pa, "too many points".into()))?;
         g.points.extend(floats(path, doc, pa, &info, app, n3)?);
         let cells = child("Cells").ok_or_else(|| at(piece, "Piece without <Cells>".into()))?;
         let named = |name: &str| {
@@ -227,7 +254,8 @@ fn read_doc(path: &Path, doc: &roxmltree::Document, app: Option<&Appended>) -> R
         for o in &offsets {
             g.offsets.push(o + conn_base);
         }
-        g.conn.extend(conn.iter().map(|&v| if v >= 0 { v + base } else { v }));
+        g.conn
+            .extend(conn.iter().map(|&v| if v >= 0 { v + base } else { v }));
         g.types.extend_from_slice(&types);
         // Integer one-component cell data.
         let mut names_here: Vec<String> = Vec::new();
@@ -268,7 +296,10 @@ fn data_array_type(path: &Path, doc: &roxmltree::Document, da: roxmltree::Node) 
         Error::parse(
             path,
             line_of(doc, da),
-            format!("DataArray {:?}: unknown type {t:?}", da.attribute("Name").unwrap_or("")),
+            format!(
+                "DataArray {:?}: unknown type {t:?}",
+                da.attribute("Name").unwrap_or("")
+            ),
         )
     })
 }
@@ -370,9 +401,8 @@ fn array_bytes<'a>(
     count: usize,
 ) -> Result<Data<'a>> {
     let name = da.attribute("Name").unwrap_or("");
-    let err = |msg: String| {
-        Error::parse(path, line_of(doc, da), format!("DataArray {name:?}: {msg}"))
-    };
+    let err =
+        |msg: String| Error::parse(path, line_of(doc, da), format!("DataArray {name:?}: {msg}"));
     let format = da.attribute("format").unwrap_or("ascii");
     let bytes = match format {
         "ascii" => {
@@ -491,7 +521,9 @@ fn decode_base64_array(s: &[u8], info: &FileInfo) -> std::result::Result<(Vec<u8
     } else {
         let nb = v0;
         if nb > s.len() as u64 {
-            return Err(format!("header announces {nb} compressed blocks, more than the data holds"));
+            return Err(format!(
+                "header announces {nb} compressed blocks, more than the data holds"
+            ));
         }
         let hb = (3 + nb) * h;
         let hbc = b64_chars(hb);
@@ -533,7 +565,9 @@ fn decode_raw_array(s: &[u8], info: &FileInfo) -> std::result::Result<Vec<u8>, S
         return Ok(s.get(h..end as usize).ok_or_else(trunc)?.to_vec());
     }
     let hb = (3u64.saturating_add(v0)).saturating_mul(h as u64);
-    let hdr = s.get(..usize::try_from(hb).map_err(|_| trunc())?).ok_or_else(trunc)?;
+    let hdr = s
+        .get(..usize::try_from(hb).map_err(|_| trunc())?)
+        .ok_or_else(trunc)?;
     let vals: Vec<u64> = hdr.chunks_exact(h).map(|c| header_value(c, info)).collect();
     let csum: u64 = vals[3..].iter().fold(0u64, |a, &b| a.saturating_add(b));
     let payload = s
@@ -717,7 +751,13 @@ pub fn write_to(
     write_array(w, "connectivity", 1, &Arr::I64(conn), opts)?;
     let offs: Vec<i64> = (1..=m.tets.len() as i64).map(|i| 4 * i).collect();
     write_array(w, "offsets", 1, &Arr::I64(offs), opts)?;
-    write_array(w, "types", 1, &Arr::U8(vec![VTK_TETRA as u8; m.tets.len()]), opts)?;
+    write_array(
+        w,
+        "types",
+        1,
+        &Arr::U8(vec![VTK_TETRA as u8; m.tets.len()]),
+        opts,
+    )?;
     writeln!(w, "      </Cells>")?;
     if m.labels.is_some() || !data.is_empty() {
         writeln!(w, "      <CellData>")?;
@@ -742,7 +782,12 @@ pub fn write_vtu(path: &Path, m: &TetMesh, data: &[CellData]) -> Result<()> {
 }
 
 /// [`write_vtu`] with explicit options.
-pub fn write_vtu_with(path: &Path, m: &TetMesh, data: &[CellData], opts: &VtuOptions) -> Result<()> {
+pub fn write_vtu_with(
+    path: &Path,
+    m: &TetMesh,
+    data: &[CellData],
+    opts: &VtuOptions,
+) -> Result<()> {
     check_cell_data(path, m, data)?;
     for d in data {
         if d.name.contains(['<', '>', '&']) {

@@ -13,7 +13,7 @@ pub fn awkward(i: usize) -> f64 {
         1e-300,
         0.1,
         -2.5e-8,
-        123456789.123456789,
+        123456789.12345679,
         2.2250738585072014e-308,
         -1.0 / 3.0,
         std::f64::consts::PI,
@@ -32,7 +32,8 @@ pub fn grid_surface(n: usize) -> Surface {
     for j in 0..n {
         for i in 0..n {
             let k = j * n + i;
-            s.positions.push([i as f64 + awkward(k) * 1e-3, j as f64 - 0.5, awkward(k + 1)]);
+            s.positions
+                .push([i as f64 + awkward(k) * 1e-3, j as f64 - 0.5, awkward(k + 1)]);
         }
     }
     for j in 0..n - 1 {
@@ -133,8 +134,7 @@ pub fn cube_tets(k: usize) -> TetMesh {
 /// Positions equal bit for bit.
 pub fn same_bits(a: &[[f64; 3]], b: &[[f64; 3]]) -> bool {
     a.len() == b.len()
-        && a
-            .iter()
+        && a.iter()
             .zip(b)
             .all(|(p, q)| (0..3).all(|k| p[k].to_bits() == q[k].to_bits()))
 }
@@ -146,11 +146,23 @@ pub fn expect_err<T: std::fmt::Debug>(r: stardec::Result<T>, file: &std::path::P
         Err(e) => e.to_string(),
     };
     let name = file.file_name().unwrap().to_string_lossy();
-    assert!(e.contains(&*name), "error does not name the file {name}: {e}");
     assert!(
-        ["line ", "byte ", "cell ", "point ", "header", "cells", "points", "triangle "]
-            .iter()
-            .any(|w| e.contains(w))
+        e.contains(&*name),
+        "error does not name the file {name}: {e}"
+    );
+    assert!(
+        [
+            "line ",
+            "byte ",
+            "cell ",
+            "point ",
+            "header",
+            "cells",
+            "points",
+            "triangle "
+        ]
+        .iter()
+        .any(|w| e.contains(w))
             || e.contains("directory")
             || e.contains("regular file"),
         "error has no location: {e}"
