@@ -50,7 +50,11 @@ fn run(mode: &str, dir: &Path) -> String {
 #[test]
 fn meshio_agrees_with_stardec_both_ways() {
     if let Err(why) = meshio_available() {
-        eprintln!(
+        // Written to the stderr handle itself, which the test harness does not capture, so
+        // the skip stays visible in `cargo test` output.
+        use std::io::Write as _;
+        let _ = writeln!(
+            std::io::stderr(),
             "SKIPPED: meshio cross-check ({why}); install with `python3 -m pip install meshio`"
         );
         return;

@@ -37,11 +37,6 @@ pub(crate) fn reserve_cap(count: usize, remaining: usize, min_bytes: usize) -> u
 }
 
 #[inline]
-fn is_ws(c: u8) -> bool {
-    matches!(c, b' ' | b'\t' | b'\n' | b'\r' | 0x0b | 0x0c)
-}
-
-#[inline]
 fn is_inline_ws(c: u8) -> bool {
     matches!(c, b' ' | b'\t' | b'\r' | 0x0b | 0x0c)
 }
