@@ -27,6 +27,7 @@ pub mod atomic;
 pub(crate) mod binary;
 pub mod gmsh;
 pub mod medit;
+pub mod mtx;
 pub mod obj;
 pub mod off;
 pub mod ply;
