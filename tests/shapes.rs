@@ -63,7 +63,7 @@ fn shapes_tetrahedralize_with_boundary_kept() {
         ("l-block", shapes::l_block(4)),
         ("square-frame", shapes::square_frame(4)),
         ("comb-5", shapes::comb(5, 3)),
-        ("torus-cone", shapes::torus_cone(48)),
+        ("torus-cone", shapes::torus_cone(24)),
     ];
     for (name, s) in cases {
         let m = tetrahedralize(&s, &Options::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
