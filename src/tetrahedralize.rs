@@ -12,9 +12,10 @@
 //!   (interior) points are appended after them.
 //! - Every tet is positively oriented (exact [`orient3d`]).
 //! - Several disjoint shells are meshed together (one tet mesh with several components).
-//!   Nested shells are meshed as a solid with cavities: TetGen fills every region enclosed by
-//!   the input facets, and the regions that lie on the *outer* side of the input triangles
-//!   around them (cavities, whose bounding shell faces into them) are removed again. The side
+//!   Nested shells are meshed as a solid with cavities: TetGen removes only what it reaches
+//!   from the convex hull, so it may fill regions enclosed by inner shells; every region of
+//!   tets that lies on the *outer* side of the input triangles around it (a cavity, whose
+//!   bounding shell faces into it) is removed again. The side
 //!   of a region is read off combinatorially — the orientation of an input triangle against
 //!   the tet face it coincides with — so no point-in-solid test and no tolerance is involved.
 //!   Steiner points of removed regions are dropped; ids `0..n` are never renumbered.
@@ -26,8 +27,8 @@
 //! [`delaunay`] returns the Delaunay tets of a point set (TetGen without `-p`), positively
 //! oriented; exactly duplicated points appear in no tet.
 //!
-//! Cost: TetGen's Delaunay refinement, O(m log m) in the output size m in practice (≈1–2 s
-//! per 200k tets here); our checks add O(m log m) (one sort of face keys) and O(m) memory.
+//! Cost: TetGen's Delaunay refinement, O(m log m) in the output size m in practice (a few
+//! seconds per 200k tets on the shared development machine, see `benches/validate.rs`); our checks add O(m log m) (one sort of face keys) and O(m) memory.
 //!
 //! Why a binding of our own: the `tritet` crate hard-codes its switches (`pzAf` + `q`) and
 //! cannot preserve the input boundary. stardec ships a small C++ shim (`csrc/tetgen_shim.cpp`,
