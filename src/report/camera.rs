@@ -1,9 +1,9 @@
 //! The orbit camera shared by the PNG preview and (ported line by line to `viewer.js`) the
 //! HTML viewer, so both open on the same picture: a perspective camera looking at the
 //! bounding-box centre from the [`ViewHints`] direction, at the smallest distance at which
-//! every corner of the box fits inside [`MARGIN`] of the frame.
+//! every given point (the model's vertices) fits inside [`MARGIN`] of the frame.
 //!
-//! Cost: O(1) to fit (8 box corners), O(1) per projected point. Floating point only: the
+//! Cost: O(n) to fit n points, O(1) per projected point. Floating point only: the
 //! camera decides what is drawn where, never a geometric predicate.
 
 use super::scene::{UpAxis, ViewHints};
@@ -61,8 +61,24 @@ pub fn eye_direction(view: &ViewHints) -> (Point, Point) {
 }
 
 impl Camera {
-    /// Fit to `bbox` for a frame of width/height `aspect`.
+    /// Fit to the corners of `bbox` for a frame of width/height `aspect`.
     pub fn fit(view: &ViewHints, bbox: &Aabb, aspect: f64) -> Camera {
+        let corners: Vec<Point> = (0..8)
+            .map(|k| {
+                [
+                    if k & 1 == 0 { bbox.min[0] } else { bbox.max[0] },
+                    if k & 2 == 0 { bbox.min[1] } else { bbox.max[1] },
+                    if k & 4 == 0 { bbox.min[2] } else { bbox.max[2] },
+                ]
+            })
+            .collect();
+        Camera::fit_points(view, &corners, aspect)
+    }
+
+    /// Look at the bounding-box centre of `points` from the `view` direction, at the smallest
+    /// distance at which every point is inside [`MARGIN`] of a frame of width/height `aspect`.
+    pub fn fit_points(view: &ViewHints, points: &[Point], aspect: f64) -> Camera {
+        let bbox = Aabb::of_points(points);
         let (d, up_model) = eye_direction(view);
         let forward = [-d[0], -d[1], -d[2]];
         let right = normalize(cross(&forward, &up_model));
@@ -81,12 +97,7 @@ impl Camera {
         };
         let r = if r > 0.0 && r.is_finite() { r } else { 1.0 };
         let mut dist: f64 = 0.0;
-        for k in 0..8 {
-            let c = [
-                if k & 1 == 0 { bbox.min[0] } else { bbox.max[0] },
-                if k & 2 == 0 { bbox.min[1] } else { bbox.max[1] },
-                if k & 4 == 0 { bbox.min[2] } else { bbox.max[2] },
-            ];
+        for c in points {
             let q = [c[0] - target[0], c[1] - target[1], c[2] - target[2]];
             if !q.iter().all(|x| x.is_finite()) {
                 continue;

@@ -163,6 +163,8 @@ struct PartJ {
     volume: f64,
     /// Exploded-view direction: part centroid minus solid centroid.
     offset: [f32; 3],
+    /// Bounding box (relative to the origin), to fit the exploded view.
+    bbox: Bbox,
 }
 
 #[derive(Serialize)]
@@ -338,6 +340,17 @@ pub fn html(scene: &Scene) -> Result<String> {
             tets: s.tets,
             volume: s.volume,
             offset: [0, 1, 2].map(|a| (s.centroid[a] - centre[a]) as f32),
+            bbox: if s.bbox.min[0] <= s.bbox.max[0] {
+                Bbox {
+                    min: rel(&s.bbox.min),
+                    max: rel(&s.bbox.max),
+                }
+            } else {
+                Bbox {
+                    min: bmin,
+                    max: bmax,
+                }
+            },
         })
         .collect();
 

@@ -284,22 +284,16 @@ pub fn preview_image(scene: &Scene, options: &PreviewOptions) -> Result<Image> {
     let view = options.view.unwrap_or(scene.view);
     let tris = collect_triangles(scene, options.explode)?;
 
-    let mut bbox = Aabb::EMPTY;
-    for t in &tris {
-        for p in &t.p {
-            bbox.grow(p);
-        }
-    }
+    let mut fit: Vec<Point> = tris.iter().flat_map(|t| t.p).collect();
     if let Some(g) = scene.guards.as_ref().filter(|_| options.guards) {
-        for g in g {
-            bbox.grow(&g.position);
-        }
+        fit.extend(g.iter().map(|g| g.position));
     }
-    if bbox.min[0] > bbox.max[0] {
-        bbox = scene.bbox();
+    if fit.is_empty() {
+        fit = scene.positions.clone();
     }
-    let diag = bbox.diagonal();
-    let cam = Camera::fit(&view, &bbox, options.width as f64 / options.height as f64);
+    let diag = Aabb::of_points(&fit).diagonal();
+    let cam = Camera::fit_points(&view, &fit, options.width as f64 / options.height as f64);
+    drop(fit);
 
     // Project and cull.
     let (wf, hf) = (w as f64, h as f64);

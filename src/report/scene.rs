@@ -122,7 +122,7 @@ impl Default for ViewHints {
 }
 
 /// Derived per-part numbers.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PartStats {
     pub tets: usize,
     /// Sum of signed tet volumes (measurement).
@@ -131,6 +131,8 @@ pub struct PartStats {
     pub centroid: Point,
     /// Boundary triangles of the solid that belong to the part.
     pub boundary_triangles: usize,
+    /// Bounding box of the part's tets (of the boundary, without tets).
+    pub bbox: Aabb,
 }
 
 /// A face between two different parts, oriented outward from `part` (each such face appears
@@ -456,12 +458,24 @@ impl Scene {
         let mut vols: Vec<Vec<f64>> = vec![Vec::new(); k];
         let mut moments: Vec<[Vec<f64>; 3]> = vec![[Vec::new(), Vec::new(), Vec::new()]; k];
         let mut vsum = vec![[0.0f64; 3]; k];
-        let mut stats = vec![PartStats::default(); k];
+        let mut stats = vec![
+            PartStats {
+                tets: 0,
+                volume: 0.0,
+                centroid: [0.0; 3],
+                boundary_triangles: 0,
+                bbox: Aabb::EMPTY,
+            };
+            k
+        ];
         for (t, tet) in self.tets.iter().enumerate() {
             let c: Vec<&Point> = tet.iter().map(|&v| &self.positions[v as usize]).collect();
             let vol = tet_volume(c[0], c[1], c[2], c[3]);
             let p = part(t);
             stats[p].tets += 1;
+            for q in &c {
+                stats[p].bbox.grow(q);
+            }
             vols[p].push(vol);
             for a in 0..3 {
                 let m = (c[0][a] + c[1][a] + c[2][a] + c[3][a]) * 0.25;
@@ -485,6 +499,7 @@ impl Scene {
         }
         if self.tets.is_empty() {
             stats[0].centroid = self.bbox().center();
+            stats[0].bbox = self.bbox();
         }
         stats
     }

@@ -194,16 +194,16 @@
     var fwd = [-d[0], -d[1], -d[2]], right = norm(cross(fwd, ed[1])), up = cross(right, fwd);
     return { d: d, fwd: fwd, right: right, up: up };
   }
-  // Smallest distance at which the box corners fit in MARGIN of the frame (camera.rs::fit).
-  function fitDistance(cam, bmin, bmax, target, aspect) {
+  // Smallest distance at which the points (x, y, z triples) fit in MARGIN of the frame, looking
+  // at `target` (camera.rs::fit_points).
+  function fitDistance(cam, pts, target, aspect) {
     var fr = frame(cam), ty = Math.tan(FOV_Y / 2), tx = ty * aspect, dist = 0;
-    var r = 0.5 * Math.hypot(bmax[0] - bmin[0], bmax[1] - bmin[1], bmax[2] - bmin[2]) || 1;
-    for (var k = 0; k < 8; k++) {
-      var q = [(k & 1 ? bmax[0] : bmin[0]) - target[0], (k & 2 ? bmax[1] : bmin[1]) - target[1],
-        (k & 4 ? bmax[2] : bmin[2]) - target[2]];
-      var qf = dot(q, fr.fwd);
-      dist = Math.max(dist, Math.abs(dot(q, fr.right)) / (MARGIN * tx) - qf,
-        Math.abs(dot(q, fr.up)) / (MARGIN * ty) - qf, 0.05 * r - qf);
+    var R = fr.right, U = fr.up, F = fr.fwd, n = pts.length / 3, r = 0.5 * diag;
+    for (var i = 0; i < n; i++) {
+      var q0 = pts[3 * i] - target[0], q1 = pts[3 * i + 1] - target[1], q2 = pts[3 * i + 2] - target[2];
+      var qf = q0 * F[0] + q1 * F[1] + q2 * F[2];
+      var qr = Math.abs(q0 * R[0] + q1 * R[1] + q2 * R[2]), qu = Math.abs(q0 * U[0] + q1 * U[1] + q2 * U[2]);
+      dist = Math.max(dist, qr / (MARGIN * tx) - qf, qu / (MARGIN * ty) - qf, 0.05 * r - qf);
     }
     return dist > 0 && isFinite(dist) ? dist : r / Math.min(tx, ty);
   }
@@ -237,7 +237,7 @@
   var state = {
     explode: 0, guards: true, guardSize: 1, skeleton: true, candidates: false, edges: false,
     clipAxis: -1, clipT: 0.5, clipFlip: false, hidden: new Uint8Array(nParts), selected: -1,
-    cam: { az: D.view.azimuth_deg, el: D.view.elevation_deg, up: D.view.up, target: centre.slice(), dist: 0 }
+    cam: { az: D.view.azimuth_deg, el: D.view.elevation_deg, up: D.view.up, target: centre.slice(), dist: 0, auto: true }
   };
   function readHash() {
     var h = location.hash.replace(/^#/, '');
@@ -430,6 +430,21 @@
 
   // ---- the main solid
   var positions = unpack(D.positions);
+  var BALL_FIT = new Float32Array([-1, -1, -1, 1, -1, -1, -1, 1, -1, 1, 1, -1, -1, -1, 1, 1, -1, 1, -1, 1, 1, 1, 1, 1]).map(function (x) { return 0.8 * x; });
+  // Points the view is fitted to: the vertices, or the corners of the moved part boxes.
+  function fitPoints() {
+    if (!(state.explode > 0)) return positions;
+    var out = new Float32Array(24 * nParts);
+    for (var p = 0; p < nParts; p++) {
+      var b = D.parts[p].bbox, o = D.parts[p].offset;
+      for (var k = 0; k < 8; k++) {
+        out[24 * p + 3 * k] = (k & 1 ? b.max[0] : b.min[0]) + state.explode * o[0];
+        out[24 * p + 3 * k + 1] = (k & 2 ? b.max[1] : b.min[1]) + state.explode * o[1];
+        out[24 * p + 3 * k + 2] = (k & 4 ? b.max[2] : b.min[2]) + state.explode * o[2];
+      }
+    }
+    return out;
+  }
   var main = new Solid(positions, positions, unpack(D.tets), unpack(D.part_of_tet), unpack(D.boundary), unpack(D.boundary_tet));
   var mainA = new Batch(), mainB = new Batch(), mainC = new Batch();
   buildBoundary(main, mainA);
@@ -488,6 +503,11 @@
       });
       f = nf;
     }
+    f = f.map(function (tr) {
+      var a = v[tr[0]], n = cross([v[tr[1]][0] - a[0], v[tr[1]][1] - a[1], v[tr[1]][2] - a[2]],
+        [v[tr[2]][0] - a[0], v[tr[2]][1] - a[1], v[tr[2]][2] - a[2]]);
+      return dot(n, a) > 0 ? tr : [tr[0], tr[2], tr[1]]; // counter-clockwise seen from outside
+    });
     var out = new Float32Array(f.length * 9);
     f.forEach(function (tr, i) { for (var k = 0; k < 3; k++) for (var j = 0; j < 3; j++) out[9 * i + 3 * k + j] = v[tr[k]][j]; });
     return out;
@@ -585,7 +605,8 @@
       gl.enableVertexAttribArray(lc); gl.vertexAttribPointer(lc, 3, gl.FLOAT, false, 16, 0); gl.vertexAttribDivisor(lc, 1);
       gl.enableVertexAttribArray(lq); gl.vertexAttribPointer(lq, 1, gl.FLOAT, false, 16, 12); gl.vertexAttribDivisor(lq, 1);
       var n = sphere.length / 3, gc = D.colors.guard, go = D.colors.outline;
-      [[gl.LEQUAL, 1.0, true], [gl.GREATER, 0.72, false]].forEach(function (pass) {
+      // Hidden parts first (translucent, no depth writes), then the visible parts on top.
+      [[gl.GREATER, 0.72, false], [gl.LEQUAL, 1.0, true]].forEach(function (pass) {
         gl.depthFunc(pass[0]);
         gl.depthMask(pass[2]);
         if (pass[1] < 1) { gl.enable(gl.BLEND); gl.blendFuncSeparate(gl.SRC_ALPHA, gl.ONE_MINUS_SRC_ALPHA, gl.ONE, gl.ONE_MINUS_SRC_ALPHA); }
@@ -637,7 +658,7 @@
     return { mv: mv, mvp: mul(perspective(aspect, near, far), mv) };
   }
   function insetRect(w, h) {
-    var s = Math.round(Math.min(0.42 * w, 0.55 * h));
+    var s = Math.round(Math.min(0.38 * w, 0.48 * h));
     var m = Math.round(12 * (window.devicePixelRatio || 1));
     return [w - s - m, m, s, s];
   }
@@ -646,7 +667,7 @@
     var dpr = window.devicePixelRatio || 1;
     var w = Math.max(1, Math.round(canvas.clientWidth * dpr)), h = Math.max(1, Math.round(canvas.clientHeight * dpr));
     if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
-    if (!state.cam.dist) state.cam.dist = fitDistance(state.cam, bmin, bmax, state.cam.target, w / h);
+    if (!state.cam.dist) state.cam.dist = fitDistance(state.cam, fitPoints(), state.cam.target, w / h);
     updateGeometry();
     gl.viewport(0, 0, w, h);
     gl.disable(gl.SCISSOR_TEST);
@@ -674,7 +695,7 @@
       gl.clearColor(0.09, 0.10, 0.12, 1.0);
       gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
       var bc = { az: state.cam.az, el: state.cam.el, up: state.cam.up, target: [0, 0, 0], dist: 0 };
-      bc.dist = fitDistance(bc, [-1, -1, -1], [1, 1, 1], bc.target, 1) * 0.8;
+      bc.dist = fitDistance(bc, BALL_FIT, bc.target, 1);
       var bmv = viewMatrix(bc), bmvp = mul(perspective(1, bc.dist * 0.05, bc.dist + 4), bmv);
       setMeshUniforms(bmvp, bmv, ball.tex, 0, state.clipAxis);
       gl.uniform1i(meshProg.u.uMode, 1);
@@ -765,12 +786,14 @@
     var list = pointerList(), dx = e.clientX - p.x, dy = e.clientY - p.y;
     var cam = state.cam, fr = frame(cam), scale = 2 * cam.dist * Math.tan(FOV_Y / 2) / canvas.clientHeight;
     if (list.length >= 2) {
+      cam.auto = false;
       var o = list[0] === p ? list[1] : list[0];
       var d0 = Math.hypot(p.x - o.x, p.y - o.y), d1 = Math.hypot(e.clientX - o.x, e.clientY - o.y);
       if (d0 > 0 && d1 > 0) cam.dist *= d0 / d1;
       dx /= 2; dy /= 2;
       for (var k = 0; k < 3; k++) cam.target[k] += scale * (-dx * fr.right[k] + dy * fr.up[k]);
     } else if (drag.pan) {
+      cam.auto = false;
       for (var j = 0; j < 3; j++) cam.target[j] += scale * (-dx * fr.right[j] + dy * fr.up[j]);
     } else {
       cam.az -= dx * 0.4;
@@ -795,20 +818,26 @@
   canvas.addEventListener('pointercancel', endPointer);
   canvas.addEventListener('wheel', function (e) {
     e.preventDefault();
+    state.cam.auto = false;
     state.cam.dist *= Math.exp(Math.max(-1, Math.min(1, e.deltaY * (e.deltaMode === 1 ? 0.05 : 0.0015))));
     redraw();
   }, { passive: false });
   function resetView() {
     state.cam.az = D.view.azimuth_deg; state.cam.el = D.view.elevation_deg;
-    state.cam.target = centre.slice(); state.cam.dist = 0;
+    state.cam.target = centre.slice(); state.cam.dist = 0; state.cam.auto = true;
     redraw();
   }
   canvas.addEventListener('dblclick', resetView);
   $('reset').addEventListener('click', resetView);
-  window.addEventListener('resize', function () { state.cam.dist = state.cam.dist || 0; redraw(); });
+  // Until the user zooms or pans, the view stays fitted to the window.
+  window.addEventListener('resize', function () { if (state.cam.auto) state.cam.dist = 0; redraw(); });
 
   function onInput(id, f) { $(id).addEventListener('input', function (e) { f(e.target); writeHash(); redraw(); }); }
-  onInput('explode', function (el) { state.explode = +el.value; $('explode-out').textContent = state.explode.toFixed(2); updateParts(); });
+  onInput('explode', function (el) {
+    state.explode = +el.value; $('explode-out').textContent = state.explode.toFixed(2);
+    if (state.cam.auto) state.cam.dist = 0;
+    updateParts();
+  });
   onInput('show-guards', function (el) { state.guards = el.checked; });
   onInput('guard-size', function (el) { state.guardSize = +el.value; });
   onInput('show-skeleton', function (el) { state.skeleton = el.checked; });
