@@ -23,7 +23,7 @@
 
 use super::camera::{FOV_Y_DEG, MARGIN};
 use super::colors::{self, hex, Rgb};
-use super::png::{AMBIENT, FILL, FILL_W, KEY, KEY_W};
+use super::png::{AMBIENT, FILL, FILL_W, HIDDEN_GUARD_ALPHA, KEY, KEY_W};
 use super::scene::{Scene, UpAxis};
 use crate::error::{Error, Result};
 use crate::geometry::predicates::{orient3d, Sign};
@@ -196,6 +196,7 @@ struct Payload<'a> {
     light: Light,
     colors: Colors,
     decomposed: bool,
+    hidden_guard_alpha: f64,
     positions: Packed,
     tets: Option<Packed>,
     part_of_tet: Option<Packed>,
@@ -435,6 +436,7 @@ pub fn html(scene: &Scene) -> Result<String> {
             neutral: colors::NEUTRAL,
         },
         decomposed,
+        hidden_guard_alpha: HIDDEN_GUARD_ALPHA,
         positions: centred(&scene.positions, &origin, "vertex")?,
         tets: (!scene.tets.is_empty()).then(|| pack_index(&flat(&scene.tets))),
         part_of_tet: scene.parts.as_ref().map(|p| pack_index(&p.part_of_tet)),

@@ -492,6 +492,9 @@ fn bary(s: &ScreenTri, cx: f64, cy: f64, inv: f64) -> [f64; 3] {
     [e(1, 2), e(2, 0), e(0, 1)]
 }
 
+/// Opacity of a guard marker where the surface hides it (guards are interior points).
+pub const HIDDEN_GUARD_ALPHA: f64 = 0.8;
+
 /// World radius of a guard marker as a fraction of the bounding-box diagonal.
 pub const GUARD_RADIUS: f64 = 0.014;
 
@@ -550,7 +553,7 @@ fn draw_guards(
                 let i = py * w + px;
                 let (color, nz) = if d <= r {
                     let n = [dx / r, -dy / r, (1.0 - (d / r).powi(2)).max(0.0).sqrt()];
-                    let l = 0.62 + 0.38 * dot(&n, &key).max(0.0);
+                    let l = 0.68 + 0.32 * dot(&n, &key).max(0.0);
                     (colors::GUARD.map(|c| c as f64 * l), n[2])
                 } else {
                     (colors::GUARD_OUTLINE.map(|c| c as f64), 0.0)
@@ -558,7 +561,7 @@ fn draw_guards(
                 // Hidden behind the surface: translucent.
                 let front = z - world_r * nz;
                 let hidden = ids[i] != NONE && 1.0 / depth[i] < front;
-                let alpha = if hidden { 0.72 } else { 1.0 };
+                let alpha = if hidden { HIDDEN_GUARD_ALPHA } else { 1.0 };
                 for k in 0..3 {
                     let old = buf[i * 3 + k] as f64;
                     buf[i * 3 + k] = (old * (1.0 - alpha) + color[k] * alpha)

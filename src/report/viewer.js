@@ -354,7 +354,7 @@
     ' if(o.w<0.5){gl_Position=vec4(2.0,2.0,2.0,1.0);return;}off=uExplode*o.xyz;}\n' +
     ' vN=mat3(uMV)*aPos;gl_Position=uMVP*vec4(aCenter+off+uRadius*aPos,1.0);}';
   var SPHERE_FS = '#version 300 es\nprecision highp float;in vec3 vN;uniform vec4 uColor;uniform int uFlat;out vec4 frag;\n' +
-    'void main(){vec3 n=normalize(vN);float l=uFlat==1?1.0:0.62+0.38*max(dot(n,normalize(vec3(' + vec(L.key) + '))),0.0);frag=vec4(uColor.rgb*l,uColor.a);}';
+    'void main(){vec3 n=normalize(vN);float l=uFlat==1?1.0:0.68+0.32*max(dot(n,normalize(vec3(' + vec(L.key) + '))),0.0);frag=vec4(uColor.rgb*l,uColor.a);}';
   var LINE_VS = '#version 300 es\nprecision highp float;in vec3 aPos;uniform mat4 uMVP;uniform float uSize;\n' +
     'void main(){gl_Position=uMVP*vec4(aPos,1.0);gl_PointSize=uSize;}';
   var LINE_FS = '#version 300 es\nprecision highp float;uniform vec4 uColor;out vec4 frag;void main(){frag=uColor;}';
@@ -606,7 +606,7 @@
       gl.enableVertexAttribArray(lq); gl.vertexAttribPointer(lq, 1, gl.FLOAT, false, 16, 12); gl.vertexAttribDivisor(lq, 1);
       var n = sphere.length / 3, gc = D.colors.guard, go = D.colors.outline;
       // Hidden parts first (translucent, no depth writes), then the visible parts on top.
-      [[gl.GREATER, 0.72, false], [gl.LEQUAL, 1.0, true]].forEach(function (pass) {
+      [[gl.GREATER, D.hidden_guard_alpha, false], [gl.LEQUAL, 1.0, true]].forEach(function (pass) {
         gl.depthFunc(pass[0]);
         gl.depthMask(pass[2]);
         if (pass[1] < 1) { gl.enable(gl.BLEND); gl.blendFuncSeparate(gl.SRC_ALPHA, gl.ONE_MINUS_SRC_ALPHA, gl.ONE, gl.ONE_MINUS_SRC_ALPHA); }
