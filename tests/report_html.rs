@@ -58,8 +58,16 @@ fn self_contained_page_without_network_references() {
     assert!(page.starts_with("<!DOCTYPE html>"));
     let lower = page.to_ascii_lowercase();
     for bad in [
-        "http://", "https://", "<link", "src=", "@import", "url(", "xmlhttprequest",
-        "@font-face", "websocket", "import(",
+        "http://",
+        "https://",
+        "<link",
+        "src=",
+        "@import",
+        "url(",
+        "xmlhttprequest",
+        "@font-face",
+        "websocket",
+        "import(",
     ] {
         assert!(!lower.contains(bad), "the page contains {bad:?}");
     }
@@ -98,7 +106,10 @@ fn embedded_arrays_decode_to_the_scene() {
         }
     }
     let tets = ints(&d["tets"]);
-    assert_eq!(tets, mesh.tets.iter().flatten().copied().collect::<Vec<_>>());
+    assert_eq!(
+        tets,
+        mesh.tets.iter().flatten().copied().collect::<Vec<_>>()
+    );
     let boundary = ints(&d["boundary"]);
     assert_eq!(
         boundary,
@@ -121,7 +132,14 @@ fn embedded_arrays_decode_to_the_scene() {
             .map(|x| x.as_u64().unwrap())
             .collect();
         assert_eq!(got, c.iter().map(|&x| x as u64).collect::<Vec<_>>());
-        let n = scene.parts.as_ref().unwrap().part_of_tet.iter().filter(|&&q| q as usize == p).count();
+        let n = scene
+            .parts
+            .as_ref()
+            .unwrap()
+            .part_of_tet
+            .iter()
+            .filter(|&&q| q as usize == p)
+            .count();
         assert_eq!(part["tets"].as_u64().unwrap(), n as u64);
     }
     // Guards with their parts, skeleton, candidates.
@@ -175,7 +193,13 @@ fn stages_that_did_not_run_say_so() {
     let scene = Scene::from_tet_mesh("bare mesh", &mesh).unwrap();
     let page = html(&scene).unwrap();
     let stages = &page[page.find("id=\"stages\"").unwrap()..page.find("</table>").unwrap()];
-    for stage in ["skeleton", "candidates", "guards", "decomposition", "ball maps"] {
+    for stage in [
+        "skeleton",
+        "candidates",
+        "guards",
+        "decomposition",
+        "ball maps",
+    ] {
         let row = format!("<tr><td>{stage}</td><td class=\"not-run\">not run</td></tr>");
         assert!(stages.contains(&row), "missing {row}");
     }

@@ -2,6 +2,8 @@
 //! ray caster for what each pixel shows, the palette for part colours, projected guard
 //! positions for the markers), plus determinism and error handling.
 
+#![allow(clippy::needless_range_loop)]
+
 mod report_support;
 
 use report_support::*;
@@ -71,7 +73,10 @@ fn size_part_colours_and_background() {
         let (_, s, v) = hsv(p);
         s < 0.25 && v < 0.25
     });
-    assert!(bg > total / 10 && bg < total * 9 / 10, "background {bg} of {total}");
+    assert!(
+        bg > total / 10 && bg < total * 9 / 10,
+        "background {bg} of {total}"
+    );
 }
 
 /// Brute force: cast the ray of every pixel centre through the same camera against every
@@ -183,7 +188,11 @@ fn guard_markers_appear_where_the_guards_project() {
         },
     )
     .unwrap();
-    assert_eq!(count(&without.rgb, near_white), 0, "no white without guards");
+    assert_eq!(
+        count(&without.rgb, near_white),
+        0,
+        "no white without guards"
+    );
     // Same camera as the preview: fitted to the boundary and the guards.
     let guards = scene.guards.as_ref().unwrap();
     let mut pts: Vec<Point> = scene
@@ -304,7 +313,7 @@ fn exploded_view_matches_a_brute_force_ray_cast() {
     };
     let img = preview_image(&scene, &o).unwrap();
     let parts = &scene.parts.as_ref().unwrap().part_of_tet;
-    let mut sums = vec![[0.0f64; 4]; 4];
+    let mut sums = [[0.0f64; 4]; 4];
     for t in 0..mesh.tets.len() {
         let c = centroid(&mesh, t);
         let s = &mut sums[parts[t] as usize];

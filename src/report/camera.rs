@@ -130,13 +130,21 @@ impl Camera {
     #[inline]
     pub fn to_camera(&self, p: &Point) -> Point {
         let q = [p[0] - self.eye[0], p[1] - self.eye[1], p[2] - self.eye[2]];
-        [dot(&q, &self.right), dot(&q, &self.up), dot(&q, &self.forward)]
+        [
+            dot(&q, &self.right),
+            dot(&q, &self.up),
+            dot(&q, &self.forward),
+        ]
     }
 
     /// A direction in camera space (x right, y up, z towards the viewer).
     #[inline]
     pub fn dir_to_view(&self, n: &Point) -> Point {
-        [dot(n, &self.right), dot(n, &self.up), -dot(n, &self.forward)]
+        [
+            dot(n, &self.right),
+            dot(n, &self.up),
+            -dot(n, &self.forward),
+        ]
     }
 
     /// Pixel coordinates (origin top-left, y down) and depth of `p` in a `w`×`h` frame;

@@ -64,7 +64,11 @@ pub fn hex(c: Rgb) -> String {
 
 /// HSL (all in [0, 1]) to 8-bit sRGB.
 pub fn hsl_to_rgb(h: f64, s: f64, l: f64) -> Rgb {
-    let q = if l < 0.5 { l * (1.0 + s) } else { l + s - l * s };
+    let q = if l < 0.5 {
+        l * (1.0 + s)
+    } else {
+        l + s - l * s
+    };
     let p = 2.0 * l - q;
     let f = |t: f64| {
         let t = t.rem_euclid(1.0);
@@ -132,7 +136,11 @@ mod tests {
     fn many_parts_distinct_from_neighbours_and_markers() {
         let p = palette(200);
         for i in 1..p.len() {
-            assert!(dist(p[i], p[i - 1]) > 40.0, "colours {i} and {} close", i - 1);
+            assert!(
+                dist(p[i], p[i - 1]) > 40.0,
+                "colours {i} and {} close",
+                i - 1
+            );
         }
         for (i, &c) in p.iter().enumerate() {
             assert!(dist(c, GUARD) > 80.0, "colour {i} near white");

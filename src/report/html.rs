@@ -82,7 +82,10 @@ fn pack_index(values: &[u32]) -> Packed {
                 .collect(),
         )
     } else {
-        ("u32", values.iter().flat_map(|&v| v.to_le_bytes()).collect())
+        (
+            "u32",
+            values.iter().flat_map(|&v| v.to_le_bytes()).collect(),
+        )
     };
     Packed {
         t,
@@ -104,7 +107,10 @@ fn centred(points: &[Point], origin: &Point, what: &str) -> Result<Packed> {
             if !v.is_finite() {
                 return Err(Error::invalid(
                     "report scene",
-                    format!("{what} {i}: coordinate {} is too large for the viewer", p[a]),
+                    format!(
+                        "{what} {i}: coordinate {} is too large for the viewer",
+                        p[a]
+                    ),
                 ));
             }
             out.push(v);
@@ -276,7 +282,8 @@ fn kv_row(name: &str, value: Option<&str>) -> String {
 
 /// Fill `{{KEY}}` placeholders in one pass (values are never re-scanned).
 fn fill_template(template: &str, values: &[(&str, &str)]) -> Result<String> {
-    let mut out = String::with_capacity(template.len() + values.iter().map(|v| v.1.len()).sum::<usize>());
+    let mut out =
+        String::with_capacity(template.len() + values.iter().map(|v| v.1.len()).sum::<usize>());
     let mut rest = template;
     while let Some(i) = rest.find("{{") {
         out.push_str(&rest[..i]);
@@ -285,10 +292,9 @@ fn fill_template(template: &str, values: &[(&str, &str)]) -> Result<String> {
             .find("}}")
             .ok_or_else(|| Error::stage("report", "viewer template: unclosed placeholder"))?;
         let key = &after[..j];
-        let v = values
-            .iter()
-            .find(|(k, _)| *k == key)
-            .ok_or_else(|| Error::stage("report", format!("viewer template: no value for {key}")))?;
+        let v = values.iter().find(|(k, _)| *k == key).ok_or_else(|| {
+            Error::stage("report", format!("viewer template: no value for {key}"))
+        })?;
         out.push_str(v.1);
         rest = &after[j + 2..];
     }
@@ -616,9 +622,16 @@ pub fn html(scene: &Scene) -> Result<String> {
         summary += &kv_row(&row.name, Some(&row.value));
     }
     if summary.is_empty() {
-        summary += "        <tr><td colspan=\"2\" class=\"not-run\">no summary rows given</td></tr>\n";
+        summary +=
+            "        <tr><td colspan=\"2\" class=\"not-run\">no summary rows given</td></tr>\n";
     }
-    let note = |run: bool| if run { "" } else { "<span class=\"note\">(not run)</span>" };
+    let note = |run: bool| {
+        if run {
+            ""
+        } else {
+            "<span class=\"note\">(not run)</span>"
+        }
+    };
     let title = escape(if scene.title.is_empty() {
         "stardec report"
     } else {

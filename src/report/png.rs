@@ -239,8 +239,7 @@ fn collect_triangles(scene: &Scene, explode: f64) -> Result<Vec<DrawTri>> {
                 let mut s = [0.0; 3];
                 for &g in &inc[start[v]..start[v + 1]] {
                     let g = g as usize;
-                    if (exploded && faces[g].1 != *part) || dot(&unit[g], &unit[f]) < cos_crease
-                    {
+                    if (exploded && faces[g].1 != *part) || dot(&unit[g], &unit[f]) < cos_crease {
                         continue;
                     }
                     for a in 0..3 {
@@ -408,14 +407,17 @@ pub fn preview_image(scene: &Scene, options: &PreviewOptions) -> Result<Image> {
                     out.copy_from_slice(&bg);
                     continue;
                 }
-                let s = screen[f as usize].as_ref().expect("drawn triangles are projected");
+                let s = screen[f as usize]
+                    .as_ref()
+                    .expect("drawn triangles are projected");
                 let b = bary(s, px as f64 + 0.5, py as f64 + 0.5, 1.0 / s.area);
                 let pw = [b[0] * s.iw[0], b[1] * s.iw[1], b[2] * s.iw[2]];
                 let sum = pw[0] + pw[1] + pw[2];
                 let vn = &view_normals[f as usize];
-                let n = normalized([0, 1, 2].map(|a| {
-                    (pw[0] * vn[0][a] + pw[1] * vn[1][a] + pw[2] * vn[2][a]) / sum
-                }));
+                let n = normalized(
+                    [0, 1, 2]
+                        .map(|a| (pw[0] * vn[0][a] + pw[1] * vn[1][a] + pw[2] * vn[2][a]) / sum),
+                );
                 let mut light = lighting(&n);
                 // Outline.
                 let z = 1.0 / depth[i];

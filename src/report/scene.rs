@@ -382,7 +382,9 @@ impl Scene {
         }
         if let Some(s) = &self.skeleton {
             if let Some(v) = s.nodes.iter().position(|p| !finite(p)) {
-                return Err(bad(format!("skeleton node {v} has a non-finite coordinate")));
+                return Err(bad(format!(
+                    "skeleton node {v} has a non-finite coordinate"
+                )));
             }
             for (e, edge) in s.edges.iter().enumerate() {
                 if let Some(&v) = edge.iter().find(|&&v| v as usize >= s.nodes.len()) {

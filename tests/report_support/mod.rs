@@ -2,7 +2,7 @@
 //! tets per cube, positively oriented), split into four parts by quadrant, with guards,
 //! a skeleton, candidates and ball maps built the simple way (radial squash of each part's box
 //! onto the ball), so every optional stage of a [`Scene`] is exercised.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::needless_range_loop)]
 
 use stardec::geometry::predicates::{orient3d, Sign};
 use stardec::mesh::{Point, TetMesh};

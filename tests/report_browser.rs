@@ -1,0 +1,478 @@
+//! The HTML viewer in a real browser: headless Chromium with SwiftShader (software WebGL 2).
+//!
+//! A report of the built-in grid scene is written to a temp dir and opened; the screenshot is
+//! decoded and must show the part colours on the canvas (hue match, allowing for shading), and
+//! the DOM dump must report a running viewer (no error) whose face counts for clipping planes,
+//! part interfaces and the ball view equal an independent computation here (from the decoded
+//! page data and `TetMesh::adjacency`, not from the viewer's code). Without WebGL the page
+//! must say so visibly.
+//!
+//! Where no Chromium is installed or it cannot start at all, each test prints
+//! `SKIPPED: ...` to stderr and passes (install it with `apt-get install -y chromium`; the CI
+//! script does). Tests run one browser at a time.
+
+mod report_support;
+
+use base64::Engine as _;
+use report_support::*;
+use stardec::mesh::{TetMesh, NONE};
+use stardec::report::colors::part_color;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+static ONE_BROWSER: Mutex<()> = Mutex::new(());
+
+fn find_browser() -> Option<PathBuf> {
+    let names = [
+        "chromium",
+        "chromium-browser",
+        "google-chrome",
+        "google-chrome-stable",
+    ];
+    let path = std::env::var_os("PATH")?;
+    for dir in std::env::split_paths(&path) {
+        for n in names {
+            let p = dir.join(n);
+            if p.is_file() {
+                return Some(p);
+            }
+        }
+    }
+    None
+}
+
+/// Run the browser headless on `url` with `extra` flags; stdout on success.
+fn run(browser: &Path, extra: &[String], url: &str) -> Result<Vec<u8>, String> {
+    let profile = tempfile::tempdir().map_err(|e| e.to_string())?;
+    let mut cmd = Command::new(browser);
+    cmd.args([
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--use-angle=swiftshader",
+        "--enable-unsafe-swiftshader",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--disable-extensions",
+        "--disable-dev-shm-usage",
+        "--hide-scrollbars",
+        "--mute-audio",
+        "--window-size=1024,768",
+        "--virtual-time-budget=8000",
+    ])
+    .arg(format!("--user-data-dir={}", profile.path().display()))
+    .args(extra)
+    .arg(url)
+    .stdin(Stdio::null())
+    .stdout(Stdio::piped())
+    .stderr(Stdio::null());
+    let mut child = cmd
+        .spawn()
+        .map_err(|e| format!("cannot start {}: {e}", browser.display()))?;
+    // Drain stdout while waiting (a DOM dump is larger than a pipe buffer).
+    let mut stdout = child.stdout.take().ok_or("no stdout")?;
+    let reader = std::thread::spawn(move || {
+        let mut buf = Vec::new();
+        std::io::Read::read_to_end(&mut stdout, &mut buf).map(|_| buf)
+    });
+    let start = Instant::now();
+    let status = loop {
+        match child.try_wait() {
+            Ok(Some(s)) => break s,
+            Ok(None) if start.elapsed() > Duration::from_secs(120) => {
+                let _ = child.kill();
+                let _ = child.wait();
+                return Err("browser did not finish within 120 s".into());
+            }
+            Ok(None) => std::thread::sleep(Duration::from_millis(50)),
+            Err(e) => return Err(e.to_string()),
+        }
+    };
+    let out = reader
+        .join()
+        .map_err(|_| "stdout reader panicked".to_string())?
+        .map_err(|e| e.to_string())?;
+    if !status.success() {
+        return Err(format!("browser exited with {status}"));
+    }
+    Ok(out)
+}
+
+/// Print a line on the real standard error, past the test harness's output capture.
+fn skipped(line: String) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "{line}");
+}
+
+/// The browser, if one is installed and can render a trivial page; else `None` after printing
+/// the SKIPPED line.
+fn browser_or_skip(test: &str) -> Option<PathBuf> {
+    let Some(b) = find_browser() else {
+        skipped(format!(
+            "SKIPPED: {test}: no chromium found on PATH (apt-get install -y chromium)"
+        ));
+        return None;
+    };
+    match run(
+        &b,
+        &["--dump-dom".into()],
+        "data:text/html,<p id=probe>ok</p>",
+    ) {
+        Ok(out) if String::from_utf8_lossy(&out).contains("id=\"probe\"") => Some(b),
+        Ok(_) => {
+            skipped(format!(
+                "SKIPPED: {test}: {} starts but renders nothing",
+                b.display()
+            ));
+            None
+        }
+        Err(e) => {
+            skipped(format!(
+                "SKIPPED: {test}: {} cannot start: {e}",
+                b.display()
+            ));
+            None
+        }
+    }
+}
+
+fn write_report(dir: &Path, scene: &stardec::report::Scene) -> (PathBuf, String) {
+    let page = stardec::report::html(scene).unwrap();
+    let path = dir.join("report.html");
+    std::fs::write(&path, &page).unwrap();
+    (path, page)
+}
+
+fn url(path: &Path, hash: &str) -> String {
+    format!("file://{}{hash}", path.display())
+}
+
+/// `data-*` attributes of the `#status` element in a DOM dump.
+fn status(dom: &str) -> std::collections::HashMap<String, String> {
+    let i = dom
+        .find("<div id=\"status\"")
+        .expect("status element in the DOM");
+    let tag = &dom[i..i + dom[i..].find('>').unwrap()];
+    let mut out = std::collections::HashMap::new();
+    let mut rest = tag;
+    while let Some(k) = rest.find(" data-") {
+        rest = &rest[k + 6..];
+        let eq = rest.find("=\"").unwrap();
+        let name = rest[..eq].to_string();
+        rest = &rest[eq + 2..];
+        let end = rest.find('"').unwrap();
+        out.insert(name, rest[..end].to_string());
+        rest = &rest[end + 1..];
+    }
+    out
+}
+
+fn data(page: &str) -> serde_json::Value {
+    let open = "<script id=\"stardec-data\" type=\"application/json\">";
+    let i = page.find(open).unwrap() + open.len();
+    let j = i + page[i..].find("</script>").unwrap();
+    serde_json::from_str(&page[i..j]).unwrap()
+}
+
+fn decode(v: &serde_json::Value) -> (String, Vec<u8>) {
+    (
+        v["t"].as_str().unwrap().into(),
+        base64::engine::general_purpose::STANDARD
+            .decode(v["b"].as_str().unwrap())
+            .unwrap(),
+    )
+}
+
+fn f32s(v: &serde_json::Value) -> Vec<f32> {
+    let (t, b) = decode(v);
+    assert_eq!(t, "f32");
+    b.chunks(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect()
+}
+
+fn ints(v: &serde_json::Value) -> Vec<u32> {
+    let (t, b) = decode(v);
+    match t.as_str() {
+        "u8" => b.iter().map(|&x| x as u32).collect(),
+        "u16" => b
+            .chunks(2)
+            .map(|c| u16::from_le_bytes([c[0], c[1]]) as u32)
+            .collect(),
+        _ => b
+            .chunks(4)
+            .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect(),
+    }
+}
+
+/// Clipping key of every tet: its centroid in f64 from the f32 page positions, rounded to f32
+/// (what a float32 array of centroids holds), and the plane offset for fraction `t` of the
+/// page's bounding box along `axis`.
+fn keys(pos: &[f32], tets: &[[u32; 4]]) -> Vec<[f32; 3]> {
+    tets.iter()
+        .map(|t| {
+            [0, 1, 2].map(|a| {
+                let s: f64 = t.iter().map(|&v| pos[3 * v as usize + a] as f64).sum();
+                (s * 0.25) as f32
+            })
+        })
+        .collect()
+}
+
+fn plane(d: &serde_json::Value, axis: usize, t: f64) -> f32 {
+    let lo = d["bbox"]["min"][axis].as_f64().unwrap();
+    let hi = d["bbox"]["max"][axis].as_f64().unwrap();
+    (lo + t * (hi - lo)) as f32
+}
+
+/// Faces of kept tets whose neighbour across is in the same part and not kept.
+fn cut_faces(
+    tets: &[[u32; 4]],
+    part: &[u32],
+    keys: &[[f32; 3]],
+    axis: usize,
+    d: f32,
+    flip: bool,
+) -> usize {
+    let keep = |t: usize| {
+        let k = keys[t][axis];
+        if flip {
+            k >= d
+        } else {
+            k <= d
+        }
+    };
+    let adj = TetMesh {
+        positions: Vec::new(),
+        tets: tets.to_vec(),
+        labels: None,
+    }
+    .adjacency()
+    .unwrap();
+    let mut n = 0;
+    for (t, nb) in adj.neighbors.iter().enumerate() {
+        if !keep(t) {
+            continue;
+        }
+        for &u in nb {
+            if u != NONE && part[u as usize] == part[t] && !keep(u as usize) {
+                n += 1;
+            }
+        }
+    }
+    n
+}
+
+fn quads(flat: &[u32]) -> Vec<[u32; 4]> {
+    flat.chunks(4).map(|c| [c[0], c[1], c[2], c[3]]).collect()
+}
+
+#[test]
+fn viewer_draws_the_parts_in_headless_chromium() {
+    let _one = ONE_BROWSER.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(browser) = browser_or_skip("viewer_draws_the_parts_in_headless_chromium") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (_, scene) = demo_scene(8);
+    let (path, _) = write_report(dir.path(), &scene);
+    let dom =
+        String::from_utf8(run(&browser, &["--dump-dom".into()], &url(&path, "")).unwrap()).unwrap();
+    let st = status(&dom);
+    assert_eq!(
+        st.get("state").map(String::as_str),
+        Some("ok"),
+        "status {st:?}"
+    );
+    assert_eq!(st["webgl"], "2");
+    assert_eq!(st["parts"], "4");
+    assert_eq!(st["boundary-triangles"], scene.boundary.len().to_string());
+    assert!(st["frames"].parse::<u32>().unwrap() >= 1);
+
+    let shot = dir.path().join("shot.png");
+    run(
+        &browser,
+        &[format!("--screenshot={}", shot.display())],
+        &url(&path, "#skeleton=0"),
+    )
+    .unwrap();
+    let (w, h, rgb) = decode_png(&std::fs::read(&shot).expect("screenshot written"));
+    assert!(w >= 800 && h >= 600, "screenshot {w}x{h}");
+    // The canvas is left of the 330-px panel.
+    let canvas_w = w - 340;
+    let px = |x: u32, y: u32| {
+        let i = 3 * (y * w + x) as usize;
+        [rgb[i], rgb[i + 1], rgb[i + 2]]
+    };
+    for p in 0..4 {
+        let mut n = 0;
+        for y in 0..h {
+            for x in 0..canvas_w {
+                n += matches_hue(px(x, y), part_color(p)) as usize;
+            }
+        }
+        assert!(
+            n > 3000,
+            "part {p}: {n} canvas pixels have its colour (blank or wrong canvas?)"
+        );
+    }
+    // Not a blank page: the canvas also shows the background and white guard markers.
+    let mut dark = 0;
+    let mut white = 0;
+    for y in 0..h {
+        for x in 0..canvas_w {
+            let (_, s, v) = hsv(px(x, y));
+            dark += (s < 0.3 && v < 0.3) as usize;
+            white += (s < 0.16 && v > 0.72) as usize;
+        }
+    }
+    assert!(dark > 10_000, "background pixels: {dark}");
+    assert!(white > 30, "guard marker pixels: {white}");
+}
+
+#[test]
+fn viewer_face_counts_match_an_independent_computation() {
+    let _one = ONE_BROWSER.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(browser) = browser_or_skip("viewer_face_counts_match_an_independent_computation")
+    else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (_, scene) = demo_scene(7);
+    let (path, page) = write_report(dir.path(), &scene);
+    let d = data(&page);
+    let pos = f32s(&d["positions"]);
+    let tets = quads(&ints(&d["tets"]));
+    let part = ints(&d["part_of_tet"]);
+    let k = keys(&pos, &tets);
+    let interfaces = scene.part_interfaces().unwrap().len();
+    for (hash, axis, t, flip, sel) in [
+        ("#clip=x,0.37&select=0", 0, 0.37, false, 0usize),
+        ("#clip=z,0.61,flip&select=2&hide=1", 2, 0.61, true, 2),
+        ("#clip=y,0.5&select=1&explode=0.5", 1, 0.5, false, 1),
+    ] {
+        let dom =
+            String::from_utf8(run(&browser, &["--dump-dom".into()], &url(&path, hash)).unwrap())
+                .unwrap();
+        let st = status(&dom);
+        assert_eq!(
+            st.get("state").map(String::as_str),
+            Some("ok"),
+            "{hash}: {st:?}"
+        );
+        let dv = plane(&d, axis, t);
+        let expected_cut = cut_faces(&tets, &part, &k, axis, dv, flip);
+        assert!(expected_cut > 0, "{hash}: the plane cuts the mesh");
+        assert_eq!(
+            st["cut-faces"],
+            expected_cut.to_string(),
+            "{hash}: cut faces"
+        );
+        assert_eq!(st["interface-faces"], interfaces.to_string(), "{hash}");
+        // The ball view of the selected part: its boundary (the sphere) and the image of the
+        // same cut, on the part's own tets and model positions.
+        let b = d["balls"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|b| b["part"].as_u64() == Some(sel as u64))
+            .unwrap();
+        let btets = quads(&ints(&b["tets"]));
+        let bpos = f32s(&b["positions"]);
+        let bk = keys(&bpos, &btets);
+        let adj = TetMesh {
+            positions: Vec::new(),
+            tets: btets.clone(),
+            labels: None,
+        }
+        .adjacency()
+        .unwrap();
+        assert_eq!(st["ball-part"], sel.to_string());
+        assert_eq!(
+            st["ball-boundary-faces"],
+            adj.boundary_faces.len().to_string(),
+            "{hash}: ball boundary"
+        );
+        let zeros = vec![0u32; btets.len()];
+        assert_eq!(
+            st["ball-cut-faces"],
+            cut_faces(&btets, &zeros, &bk, axis, dv, flip).to_string(),
+            "{hash}: ball cut"
+        );
+    }
+}
+
+#[test]
+fn viewer_screenshot_shows_the_ball_map_inset() {
+    let _one = ONE_BROWSER.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(browser) = browser_or_skip("viewer_screenshot_shows_the_ball_map_inset") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (_, scene) = demo_scene(6);
+    let (path, _) = write_report(dir.path(), &scene);
+    // Part 2 hidden in the main view but selected: its colour can only come from the inset
+    // (bottom right of the canvas) and its legend swatch (in the panel).
+    let shot = dir.path().join("inset.png");
+    run(
+        &browser,
+        &[format!("--screenshot={}", shot.display())],
+        &url(&path, "#hide=2&select=2&clip=x,0.6"),
+    )
+    .unwrap();
+    let (w, h, rgb) = decode_png(&std::fs::read(&shot).unwrap());
+    let canvas_w = w - 340;
+    let (mut inside, mut outside) = (0, 0);
+    for y in 0..h {
+        for x in 0..canvas_w {
+            let i = 3 * (y * w + x) as usize;
+            if matches_hue([rgb[i], rgb[i + 1], rgb[i + 2]], part_color(2)) {
+                if x > canvas_w / 2 && y > h / 3 {
+                    inside += 1;
+                } else {
+                    outside += 1;
+                }
+            }
+        }
+    }
+    assert!(inside > 2000, "ball view pixels of part 2: {inside}");
+    assert!(outside < 50, "part 2 is hidden in the main view: {outside}");
+}
+
+#[test]
+fn without_webgl_the_page_says_so() {
+    let _one = ONE_BROWSER.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(browser) = browser_or_skip("without_webgl_the_page_says_so") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (_, scene) = demo_scene(3);
+    let (path, _) = write_report(dir.path(), &scene);
+    let dom = String::from_utf8(
+        run(
+            &browser,
+            &["--disable-webgl".into(), "--dump-dom".into()],
+            &url(&path, ""),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    let st = status(&dom);
+    assert_eq!(
+        st.get("state").map(String::as_str),
+        Some("no-webgl"),
+        "{st:?}"
+    );
+    let m = dom.find("<div id=\"message\"").unwrap();
+    let tag = &dom[m..m + dom[m..].find('>').unwrap()];
+    assert!(!tag.contains("hidden"), "the message is visible: {tag}");
+    assert!(dom[m..].starts_with(tag) && dom[m..].contains("WebGL 2 is not available"));
+    // The numbers are still on the page.
+    assert!(dom.contains("4 guards") && dom.contains("4 parts"));
+}
