@@ -268,10 +268,10 @@ pub(crate) const AMBIENT: f64 = 0.26;
 pub(crate) const KEY_W: f64 = 0.62;
 pub(crate) const FILL_W: f64 = 0.24;
 
-fn lighting(n: &Point) -> f64 {
-    let k = normalized(KEY);
-    let f = normalized(FILL);
-    (AMBIENT + KEY_W * dot(n, &k).max(0.0) + FILL_W * dot(n, &f).max(0.0)).min(1.0)
+/// Ambient + Lambert for unit normal `n`, with unit lights `k`, `f`; never above 1.
+#[inline]
+fn lighting(n: &Point, k: &Point, f: &Point) -> f64 {
+    (AMBIENT + KEY_W * dot(n, k).max(0.0) + FILL_W * dot(n, f).max(0.0)).min(1.0)
 }
 
 /// Render the preview as an RGB image (what [`preview_png`] encodes).
@@ -389,6 +389,7 @@ pub fn preview_image(scene: &Scene, options: &PreviewOptions) -> Result<Image> {
 
     // Shade (with outline at silhouettes and depth jumps).
     let jump = 0.02 * diag.max(f64::MIN_POSITIVE);
+    let (key, fill) = (normalized(KEY), normalized(FILL));
     let mut ssrgb = vec![0u8; w * h * 3];
     ssrgb
         .par_chunks_mut(w * 3)
@@ -418,7 +419,7 @@ pub fn preview_image(scene: &Scene, options: &PreviewOptions) -> Result<Image> {
                     [0, 1, 2]
                         .map(|a| (pw[0] * vn[0][a] + pw[1] * vn[1][a] + pw[2] * vn[2][a]) / sum),
                 );
-                let mut light = lighting(&n);
+                let mut light = lighting(&n, &key, &fill);
                 // Outline.
                 let z = 1.0 / depth[i];
                 let mut edge = 1.0f64;
