@@ -24,16 +24,10 @@ use std::time::{Duration, Instant};
 
 static ONE_BROWSER: Mutex<()> = Mutex::new(());
 
-fn find_browser() -> Option<PathBuf> {
-    let names = [
-        "chromium",
-        "chromium-browser",
-        "google-chrome",
-        "google-chrome-stable",
-    ];
+fn find_on_path(names: &[&str]) -> Option<PathBuf> {
     let path = std::env::var_os("PATH")?;
-    for dir in std::env::split_paths(&path) {
-        for n in names {
+    for n in names {
+        for dir in std::env::split_paths(&path) {
             let p = dir.join(n);
             if p.is_file() {
                 return Some(p);
@@ -41,6 +35,15 @@ fn find_browser() -> Option<PathBuf> {
         }
     }
     None
+}
+
+fn find_browser() -> Option<PathBuf> {
+    find_on_path(&[
+        "chromium",
+        "chromium-browser",
+        "google-chrome",
+        "google-chrome-stable",
+    ])
 }
 
 /// Run the browser headless on `url` with `extra` flags; stdout on success.
@@ -71,9 +74,12 @@ fn run(browser: &Path, extra: &[String], url: &str) -> Result<Vec<u8>, String> {
     .stdin(Stdio::null())
     .stdout(Stdio::piped())
     .stderr(Stdio::null());
-    let mut child = cmd
-        .spawn()
-        .map_err(|e| format!("cannot start {}: {e}", browser.display()))?;
+    wait_for(cmd)
+}
+
+/// Run `cmd` to completion within 120 s, draining its stdout; stdout on success.
+fn wait_for(mut cmd: Command) -> Result<Vec<u8>, String> {
+    let mut child = cmd.spawn().map_err(|e| format!("cannot start: {e}"))?;
     // Drain stdout while waiting (a DOM dump is larger than a pipe buffer).
     let mut stdout = child.stdout.take().ok_or("no stdout")?;
     let reader = std::thread::spawn(move || {
@@ -475,4 +481,86 @@ fn without_webgl_the_page_says_so() {
     assert!(dom[m..].starts_with(tag) && dom[m..].contains("WebGL 2 is not available"));
     // The numbers are still on the page.
     assert!(dom.contains("4 guards") && dom.contains("4 parts"));
+}
+
+/// Count canvas pixels (left of the panel) of each part's hue in a screenshot.
+fn part_pixels(png_bytes: &[u8], parts: usize) -> Vec<usize> {
+    let (w, h, rgb) = decode_png(png_bytes);
+    let canvas_w = w.saturating_sub(340);
+    (0..parts)
+        .map(|p| {
+            let mut n = 0;
+            for y in 0..h {
+                for x in 0..canvas_w {
+                    let i = 3 * (y * w + x) as usize;
+                    n += matches_hue([rgb[i], rgb[i + 1], rgb[i + 2]], part_color(p)) as usize;
+                }
+            }
+            n
+        })
+        .collect()
+}
+
+/// Firefox too, where it and a virtual X server are installed (headless Firefox gets WebGL
+/// from Mesa through Xvfb): the screenshot must show the part colours. Not installed by CI,
+/// so usually SKIPPED there (`apt-get install -y firefox-esr xvfb xauth` to run it).
+#[test]
+fn viewer_draws_the_parts_in_firefox() {
+    let _one = ONE_BROWSER.lock().unwrap_or_else(|e| e.into_inner());
+    let test = "viewer_draws_the_parts_in_firefox";
+    let (Some(firefox), Some(xvfb)) = (
+        find_on_path(&["firefox", "firefox-esr"]),
+        find_on_path(&["xvfb-run"]),
+    ) else {
+        skipped(format!(
+            "SKIPPED: {test}: firefox and xvfb-run are not both on PATH"
+        ));
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (_, scene) = demo_scene(6);
+    let (path, _) = write_report(dir.path(), &scene);
+    let profile = dir.path().join("profile");
+    std::fs::create_dir(&profile).unwrap();
+    std::fs::write(
+        profile.join("user.js"),
+        "user_pref(\"webgl.force-enabled\", true);\nuser_pref(\"browser.shell.checkDefaultBrowser\", false);\n",
+    )
+    .unwrap();
+    // Firefox's --screenshot has no virtual-time budget: on a loaded machine it can capture
+    // the page before the first WebGL frame is composited (a blank canvas, no error), so a
+    // blank capture is retried; three blank captures fail the test.
+    let mut counts = Vec::new();
+    for attempt in 0..3 {
+        let shot = dir.path().join(format!("firefox{attempt}.png"));
+        let mut cmd = Command::new(&xvfb);
+        cmd.args(["-a", "-s", "-screen 0 1280x900x24"])
+            .arg(&firefox)
+            .args(["--headless", "-no-remote", "-profile"])
+            .arg(&profile)
+            .args(["--window-size=1024,768", "--screenshot"])
+            .arg(&shot)
+            .arg(url(&path, "#skeleton=0"))
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null());
+        if let Err(e) = wait_for(cmd) {
+            skipped(format!("SKIPPED: {test}: firefox cannot start: {e}"));
+            return;
+        }
+        let Ok(bytes) = std::fs::read(&shot) else {
+            skipped(format!("SKIPPED: {test}: firefox wrote no screenshot"));
+            return;
+        };
+        counts = part_pixels(&bytes, 4);
+        if counts.iter().any(|&n| n > 0) {
+            break;
+        }
+    }
+    for (p, n) in counts.iter().enumerate() {
+        assert!(
+            *n > 3000,
+            "firefox: part {p} has {n} canvas pixels: {counts:?}"
+        );
+    }
 }

@@ -6,6 +6,7 @@
 // #status carries data-* attributes (counts of drawn faces) that the browser test checks.
 (function () {
   'use strict';
+  var t0 = performance.now();
   var $ = function (id) { return document.getElementById(id); };
   var statusEl = $('status');
   function setStatus(k, v) { statusEl.setAttribute('data-' + k, String(v)); }
@@ -865,5 +866,6 @@
   setStatus('boundary-triangles', mainA.count);
   setStatus('parts', nParts);
   render();
+  setStatus('init-ms', Math.round(performance.now() - t0));
   if (statusEl.getAttribute('data-state') !== 'error') setStatus('state', 'ok');
 })();
