@@ -414,6 +414,42 @@ fn viewer_face_counts_match_an_independent_computation() {
     }
 }
 
+/// Picking (the id buffer behind click-to-select): the ray through the canvas centre meets
+/// the bounding-box centre, where the four quadrant parts meet, after crossing the front
+/// quadrant (part 3: x and z above the middle, which the default 3/4 view looks at); a corner
+/// of the canvas is background. With part 3 hidden and x clipped at 0.6 (of 0..2) the same ray
+/// runs on past the centre and first meets kept tets at x = 0.6, where z ≈ 0.23 < 0.8: part 0.
+#[test]
+fn viewer_picks_the_part_under_the_cursor() {
+    let _one = ONE_BROWSER.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(browser) = browser_or_skip("viewer_picks_the_part_under_the_cursor") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (_, scene) = demo_scene(6);
+    let (path, _) = write_report(dir.path(), &scene);
+    for (hash, expected) in [
+        ("#pick=0.5,0.5", "3"),
+        ("#pick=0.02,0.98", "-1"),
+        ("#hide=3&clip=x,0.3&pick=0.5,0.5", "0"),
+    ] {
+        let dom =
+            String::from_utf8(run(&browser, &["--dump-dom".into()], &url(&path, hash)).unwrap())
+                .unwrap();
+        let st = status(&dom);
+        assert_eq!(
+            st.get("state").map(String::as_str),
+            Some("ok"),
+            "{hash}: {st:?}"
+        );
+        assert_eq!(
+            st.get("picked").map(String::as_str),
+            Some(expected),
+            "{hash}"
+        );
+    }
+}
+
 #[test]
 fn viewer_screenshot_shows_the_ball_map_inset() {
     let _one = ONE_BROWSER.lock().unwrap_or_else(|e| e.into_inner());

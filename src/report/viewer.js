@@ -264,6 +264,7 @@
       else if (k === 'az' && isFinite(num)) state.cam.az = num;
       else if (k === 'el' && isFinite(num)) state.cam.el = num;
       else if (k === 'up' && (v === 'Y' || v === 'Z')) state.cam.up = v;
+      else if (k === 'pick') state.pickAt = v.split(',').map(parseFloat);
     });
   }
   function writeHash() {
@@ -866,6 +867,10 @@
   setStatus('boundary-triangles', mainA.count);
   setStatus('parts', nParts);
   render();
+  // #pick=fx,fy: report the part under that point of the canvas (fractions of its size).
+  if (state.pickAt && state.pickAt.length === 2 && isFinite(state.pickAt[0]) && isFinite(state.pickAt[1])) {
+    setStatus('picked', pick(state.pickAt[0] * canvas.width, state.pickAt[1] * canvas.height));
+  }
   setStatus('init-ms', Math.round(performance.now() - t0));
   if (statusEl.getAttribute('data-state') !== 'error') setStatus('state', 'ok');
 })();
