@@ -299,11 +299,19 @@ fn bad_scenes_are_errors_naming_the_element() {
     s.tets.push(s.tets[0]);
     s.parts.as_mut().unwrap().part_of_tet.push(0);
     assert!(msg(&s).contains("shared by 3 tets"));
-    // Builders check lengths.
+    // Builders check lengths and part ids.
     assert!(Scene::from_tet_mesh("x", &mesh)
         .unwrap()
         .with_parts(vec![0; 3])
         .is_err());
+    let mut ids = vec![0u32; mesh.tets.len()];
+    ids[2] = 4_000_000_000;
+    let e = Scene::from_tet_mesh("x", &mesh)
+        .unwrap()
+        .with_parts(ids)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("part id 4000000000"), "{e}");
     assert!(SceneBallMap::from_part(
         0,
         &TetMesh {

@@ -5,7 +5,9 @@
 //! Data layout: one JSON block (`<script type="application/json" id="stardec-data">`) whose
 //! bulk arrays are base64 of little-endian typed arrays: `f32` coordinates (shifted to the
 //! bounding-box centre first, so far-from-origin models keep their precision) and the
-//! narrowest of `u8`/`u16`/`u32` for indices. A 130k-tet, 40k-triangle model is ≈ 3 MB.
+//! narrowest of `u8`/`u16`/`u32` for indices. Measured: a 131,712-tet grid with a ball map of
+//! every part is 4.39 MB (the ball maps are ~half of it), the 40k-triangle armadillo surface
+//! 0.69 MB (`cargo bench --bench report`).
 //! `<`, `>` and `&` inside the JSON are written as `\u003c`-style escapes, so no user string
 //! (title, summary, notes) can close the script element; every string shown by the page is set
 //! as text, never parsed as HTML.

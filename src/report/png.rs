@@ -11,12 +11,15 @@
 //! after the surface, translucent where the surface hides them: guards are interior points) →
 //! box-filter downsampling → legend and title in an 8×8 bitmap font (`font8x8`).
 //!
-//! Written by hand because no maintained crate rasterizes an indexed mesh into a z-buffer
-//! without a GPU; the rasterizer is ~100 lines of edge functions.
+//! Written by hand: the 3D software rasterizers on crates.io are small hobby crates, and what
+//! is needed here around the raster step (triangle ids per sample for deferred shading and
+//! outlines, band ownership for thread-count-independent bytes) would be the same code either
+//! way; the rasterizer itself is ~100 lines of edge functions.
 //!
-//! Guarantees: same scene and options give the same bytes. Cost: O(F + P·d) for F triangles,
-//! P = width·height·supersample² samples and depth complexity d; ≈ 0.1 s for 40k triangles at
-//! 1024×768, 2×2 supersampling on one core (see `benches/report.rs`).
+//! Guarantees: same scene and options give the same bytes, whatever the thread count.
+//! Cost: O(F + P·d) for F triangles, P = width·height·supersample² samples and depth
+//! complexity d; measured 0.37 s for the 40k-triangle armadillo at 1024×768 with 2×2
+//! supersampling on a shared 2-core machine under load (`cargo bench --bench report`).
 
 use super::camera::Camera;
 use super::colors::{self, Rgb};

@@ -198,8 +198,12 @@ impl Scene {
     /// Attach the decomposition; the part count is `max + 1` of `part_of_tet`.
     pub fn with_parts(mut self, part_of_tet: Vec<u32>) -> Result<Scene> {
         let count = part_of_tet.iter().map(|&p| p as u64 + 1).max().unwrap_or(0);
-        if count > u32::MAX as u64 / 2 {
-            return Err(bad(format!("part id {} is out of range", count - 1)));
+        if count > part_of_tet.len() as u64 {
+            return Err(bad(format!(
+                "part id {} for {} tets (part ids must be dense: 0..parts)",
+                count - 1,
+                part_of_tet.len()
+            )));
         }
         self.parts = Some(ScenePartition {
             part_of_tet,
@@ -346,6 +350,13 @@ impl Scene {
                 return Err(bad(format!(
                     "part_of_tet has {} entries for {} tets",
                     p.part_of_tet.len(),
+                    self.tets.len()
+                )));
+            }
+            if p.count as usize > self.tets.len() {
+                return Err(bad(format!(
+                    "{} parts for {} tets (part ids must be dense: 0..parts)",
+                    p.count,
                     self.tets.len()
                 )));
             }
