@@ -16,8 +16,11 @@ pub mod error;
 pub mod geometry;
 pub mod io;
 pub mod mesh;
+pub mod pipeline;
 pub mod progress;
 pub mod report;
+pub mod shapes;
+pub mod tetrahedralize;
 pub mod visibility;
 
 pub use error::{Error, Result};
