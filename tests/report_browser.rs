@@ -349,22 +349,56 @@ fn viewer_face_counts_match_an_independent_computation() {
     else {
         return;
     };
-    let dir = tempfile::tempdir().unwrap();
     let (_, scene) = demo_scene(7);
-    let (path, page) = write_report(dir.path(), &scene);
+    check_face_counts(
+        &browser,
+        &scene,
+        &[
+            ("#clip=x,0.37&select=0", 0, 0.37, false, 0usize),
+            ("#clip=z,0.61,flip&select=2&hide=1", 2, 0.61, true, 2),
+            ("#clip=y,0.5&select=1&explode=0.5", 1, 0.5, false, 1),
+        ],
+    );
+}
+
+/// The same on irregular TetGen tets (the torus-cone), where vertex ids in a face come in any
+/// order and many tets share a vertex.
+#[cfg(feature = "tetgen")]
+#[test]
+fn viewer_face_counts_on_tetgen_tets() {
+    let _one = ONE_BROWSER.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(browser) = browser_or_skip("viewer_face_counts_on_tetgen_tets") else {
+        return;
+    };
+    let (_, scene) = torus_cone_scene(16);
+    check_face_counts(
+        &browser,
+        &scene,
+        &[
+            ("#clip=x,0.55&select=1", 0, 0.55, false, 1usize),
+            ("#clip=z,0.3,flip&select=1&hide=0,3", 2, 0.3, true, 1),
+        ],
+    );
+}
+
+/// Open the report of `scene` with each hash (clip axis, fraction, flip, selected part with a
+/// ball map) and compare the viewer's face counts with a computation here.
+fn check_face_counts(
+    browser: &Path,
+    scene: &stardec::report::Scene,
+    cases: &[(&str, usize, f64, bool, usize)],
+) {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, page) = write_report(dir.path(), scene);
     let d = data(&page);
     let pos = f32s(&d["positions"]);
     let tets = quads(&ints(&d["tets"]));
     let part = ints(&d["part_of_tet"]);
     let k = keys(&pos, &tets);
     let interfaces = scene.part_interfaces().unwrap().len();
-    for (hash, axis, t, flip, sel) in [
-        ("#clip=x,0.37&select=0", 0, 0.37, false, 0usize),
-        ("#clip=z,0.61,flip&select=2&hide=1", 2, 0.61, true, 2),
-        ("#clip=y,0.5&select=1&explode=0.5", 1, 0.5, false, 1),
-    ] {
+    for &(hash, axis, t, flip, sel) in cases {
         let dom =
-            String::from_utf8(run(&browser, &["--dump-dom".into()], &url(&path, hash)).unwrap())
+            String::from_utf8(run(browser, &["--dump-dom".into()], &url(&path, hash)).unwrap())
                 .unwrap();
         let st = status(&dom);
         assert_eq!(

@@ -476,3 +476,31 @@ fn shared_model_preview_is_a_shaded_surface() {
     });
     assert!(lit > 320 * 240 / 20, "surface pixels: {lit}");
 }
+
+/// The same ray-cast check on irregular TetGen tets of the built-in torus-cone (curved, genus
+/// 1, Z up: the tube hides parts of itself, so occlusion is really exercised).
+#[cfg(feature = "tetgen")]
+#[test]
+fn torus_cone_preview_matches_a_brute_force_ray_cast() {
+    let (_, scene) = torus_cone_scene(16);
+    let o = PreviewOptions {
+        supersample: 1,
+        guards: false,
+        ..opts(160, 120)
+    };
+    let img = preview_image(&scene, &o).unwrap();
+    let parts = scene.triangle_parts();
+    let tris: Vec<([Point; 3], u32)> = scene
+        .boundary
+        .iter()
+        .zip(&parts)
+        .map(|(t, &p)| (t.map(|v| scene.positions[v as usize]), p))
+        .collect();
+    let (surface, wrong) = ray_cast_mismatches(&img, &tris, &scene.view);
+    eprintln!("torus-cone ray cast: {surface} surface pixels, {wrong} mismatches");
+    assert!(surface > 160 * 120 / 8, "the model covers {surface} pixels");
+    assert!(
+        wrong * 100 <= 2 * 160 * 120,
+        "{wrong} pixels differ from the ray cast"
+    );
+}

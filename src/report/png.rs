@@ -29,7 +29,7 @@ use crate::mesh::{Aabb, Point, NONE};
 use rayon::prelude::*;
 
 /// Corners whose face normals differ by less than this are smoothed together.
-pub const CREASE_DEG: f64 = 40.0;
+pub const CREASE_DEG: f64 = 60.0;
 
 /// What the preview shows.
 #[derive(Clone, Debug, PartialEq)]

@@ -199,3 +199,34 @@ pub fn decode_png(bytes: &[u8]) -> (u32, u32, Vec<u8>) {
     }
     (w, h, rgb)
 }
+
+/// The built-in torus-cone (Z up), tetrahedralized coarsely by TetGen, split into four parts
+/// by the signs of x and y (test data for irregular tets; not a star decomposition).
+#[cfg(feature = "tetgen")]
+pub fn torus_cone_scene(resolution: u32) -> (TetMesh, Scene) {
+    use stardec::tetrahedralize::{tetrahedralize, MaxVolume, Options};
+    let surface = stardec::shapes::torus_cone(resolution);
+    let mesh = tetrahedralize(
+        &surface,
+        &Options {
+            max_volume: MaxVolume::FractionOfSolid(1.0 / 3000.0),
+            ..Options::default()
+        },
+    )
+    .expect("torus-cone tetrahedralizes");
+    let parts: Vec<u32> = (0..mesh.tets.len())
+        .map(|t| {
+            let c = centroid(&mesh, t);
+            (c[0] >= 0.0) as u32 + 2 * (c[1] >= 0.0) as u32
+        })
+        .collect();
+    let maps = vec![squash_ball_map(&mesh, &parts, 1)];
+    let mut scene = Scene::from_tet_mesh("torus-cone (test split by quadrant)", &mesh)
+        .unwrap()
+        .with_parts(parts)
+        .unwrap()
+        .with_ball_maps(maps)
+        .unwrap();
+    scene.view.up = stardec::report::UpAxis::Z;
+    (mesh, scene)
+}
