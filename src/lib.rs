@@ -18,6 +18,7 @@ pub mod io;
 pub mod mesh;
 pub mod pipeline;
 pub mod progress;
+pub mod report;
 pub mod shapes;
 pub mod tetrahedralize;
 pub mod visibility;
