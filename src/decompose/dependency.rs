@@ -20,11 +20,20 @@
 //!   star-shaped part (the segments to a tet's interior can leave the part between the
 //!   segments to its vertices); it is kept to measure the paper's variant.
 //!
-//! The predecessor relation can have cycles (a non-Delaunay mesh can have depth-order cycles
-//! seen from a point; `strict` pairs are 2-cycles), so strongly connected components (Tarjan)
-//! are contracted into single nodes that join a part together; the result is a DAG whose
-//! roots are `g`'s one-ring (its star). A node is *alive* when none of its members is blocked
-//! and all its predecessors are alive: exactly the tets `g` could colour if it had no rival.
+//! A node is *alive* when none of its members is blocked and all its predecessors are alive:
+//! the tets `g` could colour if it had no rival. The roots are `g`'s one-ring (its star, or
+//! the tet strictly containing it). Two builders:
+//!
+//! - face rule: a *flood* from the roots (Kahn's algorithm): a tet is examined only when a
+//!   neighbour across one of its entry faces becomes alive, and released once all its
+//!   predecessors are alive — O(alive tets + their frontier), independent of the mesh size.
+//!   With `strict`, the star's tets depend on each other (faces through `g`); they are seeded
+//!   together as one node. Any other cycle is never released: conservative (those tets just
+//!   stay out of this guard's reach), the certificate is unaffected.
+//! - vertex rules: predecessors of every tet of the region, then strongly connected
+//!   components (iterative Tarjan) contracted into single nodes that join a part together
+//!   (the predecessor relation can have cycles: a non-Delaunay mesh can have depth-order
+//!   cycles seen from a point, and `strict` pairs are 2-cycles). O(region).
 //!
 //! Cost function `f(g, n)` (paper §4.2): the number of tets depending on `n`, accumulated from
 //! the leaves on a spanning forest of the DAG in which each node hangs below the predecessor
@@ -33,8 +42,8 @@
 //! to the number of its forest descendants, so the total over the roots is the number of
 //! alive tets.
 //!
-//! Cost: O(r) orient3d tests and O(r) graph work for a region of r tets (face rule); the
-//! vertex rule adds O(Σ_v |star(v)|) tests. Memory O(r).
+//! Cost: face rule O(a) orient3d tests and graph work for `a` alive tets and their frontier
+//! (plus an O(r) table for a region of `r` tets); vertex rules O(r + Σ_v |star(v)|) tests.
 
 use crate::geometry::predicates::{orient3d, Sign};
 use crate::mesh::{Csr, Point, TetMesh, NONE};
@@ -57,14 +66,11 @@ pub enum Rule {
 /// The tets a guard may grow into: `tets` (ascending global ids) and a shared map from
 /// global tet id to position in `tets` (`NONE` or a position of another region when the tet
 /// is not in this one). `allowed` masks positions out (claimed by a chosen leftover guard).
-/// `colour` (global part per tet), when given, lets a guard that already owns a part grow
-/// on: a predecessor already in the guard's own part is satisfied.
 #[derive(Clone, Copy)]
 pub(crate) struct Region<'a> {
     pub tets: &'a [u32],
     pub local: &'a [u32],
     pub allowed: Option<&'a [bool]>,
-    pub colour: Option<&'a [u32]>,
 }
 
 impl Region<'_> {
@@ -84,20 +90,6 @@ impl Region<'_> {
             }
         }
         Some(l)
-    }
-
-    /// A predecessor `t` for a guard owning part `own`: `Ok(None)` when already satisfied
-    /// (in `own`), `Ok(Some(position))` when in the region, `Err(())` when it can never be.
-    #[inline]
-    fn dependency(&self, t: u32, own: u32) -> Result<Option<u32>, ()> {
-        if own != NONE && t != NONE {
-            if let Some(c) = self.colour {
-                if c[t as usize] == own {
-                    return Ok(None);
-                }
-            }
-        }
-        self.index(t).map(Some).ok_or(())
     }
 }
 
@@ -127,6 +119,22 @@ pub(crate) struct Graph {
 impl Graph {
     pub fn n_nodes(&self) -> usize {
         self.n_pred.len()
+    }
+
+    /// No alive tet in a region of `n` tets.
+    fn empty(n: usize) -> Graph {
+        Graph {
+            node_of: vec![NONE; n],
+            members: Csr {
+                offsets: vec![0],
+                indices: Vec::new(),
+            },
+            succ: Csr {
+                offsets: vec![0],
+                indices: Vec::new(),
+            },
+            ..Graph::default()
+        }
     }
 }
 
@@ -169,11 +177,9 @@ fn cone_tets(ctx: &Context, vt: &Csr, v: u32, g: &Point, out: &mut Vec<u32>) {
 }
 
 /// Predecessors (region positions) of region position `l`, or `None` when blocked.
-#[allow(clippy::too_many_arguments)]
 fn predecessors(
     ctx: &Context,
     region: &Region,
-    own: u32,
     l: usize,
     g: &Point,
     rule: Rule,
@@ -187,10 +193,9 @@ fn predecessors(
         for i in 0..4 {
             let s = face_side(ctx.mesh, t, i, g);
             if s == Sign::Positive || (strict && s == Sign::Zero) {
-                match region.dependency(ctx.neighbors[t][i], own) {
-                    Ok(Some(n)) => deps.push(n),
-                    Ok(None) => {}
-                    Err(()) => return false,
+                match region.index(ctx.neighbors[t][i]) {
+                    Some(n) => deps.push(n),
+                    None => return false,
                 }
             }
         }
@@ -212,10 +217,9 @@ fn predecessors(
                 continue;
             }
             for &c in scratch.iter() {
-                match region.dependency(c, own) {
-                    Ok(Some(n)) => deps.push(n),
-                    Ok(None) => {}
-                    Err(()) => return false,
+                match region.index(c) {
+                    Some(n) => deps.push(n),
+                    None => return false,
                 }
             }
         }
@@ -226,16 +230,178 @@ fn predecessors(
     true
 }
 
-/// Build the dependency DAG of guard `g` over `region`. `own` is the part the guard already
-/// owns (its tets are satisfied predecessors), or `NONE`.
+/// Build the dependency DAG of guard `g` over `region`. `roots` are the tets whose closure
+/// contains `g` (its star, or the one tet strictly containing it).
 pub(crate) fn build(
     ctx: &Context,
     region: &Region,
-    own: u32,
     g: &Point,
+    roots: &[u32],
     rule: Rule,
     strict: bool,
 ) -> Graph {
+    if rule == Rule::Face {
+        if let Some(graph) = flood(ctx, region, g, roots, strict) {
+            return graph;
+        }
+    }
+    general(ctx, region, g, rule, strict)
+}
+
+/// Pending / dead / alive state of a region position during the flood.
+const UNSEEN: u32 = u32::MAX;
+const DEAD: u32 = u32::MAX - 1;
+const ALIVE: u32 = u32::MAX - 2;
+
+/// Face-rule DAG by flooding from the roots (see the module doc). `None` when, with
+/// `strict`, a tet outside the star has a face whose plane contains `g` (a mutual
+/// dependency the flood would not release: the caller then uses the exact SCC builder).
+fn flood(ctx: &Context, region: &Region, g: &Point, roots: &[u32], strict: bool) -> Option<Graph> {
+    let n = region.tets.len();
+    // Per position: UNSEEN, DEAD, ALIVE or the number of unsatisfied predecessors.
+    let mut state = vec![UNSEEN; n];
+    let mut node_of = vec![NONE; n];
+    let mut member_off = vec![0usize];
+    let mut members: Vec<u32> = Vec::new();
+    let mut pred_off = vec![0usize];
+    let mut preds: Vec<u32> = Vec::new();
+    let mut queue: std::collections::VecDeque<u32> = std::collections::VecDeque::new();
+    let entry = |s: Sign| s == Sign::Positive || (strict && s == Sign::Zero);
+    // Seeds.
+    let mut seeds: Vec<u32> = Vec::new();
+    for &t in roots {
+        match region.index(t) {
+            Some(l) => seeds.push(l),
+            None if strict => return Some(Graph::empty(n)),
+            None => {}
+        }
+    }
+    seeds.sort_unstable();
+    seeds.dedup();
+    if seeds.is_empty() {
+        return Some(Graph::empty(n));
+    }
+    let groups: Vec<Vec<u32>> = if strict {
+        vec![seeds.clone()]
+    } else {
+        seeds.iter().map(|&l| vec![l]).collect()
+    };
+    for grp in groups {
+        // A seed group is blocked if one of its entry faces leads outside the group and the
+        // region (e.g. the solid's boundary through g's plane).
+        let ok = grp.iter().all(|&l| {
+            let t = region.tets[l as usize] as usize;
+            (0..4).all(|i| {
+                !entry(face_side(ctx.mesh, t, i, g))
+                    || region
+                        .index(ctx.neighbors[t][i])
+                        .is_some_and(|m| grp.binary_search(&m).is_ok())
+            })
+        });
+        if !ok {
+            if strict {
+                return Some(Graph::empty(n));
+            }
+            state[grp[0] as usize] = DEAD;
+            continue;
+        }
+        let v = (member_off.len() - 1) as u32;
+        let mut ms: Vec<u32> = grp.iter().map(|&l| region.tets[l as usize]).collect();
+        ms.sort_unstable();
+        members.extend_from_slice(&ms);
+        member_off.push(members.len());
+        pred_off.push(preds.len());
+        for &l in &grp {
+            state[l as usize] = ALIVE;
+            node_of[l as usize] = v;
+            queue.push_back(l);
+        }
+    }
+    // Release in order.
+    let mut deps: Vec<u32> = Vec::with_capacity(4);
+    while let Some(l) = queue.pop_front() {
+        let t = region.tets[l as usize] as usize;
+        for i in 0..4 {
+            let Some(m) = region.index(ctx.neighbors[t][i]) else {
+                continue;
+            };
+            let mu = m as usize;
+            if state[mu] == DEAD || state[mu] == ALIVE {
+                continue;
+            }
+            if state[mu] == UNSEEN {
+                // First touch: count the predecessors of m (its entry faces), or kill it.
+                let tm = region.tets[mu] as usize;
+                let mut count = 0u32;
+                let mut dead = false;
+                for j in 0..4 {
+                    let sj = face_side(ctx.mesh, tm, j, g);
+                    if strict && sj == Sign::Zero {
+                        return None;
+                    }
+                    if entry(sj) {
+                        match region.index(ctx.neighbors[tm][j]) {
+                            Some(_) => count += 1,
+                            None => {
+                                dead = true;
+                                break;
+                            }
+                        }
+                    }
+                }
+                if dead || count == 0 {
+                    // count == 0 would be a second tet containing g: not a root, so never
+                    // joined (cannot happen in a conforming mesh with g inserted).
+                    state[mu] = DEAD;
+                    continue;
+                }
+                state[mu] = count;
+            }
+            // Is the shared face an entry face of m (i.e. does m depend on t)?
+            let tm = region.tets[mu] as usize;
+            let Some(j) = ctx.neighbors[tm].iter().position(|&x| x as usize == t) else {
+                continue;
+            };
+            if !entry(face_side(ctx.mesh, tm, j, g)) {
+                continue;
+            }
+            state[mu] -= 1;
+            if state[mu] == 0 {
+                // Released: a node of its own, predecessors = its entry neighbours' nodes.
+                let v = (member_off.len() - 1) as u32;
+                members.push(tm as u32);
+                member_off.push(members.len());
+                deps.clear();
+                for jj in 0..4 {
+                    if entry(face_side(ctx.mesh, tm, jj, g)) {
+                        if let Some(p) = region.index(ctx.neighbors[tm][jj]) {
+                            deps.push(node_of[p as usize]);
+                        }
+                    }
+                }
+                deps.sort_unstable();
+                deps.dedup();
+                preds.extend_from_slice(&deps);
+                pred_off.push(preds.len());
+                state[mu] = ALIVE;
+                node_of[mu] = v;
+                queue.push_back(m);
+            }
+        }
+    }
+    let members = Csr {
+        offsets: member_off,
+        indices: members,
+    };
+    let preds = Csr {
+        offsets: pred_off,
+        indices: preds,
+    };
+    Some(finish(ctx, node_of, members, preds, g))
+}
+
+/// Vertex-rule (or union) DAG over the whole region with SCC contraction.
+fn general(ctx: &Context, region: &Region, g: &Point, rule: Rule, strict: bool) -> Graph {
     let n = region.tets.len();
     // 1. Predecessor lists, in parallel chunks (deterministic concatenation).
     const CHUNK: usize = 2048;
@@ -251,7 +417,7 @@ pub(crate) fn build(
             for l in lo..hi {
                 let allowed = region.allowed.is_none_or(|a| a[l]);
                 let ok = allowed
-                    && predecessors(ctx, region, own, l, g, rule, strict, &mut scratch, &mut deps);
+                    && predecessors(ctx, region, l, g, rule, strict, &mut scratch, &mut deps);
                 if ok {
                     counts.push(deps.len() as u32);
                     flat.extend_from_slice(&deps);
@@ -323,34 +489,51 @@ pub(crate) fn build(
     for l in 0..n {
         node_of[l] = node_of_comp[comp_of[l] as usize];
     }
-    let mut member_rows: Vec<Vec<u32>> = Vec::with_capacity(n_nodes);
-    let mut pred_rows: Vec<Vec<u32>> = Vec::with_capacity(n_nodes);
-    let mut alive_tets = 0usize;
+    let mut member_off = vec![0usize];
+    let mut members: Vec<u32> = Vec::new();
+    let mut pred_off = vec![0usize];
+    let mut pred_idx: Vec<u32> = Vec::new();
+    let mut p: Vec<u32> = Vec::new();
     for c in 0..n_comps {
         if dead[c] {
             continue;
         }
         let me = node_of_comp[c];
-        let mut m: Vec<u32> = comps.row(c).iter().map(|&l| region.tets[l as usize]).collect();
-        m.sort_unstable();
-        alive_tets += m.len();
-        member_rows.push(m);
-        let mut p: Vec<u32> = comps
-            .row(c)
-            .iter()
-            .flat_map(|&l| deps.row(l as usize).iter().map(|&d| node_of[d as usize]))
-            .filter(|&x| x != me)
-            .collect();
+        let start = members.len();
+        members.extend(comps.row(c).iter().map(|&l| region.tets[l as usize]));
+        members[start..].sort_unstable();
+        member_off.push(members.len());
+        p.clear();
+        p.extend(
+            comps
+                .row(c)
+                .iter()
+                .flat_map(|&l| deps.row(l as usize).iter().map(|&d| node_of[d as usize]))
+                .filter(|&x| x != me),
+        );
         p.sort_unstable();
         p.dedup();
-        pred_rows.push(p);
+        pred_idx.extend_from_slice(&p);
+        pred_off.push(pred_idx.len());
     }
-    let members = Csr::from_rows(&member_rows);
-    let preds = Csr::from_rows(&pred_rows);
+    let _ = n_nodes;
+    let members = Csr {
+        offsets: member_off,
+        indices: members,
+    };
+    let preds = Csr {
+        offsets: pred_off,
+        indices: pred_idx,
+    };
+    finish(ctx, node_of, members, preds, g)
+}
+
+/// Successors, depth, spanning forest (deepest predecessor), subtree sizes and distances of
+/// a DAG whose nodes are numbered predecessors first.
+fn finish(ctx: &Context, node_of: Vec<u32>, members: Csr, preds: Csr, g: &Point) -> Graph {
+    let n_nodes = members.rows();
     let succ = preds.transpose(n_nodes);
     let n_pred: Vec<u32> = (0..n_nodes).map(|v| preds.row(v).len() as u32).collect();
-
-    // 5. Depth, spanning-forest parent (deepest predecessor), subtree sizes.
     let mut depth = vec![0u32; n_nodes];
     let mut parent = vec![NONE; n_nodes];
     for v in 0..n_nodes {
@@ -390,6 +573,7 @@ pub(crate) fn build(
                 .fold(f64::INFINITY, f64::min)
         })
         .collect();
+    let alive_tets = members.nnz();
     Graph {
         node_of,
         members,

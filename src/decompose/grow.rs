@@ -298,11 +298,10 @@ impl<'a> State<'a> {
             // contested region by distance would cut both guards' exclusive regions).
             Priority::Exclusive => {
                 let stake = c > 0 || best_other > 0;
-                let consistent = std::env::var("STARDEC_IDX").is_ok();
                 (
                     c as i64 - best_other as i64,
                     stake,
-                    if stake || consistent { -(k as i64) } else { near },
+                    if stake { -(k as i64) } else { near },
                 )
             }
         };
@@ -398,21 +397,14 @@ impl<'a> State<'a> {
 }
 
 /// Grow the guards of `graphs` (guard `k` = `graphs[k]`) over `region`. Returns the guard
-/// index of each region position, or `NONE` for tets no guard could take. With `premerge`
-/// the roots of every DAG (the guards' one-rings) are merged first, guards in order;
-/// without (regrowth of existing parts, whose roots are the tets along their border), roots
-/// compete in the queue like every other node.
-pub(crate) fn grow(region: &Region, graphs: &[Graph], priority: Priority, premerge: bool) -> Vec<u32> {
+/// index of each region position, or `NONE` for tets no guard could take.
+pub(crate) fn grow(region: &Region, graphs: &[Graph], priority: Priority) -> Vec<u32> {
     let mut st = State::new(region, graphs, priority);
     // 1. One-rings: the roots of each guard's DAG, guards in order.
     for (k, g) in graphs.iter().enumerate() {
         for v in 0..g.n_nodes() {
             if g.n_pred[v] == 0 && st.alive[k][v] {
-                if premerge {
-                    st.merge(k as u32, v as u32);
-                } else {
-                    st.push(k as u32, v as u32);
-                }
+                st.merge(k as u32, v as u32);
             }
         }
     }

@@ -183,6 +183,12 @@ impl<'a> MeshEditor<'a> {
         }
     }
 
+    /// Every current tet whose closure contains `p` (ascending): the star of a vertex, both
+    /// tets of a face, the ring of an edge, or the one tet strictly containing `p`.
+    pub fn tets_containing(&self, p: &Point) -> Vec<u32> {
+        self.containing(p).into_iter().map(|(t, _)| t).collect()
+    }
+
     /// Split every tet of `tets` (all contain `p` in their closure, `p` strictly inside the
     /// solid and at no vertex) at the new vertex `p`.
     fn split(&mut self, p: &Point, tets: &[u32]) -> Result<Insertion> {

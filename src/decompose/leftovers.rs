@@ -105,7 +105,6 @@ pub(crate) fn choose(
             tets: comp,
             local,
             allowed: Some(&allowed),
-            colour: None,
         };
         let free: Vec<u32> = (0..n as u32).filter(|&l| allowed[l as usize]).collect();
         let mut verts: Vec<u32> = free
@@ -162,7 +161,12 @@ pub(crate) fn choose(
         let scored: Vec<(usize, Vec<u32>)> = cands
             .par_iter()
             .map(|c| {
-                let g = dependency::build(ctx, &region, NONE, &c.point, rule, strict);
+                let roots: Vec<u32> = match (c.vertex, c.tet) {
+                    (Some(v), _) => vertex_tets.row(v as usize).to_vec(),
+                    (None, Some(t)) => vec![t],
+                    (None, None) => Vec::new(),
+                };
+                let g = dependency::build(ctx, &region, &c.point, &roots, rule, strict);
                 let mut cover: Vec<u32> = Vec::with_capacity(g.alive_tets);
                 for v in 0..g.n_nodes() {
                     cover.extend_from_slice(g.members.row(v));

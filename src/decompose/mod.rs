@@ -336,12 +336,12 @@ fn grow_regions(
                 tets: r,
                 local: &local,
                 allowed: None,
-                colour: None,
             };
             gs.par_iter()
                 .map(|&k| {
                     let g = &metas[k as usize].position;
-                    dependency::build(&ctx, &region, NONE, g, opts.rule, opts.strict)
+                    let roots = ed.tets_containing(g);
+                    dependency::build(&ctx, &region, g, &roots, opts.rule, opts.strict)
                 })
                 .collect()
         })
@@ -356,9 +356,8 @@ fn grow_regions(
                 tets: r,
                 local: &local,
                 allowed: None,
-                colour: None,
             };
-            grow::grow(&region, gr, opts.priority, true)
+            grow::grow(&region, gr, opts.priority)
         })
         .collect();
     for ((r, gs), res) in regions.iter().zip(guards).zip(&results) {
@@ -536,12 +535,12 @@ pub fn decompose(
     bar.finish();
     timings.insert = t0.elapsed().as_secs_f64();
     let needs_vt = opts.rule != Rule::Face;
-    let n = ed.mesh.tets.len();
 
     // 2-3. Growth from the guards, then global rounds: one new guard per large leftover
     // component and a regrowth of everything. New guards are not inserted yet (the rule works
     // for any point strictly inside a tet), so the mesh and the cached DAGs stay valid.
     let bar = progress.stage("grow", opts.global_rounds as u64 + 1);
+    let n = ed.mesh.tets.len();
     let vt = needs_vt.then(|| ed.mesh.vertex_tets());
     let all: Vec<u32> = (0..n as u32).collect();
     let identity: Vec<u32> = all.clone();
@@ -554,12 +553,14 @@ pub fn decompose(
             tets: &all,
             local: &identity,
             allowed: None,
-            colour: None,
         };
         let ctx = context(&ed, vt.as_ref());
         let fresh: Vec<dependency::Graph> = metas[graphs.len()..]
             .par_iter()
-            .map(|m| dependency::build(&ctx, &region, NONE, &m.position, opts.rule, opts.strict))
+            .map(|m| {
+                let roots = ed.tets_containing(&m.position);
+                dependency::build(&ctx, &region, &m.position, &roots, opts.rule, opts.strict)
+            })
             .collect();
         graphs.extend(fresh);
         timings.dependency += t.elapsed().as_secs_f64();
@@ -567,10 +568,31 @@ pub fn decompose(
         colour = if graphs.is_empty() {
             vec![NONE; n]
         } else {
-            grow::grow(&region, &graphs, opts.priority, true)
+            grow::grow(&region, &graphs, opts.priority)
         };
         timings.grow += t.elapsed().as_secs_f64();
         let left = colour.iter().filter(|&&c| c == NONE).count();
+        if std::env::var("STARDEC_DEBUG").is_ok() {
+            let mut cover = vec![false; n];
+            for g in &graphs {
+                for v in 0..g.n_nodes() {
+                    for &t in g.members.row(v) {
+                        cover[t as usize] = true;
+                    }
+                }
+            }
+            if let Ok(path) = std::env::var("STARDEC_DUMP") {
+                let g: Vec<Point> = metas.iter().map(|m| m.position).collect();
+                let alive: Vec<Vec<u32>> = graphs.iter().map(|gr| gr.members.indices.clone()).collect();
+                let _ = std::fs::write(&path, serde_json::to_string(&(&ed.mesh, &colour, &g, &alive)).unwrap_or_default());
+            }
+            eprintln!(
+                "round {round}: {} guards, alive {:?}, union {} of {n}, left {left}",
+                graphs.len(),
+                graphs.iter().map(|g| g.alive_tets).collect::<Vec<_>>(),
+                cover.iter().filter(|&&c| c).count()
+            );
+        }
         if round == 0 {
             let mut nonempty = vec![false; metas.len()];
             for &c in &colour {

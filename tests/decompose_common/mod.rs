@@ -327,16 +327,58 @@ pub fn check_decomposition(input: &TetMesh, d: &Decomposition, samples_per_part:
     }
 }
 
-/// A quick guard set for tests and benchmarks (stands in for skeleton + guard stages):
-/// candidates are the centroids of every `step`-th tet, visibility to the boundary vertices
-/// is exact ([`stardec::visibility::compute`]), and the cover is a plain greedy one (most new
-/// vertices first, lowest candidate id on ties). Returns the guards and how many boundary
-/// vertices no candidate sees.
+/// A quick guard set for tests and benchmarks (a stand-in for the skeleton + guard stages):
+/// candidates are tet centroids with a large clearance (distance to the nearest boundary
+/// vertex, like skeleton points), spread out; visibility to the boundary vertices is exact
+/// ([`stardec::visibility::compute`]); the cover is a plain greedy one (most new vertices
+/// first, lowest candidate id on ties). Returns the guards and how many boundary vertices no
+/// candidate sees.
 pub fn greedy_guards(mesh: &TetMesh, max_candidates: usize) -> (Vec<Point>, usize) {
     let adj = mesh.adjacency().expect("adjacency");
     let b = mesh.boundary(&adj);
-    let step = (mesh.tets.len() / max_candidates.max(1)).max(1);
-    let cands: Vec<Point> = (0..mesh.tets.len())
+    let bbox = mesh.bbox();
+    let diag = bbox.diagonal();
+    // Grid of boundary vertices for nearest-vertex queries.
+    let cell = diag / 64.0;
+    let key = |p: &Point| -> [i64; 3] {
+        [
+            ((p[0] - bbox.min[0]) / cell).floor() as i64,
+            ((p[1] - bbox.min[1]) / cell).floor() as i64,
+            ((p[2] - bbox.min[2]) / cell).floor() as i64,
+        ]
+    };
+    let mut grid: HashMap<[i64; 3], Vec<u32>> = HashMap::new();
+    for (i, p) in b.surface.positions.iter().enumerate() {
+        grid.entry(key(p)).or_default().push(i as u32);
+    }
+    let clearance = |p: &Point| -> f64 {
+        let k = key(p);
+        let mut best = f64::INFINITY;
+        for r in 0..64i64 {
+            for dx in -r..=r {
+                for dy in -r..=r {
+                    for dz in -r..=r {
+                        if dx.abs().max(dy.abs()).max(dz.abs()) != r {
+                            continue;
+                        }
+                        if let Some(vs) = grid.get(&[k[0] + dx, k[1] + dy, k[2] + dz]) {
+                            for &v in vs {
+                                let q = &b.surface.positions[v as usize];
+                                let d = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
+                                best = best.min(d);
+                            }
+                        }
+                    }
+                }
+            }
+            if best.sqrt() < (r as f64) * cell {
+                break;
+            }
+        }
+        best.sqrt()
+    };
+    let step = (mesh.tets.len() / (20 * max_candidates.max(1))).max(1);
+    let mut pool: Vec<(f64, Point)> = (0..mesh.tets.len())
         .step_by(step)
         .map(|t| {
             let c = mesh.corners(t);
@@ -344,9 +386,32 @@ pub fn greedy_guards(mesh: &TetMesh, max_candidates: usize) -> (Vec<Point>, usiz
             for k in 0..3 {
                 p[k] = 0.25 * (c[0][k] + c[1][k] + c[2][k] + c[3][k]);
             }
-            p
+            (clearance(&p), p)
         })
         .collect();
+    pool.sort_by(|a, b| b.0.total_cmp(&a.0));
+    // Spread: farthest-first by clearance, keeping candidates apart.
+    let sep = diag / (2.0 * (max_candidates as f64).cbrt());
+    let mut cands: Vec<Point> = Vec::new();
+    for (_, p) in &pool {
+        if cands.len() >= max_candidates {
+            break;
+        }
+        let far = cands.iter().all(|q| {
+            ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt() > sep
+        });
+        if far {
+            cands.push(*p);
+        }
+    }
+    for (_, p) in &pool {
+        if cands.len() >= max_candidates {
+            break;
+        }
+        if !cands.contains(p) {
+            cands.push(*p);
+        }
+    }
     let vis = stardec::visibility::compute(
         &b.surface,
         &cands,
