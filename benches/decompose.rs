@@ -24,7 +24,10 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn main() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/tetmeshes/rocker-arm.mesh");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/tetmeshes/rocker-arm.mesh"
+    );
     if !Path::new(path).exists() {
         eprintln!("benchmark data missing: {path} (the shared test data must be present)");
         std::process::exit(1);
@@ -75,7 +78,11 @@ fn main() {
     }
     let d = last.expect("ran");
     let t = median(times);
-    let certified = d.parts.iter().filter(|p| p.certificate.certified && p.certificate.centre_strict == Some(true)).count();
+    let certified = d
+        .parts
+        .iter()
+        .filter(|p| p.certificate.certified && p.certificate.centre_strict == Some(true))
+        .count();
     println!(
         "default: {:.3} s (median of 3) = {:.1}x adjacency; {} guards -> {} parts ({:.2}x), leftover rounds {}, certified {}/{}",
         t,
@@ -99,7 +106,11 @@ fn main() {
         variants.push((rule, true, Priority::Exclusive, true));
     }
     variants.push((Rule::Face, false, Priority::Exclusive, true));
-    for pr in [Priority::CostDifference, Priority::Distance, Priority::Exclusive] {
+    for pr in [
+        Priority::CostDifference,
+        Priority::Distance,
+        Priority::Exclusive,
+    ] {
         variants.push((Rule::Face, true, pr, false));
     }
     for (rule, strict, priority, merge) in variants {

@@ -177,6 +177,7 @@ fn cone_tets(ctx: &Context, vt: &Csr, v: u32, g: &Point, out: &mut Vec<u32>) {
 }
 
 /// Predecessors (region positions) of region position `l`, or `None` when blocked.
+#[allow(clippy::too_many_arguments)]
 fn predecessors(
     ctx: &Context,
     region: &Region,
@@ -267,6 +268,8 @@ fn flood(ctx: &Context, region: &Region, g: &Point, roots: &[u32], strict: bool)
     let mut preds: Vec<u32> = Vec::new();
     let mut queue: std::collections::VecDeque<u32> = std::collections::VecDeque::new();
     let entry = |s: Sign| s == Sign::Positive || (strict && s == Sign::Zero);
+    // Entry-face bits of each examined position (bit i: face i is an entry face).
+    let mut entry_bits = vec![0u8; n];
     // Seeds.
     let mut seeds: Vec<u32> = Vec::new();
     for &t in roots {
@@ -335,11 +338,17 @@ fn flood(ctx: &Context, region: &Region, g: &Point, roots: &[u32], strict: bool)
                 let mut count = 0u32;
                 let mut dead = false;
                 for j in 0..4 {
-                    let sj = face_side(ctx.mesh, tm, j, g);
+                    // The face shared with t is seen from the other side: opposite sign.
+                    let sj = if ctx.neighbors[tm][j] as usize == t {
+                        face_side(ctx.mesh, t, i, g).flip()
+                    } else {
+                        face_side(ctx.mesh, tm, j, g)
+                    };
                     if strict && sj == Sign::Zero {
                         return None;
                     }
                     if entry(sj) {
+                        entry_bits[mu] |= 1 << j;
                         match region.index(ctx.neighbors[tm][j]) {
                             Some(_) => count += 1,
                             None => {
@@ -362,7 +371,7 @@ fn flood(ctx: &Context, region: &Region, g: &Point, roots: &[u32], strict: bool)
             let Some(j) = ctx.neighbors[tm].iter().position(|&x| x as usize == t) else {
                 continue;
             };
-            if !entry(face_side(ctx.mesh, tm, j, g)) {
+            if entry_bits[mu] & (1 << j) == 0 {
                 continue;
             }
             state[mu] -= 1;
@@ -373,7 +382,7 @@ fn flood(ctx: &Context, region: &Region, g: &Point, roots: &[u32], strict: bool)
                 member_off.push(members.len());
                 deps.clear();
                 for jj in 0..4 {
-                    if entry(face_side(ctx.mesh, tm, jj, g)) {
+                    if entry_bits[mu] & (1 << jj) != 0 {
                         if let Some(p) = region.index(ctx.neighbors[tm][jj]) {
                             deps.push(node_of[p as usize]);
                         }
@@ -415,7 +424,7 @@ fn general(ctx: &Context, region: &Region, g: &Point, rule: Rule, strict: bool) 
             let mut blocked = Vec::with_capacity(hi - lo);
             let (mut scratch, mut deps) = (Vec::new(), Vec::new());
             for l in lo..hi {
-                let allowed = region.allowed.is_none_or(|a| a[l]);
+                let allowed = region.allowed.map_or(true, |a| a[l]);
                 let ok = allowed
                     && predecessors(ctx, region, l, g, rule, strict, &mut scratch, &mut deps);
                 if ok {

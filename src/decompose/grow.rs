@@ -165,6 +165,9 @@ struct State<'a> {
     new_exclusive: usize,
     /// Guards that gained exclusive tets since the last refresh.
     dirty: Vec<bool>,
+    /// Every (guard, node) that became ready since the last refresh (a superset of the
+    /// current frontier, compacted at each refresh).
+    frontier: Vec<(u32, u32)>,
 }
 
 impl<'a> State<'a> {
@@ -206,6 +209,7 @@ impl<'a> State<'a> {
             heap: BinaryHeap::new(),
             new_exclusive: 0,
             dirty: vec![true; graphs.len()],
+            frontier: Vec::new(),
         }
     }
 
@@ -251,13 +255,14 @@ impl<'a> State<'a> {
             self.excl_cost[k] = exclusive_stakes(g, &w, &self.alive[k]);
         }
         self.heap.clear();
-        for (k, g) in graphs.iter().enumerate() {
-            for v in 0..g.n_nodes() {
-                if self.ready(k as u32, v as u32) {
-                    self.push(k as u32, v as u32);
-                }
-            }
+        let mut frontier = std::mem::take(&mut self.frontier);
+        frontier.sort_unstable();
+        frontier.dedup();
+        frontier.retain(|&(k, v)| self.ready(k, v));
+        for &(k, v) in &frontier {
+            self.push(k, v);
         }
+        self.frontier = frontier;
     }
 
     #[inline]
@@ -311,6 +316,7 @@ impl<'a> State<'a> {
     fn push(&mut self, k: u32, v: u32) {
         let key = self.key(k, v);
         self.heap.push((key, k, v));
+        self.frontier.push((k, v));
     }
 
     #[inline]

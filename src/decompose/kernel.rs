@@ -9,8 +9,13 @@
 //! is only a *proposal*: the caller accepts the centre only after the exact test (strictly
 //! inside every boundary face, and inside a tet of the part).
 //!
-//! Cost: one LP with 4 columns and one row per boundary face (duplicate planes removed);
-//! milliseconds for thousands of faces.
+//! Rows are generated lazily: the LP is solved on a small working set of faces, the faces
+//! its solution violates most are added, and so on until none is violated — then the
+//! relaxation's optimum is the full LP's optimum. Typically a few small solves instead of one
+//! with thousands of rows.
+//!
+//! Cost: O(k · f) float checks for f boundary faces and k iterations, plus k LPs with 4
+//! columns and a few hundred rows.
 
 use crate::mesh::{cross, dot, sub, Aabb, Point, TetMesh};
 use highs::{HighsModelStatus, RowProblem, Sense};
@@ -22,7 +27,11 @@ pub(crate) fn chebyshev_centre(mesh: &TetMesh, faces: &[[u32; 3]]) -> Option<(Po
     if faces.len() < 4 {
         return None;
     }
-    let bbox = Aabb::of_points(faces.iter().flat_map(|f| f.iter().map(|&v| &mesh.positions[v as usize])));
+    let bbox = Aabb::of_points(
+        faces
+            .iter()
+            .flat_map(|f| f.iter().map(|&v| &mesh.positions[v as usize])),
+    );
     let o = bbox.center();
     let s = 0.5 * bbox.diagonal();
     if !(s > 0.0 && s.is_finite()) {
@@ -58,12 +67,60 @@ pub(crate) fn chebyshev_centre(mesh: &TetMesh, faces: &[[u32; 3]]) -> Option<(Po
             .then(x.1.total_cmp(&y.1))
     });
     rows.dedup();
+    // Row generation: solve on a working set, add the rows the solution violates most,
+    // repeat. A relaxation's optimum that satisfies every row is the full LP's optimum.
+    let m = rows.len();
+    let mut active = vec![false; m];
+    let stride = (m / INITIAL_ROWS).max(1);
+    for i in (0..m).step_by(stride) {
+        active[i] = true;
+    }
+    for _ in 0..MAX_ITERATIONS {
+        let idx: Vec<usize> = (0..m).filter(|&i| active[i]).collect();
+        let sol = solve(&rows, &idx)?;
+        let mut violated: Vec<(f64, usize)> = (0..m)
+            .filter(|&i| !active[i])
+            .filter_map(|i| {
+                let (u, b) = &rows[i];
+                let lhs = u[0] * sol[0] + u[1] * sol[1] + u[2] * sol[2] + sol[3];
+                let excess = lhs - b;
+                (excess > 1e-12).then_some((excess, i))
+            })
+            .collect();
+        if violated.is_empty() {
+            if sol[3].is_nan() || sol[3] <= 0.0 {
+                return None;
+            }
+            let c = [o[0] + s * sol[0], o[1] + s * sol[1], o[2] + s * sol[2]];
+            if !c.iter().all(|v| v.is_finite()) {
+                return None;
+            }
+            return Some((c, s * sol[3]));
+        }
+        violated.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+        for &(_, i) in violated.iter().take(ADD_ROWS) {
+            active[i] = true;
+        }
+    }
+    None
+}
+
+/// Rows of the first working set.
+const INITIAL_ROWS: usize = 64;
+/// Rows added per iteration (the most violated).
+const ADD_ROWS: usize = 64;
+/// Iterations before giving up (each adds rows, so the last ones solve the full LP).
+const MAX_ITERATIONS: usize = 64;
+
+/// Solve max r s.t. u·x + r <= b over the rows `idx`; returns (x, y, z, r).
+fn solve(rows: &[([f64; 3], f64)], idx: &[usize]) -> Option<[f64; 4]> {
     let mut pb = RowProblem::default();
     let x = pb.add_column(0.0, -2.0..=2.0);
     let y = pb.add_column(0.0, -2.0..=2.0);
     let z = pb.add_column(0.0, -2.0..=2.0);
     let r = pb.add_column(1.0, 0.0..=2.0);
-    for (u, b) in &rows {
+    for &i in idx {
+        let (u, b) = &rows[i];
         pb.add_row(..=*b, [(x, u[0]), (y, u[1]), (z, u[2]), (r, 1.0)]);
     }
     let mut model = pb.try_optimise(Sense::Maximise).ok()?;
@@ -73,14 +130,7 @@ pub(crate) fn chebyshev_centre(mesh: &TetMesh, faces: &[[u32; 3]]) -> Option<(Po
         return None;
     }
     let cols = solved.get_solution().columns().to_vec();
-    if cols.len() != 4 || !(cols[3] > 0.0) {
-        return None;
-    }
-    let c = [o[0] + s * cols[0], o[1] + s * cols[1], o[2] + s * cols[2]];
-    if !c.iter().all(|v| v.is_finite()) {
-        return None;
-    }
-    Some((c, s * cols[3]))
+    (cols.len() == 4).then(|| [cols[0], cols[1], cols[2], cols[3]])
 }
 
 #[cfg(test)]

@@ -26,6 +26,17 @@ use crate::geometry::predicates::{orient3d, Sign};
 use crate::mesh::{Csr, Point, NONE};
 use rayon::prelude::*;
 
+/// What guard picking reads: the mesh, its vertex → tets map, the solid's boundary vertices,
+/// the growth rule and how many candidates to evaluate per pick.
+pub(crate) struct Picker<'a> {
+    pub ctx: Context<'a>,
+    pub vertex_tets: &'a Csr,
+    pub on_boundary: &'a [bool],
+    pub rule: Rule,
+    pub strict: bool,
+    pub max_candidates: usize,
+}
+
 /// A chosen leftover guard.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct Choice {
@@ -73,100 +84,214 @@ fn spread<T: Copy>(items: &[T], m: usize) -> Vec<T> {
     idx.into_iter().map(|i| items[i]).collect()
 }
 
-fn centroid(c: [&Point; 4]) -> Point {
-    let mut p = [0.0; 3];
-    for k in 0..3 {
-        p[k] = (c[0][k] + c[1][k] + c[2][k] + c[3][k]) * 0.25;
+/// A point strictly inside tet `t` (exact test): the centroid, or failing that (a very flat
+/// tet whose rounded centroid lands on a face) one of a few other barycentric points.
+fn interior_point(mesh: &crate::mesh::TetMesh, t: usize) -> Option<Point> {
+    let c = mesh.corners(t);
+    let weights = [
+        [0.25, 0.25, 0.25, 0.25],
+        [0.4, 0.2, 0.2, 0.2],
+        [0.2, 0.4, 0.2, 0.2],
+        [0.2, 0.2, 0.4, 0.2],
+        [0.2, 0.2, 0.2, 0.4],
+    ];
+    weights.iter().find_map(|w| {
+        let mut p = [0.0; 3];
+        for k in 0..3 {
+            p[k] = w[0] * c[0][k] + w[1] * c[1][k] + w[2] * c[2][k] + w[3] * c[3][k];
+        }
+        let strictly = (0..4).all(|i| {
+            let f = mesh.face(t, i);
+            orient3d(
+                &mesh.positions[f[0] as usize],
+                &mesh.positions[f[1] as usize],
+                &mesh.positions[f[2] as usize],
+                &p,
+            ) == Sign::Negative
+        });
+        strictly.then_some(p)
+    })
+}
+
+/// Up to `m` guard candidates in the allowed tets of `region` (one component): interior
+/// vertices whose whole star is allowed (at most half), then interior points of tets, both
+/// spread evenly over the component.
+fn candidates(pk: &Picker, region: &Region, m: usize) -> Vec<Choice> {
+    let (ctx, vertex_tets, on_boundary) = (&pk.ctx, pk.vertex_tets, pk.on_boundary);
+    let n = region.tets.len();
+    let free: Vec<u32> = (0..n as u32)
+        .filter(|&l| region.allowed.map_or(true, |a| a[l as usize]))
+        .collect();
+    let mut verts: Vec<u32> = free
+        .iter()
+        .flat_map(|&l| ctx.mesh.tets[region.tets[l as usize] as usize])
+        .collect();
+    verts.sort_unstable();
+    verts.dedup();
+    verts.retain(|&v| {
+        !on_boundary[v as usize]
+            && vertex_tets
+                .row(v as usize)
+                .iter()
+                .all(|&t| region.index(t).is_some())
+    });
+    let mut cands: Vec<Choice> = spread(&verts, m / 2)
+        .into_iter()
+        .map(|v| Choice {
+            point: ctx.mesh.positions[v as usize],
+            vertex: Some(v),
+            tet: None,
+        })
+        .collect();
+    let want = m.saturating_sub(cands.len());
+    let picked = spread(&free, want);
+    for l in picked {
+        let t = region.tets[l as usize];
+        if let Some(p) = interior_point(ctx.mesh, t as usize) {
+            cands.push(Choice {
+                point: p,
+                vertex: None,
+                tet: Some(t),
+            });
+        }
     }
-    p
+    cands
+}
+
+/// Tets of `star(v)` or the tet holding a candidate: its roots.
+fn roots_of(c: &Choice, vertex_tets: &Csr) -> Vec<u32> {
+    match (c.vertex, c.tet) {
+        (Some(v), _) => vertex_tets.row(v as usize).to_vec(),
+        (None, Some(t)) => vec![t],
+        (None, None) => Vec::new(),
+    }
+}
+
+/// New guards for a global round: candidates from every component (ascending, each with
+/// up to `m` candidates, one per 32 tets, at least 2), each evaluated on the *whole* mesh (its alive set as a lone guard),
+/// chosen greedily by how many still uncovered leftover tets (`colour == NONE`) they could
+/// take, until no candidate adds `min_gain` tets. Ties: lowest candidate index.
+pub(crate) fn choose_global(
+    pk: &Picker,
+    comps: &[Vec<u32>],
+    local: &[u32],
+    colour: &[u32],
+    min_gain: usize,
+) -> Vec<Choice> {
+    let (ctx, vertex_tets) = (&pk.ctx, pk.vertex_tets);
+    let m = pk.max_candidates;
+    let cands: Vec<Choice> = comps
+        .iter()
+        .flat_map(|c| {
+            let region = Region {
+                tets: c,
+                local,
+                allowed: None,
+            };
+            // Small components need few candidates.
+            let mc = (c.len() / 32).clamp(2, m.max(2));
+            candidates(pk, &region, mc)
+        })
+        .collect();
+    let n = ctx.mesh.tets.len();
+    let all: Vec<u32> = (0..n as u32).collect();
+    let whole = Region {
+        tets: &all,
+        local: &all,
+        allowed: None,
+    };
+    // Each candidate's leftover tets (ascending).
+    let covers: Vec<Vec<u32>> = cands
+        .par_iter()
+        .map(|c| {
+            let g = dependency::build(
+                ctx,
+                &whole,
+                &c.point,
+                &roots_of(c, vertex_tets),
+                pk.rule,
+                pk.strict,
+            );
+            let mut cov: Vec<u32> = g
+                .members
+                .indices
+                .iter()
+                .copied()
+                .filter(|&t| colour[t as usize] == NONE)
+                .collect();
+            cov.sort_unstable();
+            cov
+        })
+        .collect();
+    let mut covered = vec![false; n];
+    let mut used = vec![false; cands.len()];
+    let mut chosen = Vec::new();
+    loop {
+        let mut best: Option<(usize, usize)> = None;
+        for (i, cov) in covers.iter().enumerate() {
+            if used[i] {
+                continue;
+            }
+            // A candidate whose own tet (or star) is already covered would collide with an
+            // earlier pick's region; skip it.
+            if roots_of(&cands[i], vertex_tets)
+                .iter()
+                .any(|&t| covered[t as usize])
+            {
+                continue;
+            }
+            let gain = cov.iter().filter(|&&t| !covered[t as usize]).count();
+            if best.map_or(true, |(_, bg)| gain > bg) {
+                best = Some((i, gain));
+            }
+        }
+        match best {
+            Some((i, gain)) if gain >= min_gain.max(1) => {
+                used[i] = true;
+                for &t in &covers[i] {
+                    covered[t as usize] = true;
+                }
+                chosen.push(cands[i].clone());
+            }
+            _ => break,
+        }
+    }
+    chosen
 }
 
 /// Choose up to `max_picks` guards for one component `comp` (ascending tets; `local` maps
 /// tets to positions in it). `vertex_tets` is the mesh's vertex → tets map and `on_boundary`
 /// flags the vertices of the solid's boundary.
-pub(crate) fn choose(
-    ctx: &Context,
-    vertex_tets: &Csr,
-    on_boundary: &[bool],
-    comp: &[u32],
-    local: &[u32],
-    rule: Rule,
-    strict: bool,
-    max_candidates: usize,
-    max_picks: usize,
-) -> Vec<Choice> {
+pub(crate) fn choose(pk: &Picker, comp: &[u32], local: &[u32], max_picks: usize) -> Vec<Choice> {
+    let (ctx, vertex_tets) = (&pk.ctx, pk.vertex_tets);
     let n = comp.len();
     let mut allowed = vec![true; n];
     let mut left = n;
     let mut choices = Vec::new();
-    let m = max_candidates.max(2);
+    let m = pk.max_candidates.max(2);
     while left > 0 && choices.len() < max_picks {
         let region = Region {
             tets: comp,
             local,
             allowed: Some(&allowed),
         };
-        let free: Vec<u32> = (0..n as u32).filter(|&l| allowed[l as usize]).collect();
-        let mut verts: Vec<u32> = free
-            .iter()
-            .flat_map(|&l| ctx.mesh.tets[comp[l as usize] as usize])
-            .collect();
-        verts.sort_unstable();
-        verts.dedup();
-        verts.retain(|&v| {
-            !on_boundary[v as usize]
-                && vertex_tets
-                    .row(v as usize)
-                    .iter()
-                    .all(|&t| region.index(t).is_some())
-        });
-        let mut cands: Vec<Choice> = spread(&verts, m / 2)
-            .into_iter()
-            .map(|v| Choice {
-                point: ctx.mesh.positions[v as usize],
-                vertex: Some(v),
-                tet: None,
-            })
-            .collect();
-        let inner: Vec<(u32, Point)> = free
-            .iter()
-            .filter_map(|&l| {
-                let t = comp[l as usize];
-                let c = ctx.mesh.corners(t as usize);
-                let p = centroid(c);
-                let strictly = (0..4).all(|i| {
-                    let f = ctx.mesh.face(t as usize, i);
-                    orient3d(
-                        &ctx.mesh.positions[f[0] as usize],
-                        &ctx.mesh.positions[f[1] as usize],
-                        &ctx.mesh.positions[f[2] as usize],
-                        &p,
-                    ) == Sign::Negative
-                });
-                strictly.then_some((t, p))
-            })
-            .collect();
-        let want = m - cands.len();
-        cands.extend(spread(&inner, want).into_iter().map(|(t, p)| Choice {
-            point: p,
-            vertex: None,
-            tet: Some(t),
-        }));
+        let cands = candidates(pk, &region, m);
         if cands.is_empty() {
-            // Only possible for tets so flat that no centroid is strictly inside (cannot happen
-            // for positively oriented tets, whose centroid rounds inside unless degenerate in
-            // floating point); claim them so the caller reports them.
+            // Only possible when no allowed tet has a representable interior point (extremely
+            // flat tets); the caller reports the tets left.
             break;
         }
         let scored: Vec<(usize, Vec<u32>)> = cands
             .par_iter()
             .map(|c| {
-                let roots: Vec<u32> = match (c.vertex, c.tet) {
-                    (Some(v), _) => vertex_tets.row(v as usize).to_vec(),
-                    (None, Some(t)) => vec![t],
-                    (None, None) => Vec::new(),
-                };
-                let g = dependency::build(ctx, &region, &c.point, &roots, rule, strict);
+                let g = dependency::build(
+                    ctx,
+                    &region,
+                    &c.point,
+                    &roots_of(c, vertex_tets),
+                    pk.rule,
+                    pk.strict,
+                );
                 let mut cover: Vec<u32> = Vec::with_capacity(g.alive_tets);
                 for v in 0..g.n_nodes() {
                     cover.extend_from_slice(g.members.row(v));

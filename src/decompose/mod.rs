@@ -10,18 +10,24 @@
 //!    after its predecessors" ([`Rule`]: the face-based rule that makes every part star-shaped
 //!    *by construction*, the paper's vertex one-ring rule `T̃`, or both), cycles contracted,
 //!    and the cost `f(g, n)` on a spanning forest.
-//! 3. **Grow** (paper §4.2): pre-merge one-rings, then exclusive nodes, then the largest cost
-//!    difference first.
-//! 4. **Certify** every part exactly ([`certify()`]); a part that fails — or has no point
+//! 3. **Grow** (paper §4.2): pre-merge one-rings, then exclusive nodes, then by [`Priority`]
+//!    (default: exclusive stakes, refreshed during the growth; the paper's cost difference is
+//!    available).
+//! 4. **Global rounds** (beyond the paper): the tets no guard could take form leftover
+//!    components; new guards are chosen inside them (a greedy cover of the leftover tets by
+//!    what each candidate could take in the whole mesh) and *everything* is regrown from the
+//!    enlarged guard set, a few times. Regrowing lets a new guard's part take its natural
+//!    shape instead of being walled in by the staircase boundary of a leftover.
+//! 5. **Certify** every part exactly ([`certify()`]); a part that fails — or has no point
 //!    strictly inside its kernel — is *repaired*: reduced to its largest subset closed under
 //!    the strict face rule; the removed tets return to the leftovers. Never reported as
 //!    certified unless it is.
-//! 5. **Leftovers**: each face-connected component of uncoloured tets gets its own guard(s)
-//!    and grows again, until every tet has a part (`leftover_rounds` counts the rounds).
-//! 6. **Merge** (beyond the paper, optional): adjacent parts whose union is still star-shaped
+//! 6. **Local leftover rounds** (the paper's iteration): each remaining leftover component
+//!    gets its own guard(s), grown inside it only, until every tet has a part.
+//! 7. **Merge** (beyond the paper, optional): adjacent parts whose union is still star-shaped
 //!    with a kernel that has interior are merged (exact test; the new guard is an old guard or
 //!    the union's Chebyshev centre, inserted).
-//! 7. **Centres**: the Chebyshev centre of each part's kernel (LP, HiGHS), accepted only when
+//! 8. **Centres**: the Chebyshev centre of each part's kernel (LP, HiGHS), accepted only when
 //!    strictly inside every boundary face and inside the part (exact); otherwise the guard when
 //!    it is strict. The ball map needs such a point.
 //!
@@ -30,8 +36,15 @@
 //! a final exact audit (a failure is an error, never a silently wrong result). Deterministic:
 //! parallel stages combine results in a fixed order; ties break by index.
 //!
-//! Cost: O(k · n) exact tests and graph work for k guards over n tets (parallel over guards),
-//! O(n log n) for the growth's priority queue, one small LP per part; see each submodule.
+//! What limits the part count: a guard can only take tets it sees *entirely*, and only if
+//! every tet on the way from the guard is in its part too; a tet that straddles a shadow
+//! surface near a silhouette therefore costs the guard the whole cone behind it. With guards
+//! chosen to see the boundary vertices (paper §3), typically 5–40 % of the tets are out of
+//! every guard's reach and need new guards (see the benchmark `benches/decompose.rs`).
+//!
+//! Cost: per guard O(a) exact tests and graph work for its `a` reachable tets (face rule),
+//! O(N log N) for the priority queue over all N (guard, tet) options, one small LP per
+//! part and per merge attempt; see each submodule.
 
 pub mod certify;
 mod dependency;
@@ -72,9 +85,10 @@ pub struct Options {
     /// Compute the Chebyshev centre of each part's kernel by LP (default true). Without it the
     /// centre is the guard (strict parts only).
     pub chebyshev: bool,
-    /// Global rounds: while a leftover component has at least `global_min_tets` tets, give
-    /// each such component one new guard and regrow *all* parts from scratch with the larger
-    /// guard set (default 8 rounds).
+    /// Global rounds: while leftover components of at least `global_min_tets` tets remain,
+    /// add guards that cover them (greedy over candidates inside them, each judged by what it
+    /// could take in the whole mesh) and regrow *all* parts from scratch with the larger guard
+    /// set (default 3 rounds).
     pub global_rounds: usize,
     /// Smallest leftover component that gets a guard in a global round (default 16 tets).
     pub global_min_tets: usize,
@@ -92,7 +106,7 @@ impl Default for Options {
             strict: true,
             merge: true,
             chebyshev: true,
-            global_rounds: 8,
+            global_rounds: 3,
             global_min_tets: 16,
             leftover_candidates: 16,
             max_rounds: 64,
@@ -395,9 +409,8 @@ fn certify_and_repair(
         if ok && !c.strict {
             // The guard is on some boundary planes: the part needs a verified interior point.
             let col: &[u32] = colour;
-            let faces = certify::boundary_faces(&ed.mesh, &ed.neighbors, &tets, |t| {
-                col[t as usize] == p
-            });
+            let faces =
+                certify::boundary_faces(&ed.mesh, &ed.neighbors, &tets, |t| col[t as usize] == p);
             let found = if opts.chebyshev {
                 kernel::chebyshev_centre(&ed.mesh, &faces).filter(|(x, _)| {
                     certify::strictly_inside_faces(&ed.mesh, &faces, x)
@@ -422,9 +435,8 @@ fn certify_and_repair(
     (repaired, removed)
 }
 
-/// Leftover components and, for each, one new guard (global rounds) or a full greedy cover
-/// (local rounds). Components smaller than `min_tets` get none. Choices are in component
-/// order.
+/// Leftover components (at least `min_tets` tets) and, for each, a greedy cover of its tets
+/// by guards inside it (at most `max_picks`). Choices are in component order.
 fn choose_leftover_guards(
     ed: &MeshEditor,
     colour: &[u32],
@@ -445,21 +457,17 @@ fn choose_leftover_guards(
         }
     }
     let ctx = context(ed, Some(&vt));
+    let picker = leftovers::Picker {
+        ctx,
+        vertex_tets: &vt,
+        on_boundary: &on_boundary,
+        rule: opts.rule,
+        strict: opts.strict,
+        max_candidates: opts.leftover_candidates,
+    };
     let choices: Vec<Vec<leftovers::Choice>> = comps
         .par_iter()
-        .map(|c| {
-            leftovers::choose(
-                &ctx,
-                &vt,
-                &on_boundary,
-                c,
-                &local,
-                opts.rule,
-                opts.strict,
-                opts.leftover_candidates,
-                max_picks,
-            )
-        })
+        .map(|c| leftovers::choose(&picker, c, &local, max_picks))
         .collect();
     choices.into_iter().flatten().collect()
 }
@@ -572,27 +580,6 @@ pub fn decompose(
         };
         timings.grow += t.elapsed().as_secs_f64();
         let left = colour.iter().filter(|&&c| c == NONE).count();
-        if std::env::var("STARDEC_DEBUG").is_ok() {
-            let mut cover = vec![false; n];
-            for g in &graphs {
-                for v in 0..g.n_nodes() {
-                    for &t in g.members.row(v) {
-                        cover[t as usize] = true;
-                    }
-                }
-            }
-            if let Ok(path) = std::env::var("STARDEC_DUMP") {
-                let g: Vec<Point> = metas.iter().map(|m| m.position).collect();
-                let alive: Vec<Vec<u32>> = graphs.iter().map(|gr| gr.members.indices.clone()).collect();
-                let _ = std::fs::write(&path, serde_json::to_string(&(&ed.mesh, &colour, &g, &alive)).unwrap_or_default());
-            }
-            eprintln!(
-                "round {round}: {} guards, alive {:?}, union {} of {n}, left {left}",
-                graphs.len(),
-                graphs.iter().map(|g| g.alive_tets).collect::<Vec<_>>(),
-                cover.iter().filter(|&&c| c).count()
-            );
-        }
         if round == 0 {
             let mut nonempty = vec![false; metas.len()];
             for &c in &colour {
@@ -608,8 +595,34 @@ pub fn decompose(
             break;
         }
         let t = Instant::now();
-        let min_tets = if metas.is_empty() { 1 } else { opts.global_min_tets.max(1) };
-        let choices = choose_leftover_guards(&ed, &colour, opts, min_tets, 1);
+        let min_tets = if metas.is_empty() {
+            1
+        } else {
+            opts.global_min_tets.max(1)
+        };
+        let choices = {
+            let vtx = ed.mesh.vertex_tets();
+            let on_boundary = boundary_vertex_flags(&ed);
+            let comps: Vec<Vec<u32>> = leftovers::components(&ed.neighbors, &colour)
+                .into_iter()
+                .filter(|c| c.len() >= min_tets)
+                .collect();
+            let mut local = vec![NONE; n];
+            for c in &comps {
+                for (i, &tt) in c.iter().enumerate() {
+                    local[tt as usize] = i as u32;
+                }
+            }
+            let picker = leftovers::Picker {
+                ctx: context(&ed, Some(&vtx)),
+                vertex_tets: &vtx,
+                on_boundary: &on_boundary,
+                rule: opts.rule,
+                strict: opts.strict,
+                max_candidates: opts.leftover_candidates,
+            };
+            leftovers::choose_global(&picker, &comps, &local, &colour, min_tets)
+        };
         timings.leftovers += t.elapsed().as_secs_f64();
         if choices.is_empty() {
             break;
@@ -648,7 +661,9 @@ pub fn decompose(
     }
     timings.insert += t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let ids: Vec<u32> = (0..metas.len() as u32).filter(|&k| has_part[k as usize]).collect();
+    let ids: Vec<u32> = (0..metas.len() as u32)
+        .filter(|&k| has_part[k as usize])
+        .collect();
     let (rp, rt) = certify_and_repair(&ed, &mut colour, &mut metas, &ids, opts);
     stats.repaired_parts += rp;
     stats.repaired_tets += rt;
@@ -694,7 +709,9 @@ pub fn decompose(
         if metas.len() == first_new {
             return Err(Error::stage(
                 "decompose",
-                format!("no leftover guard could be placed for {left} tets in round {local_rounds}"),
+                format!(
+                    "no leftover guard could be placed for {left} tets in round {local_rounds}"
+                ),
             ));
         }
         // Regions after the splits, and the guards of each.
@@ -714,11 +731,16 @@ pub fn decompose(
                 .map(|&tt| comp_of[tt as usize])
                 .find(|&c| c != NONE)
                 .ok_or_else(|| {
-                    Error::stage("decompose", "internal: a leftover guard lies in no leftover")
+                    Error::stage(
+                        "decompose",
+                        "internal: a leftover guard lies in no leftover",
+                    )
                 })?;
             guards_of[ci as usize].push(k as u32);
         }
-        let keep: Vec<usize> = (0..comps.len()).filter(|&i| !guards_of[i].is_empty()).collect();
+        let keep: Vec<usize> = (0..comps.len())
+            .filter(|&i| !guards_of[i].is_empty())
+            .collect();
         let regions: Vec<Vec<u32>> = keep.iter().map(|&i| comps[i].clone()).collect();
         let gsets: Vec<Vec<u32>> = keep.iter().map(|&i| guards_of[i].clone()).collect();
         timings.leftovers += t.elapsed().as_secs_f64();
@@ -735,7 +757,17 @@ pub fn decompose(
     }
     bar.finish();
     stats.local_rounds = local_rounds;
-    finish(ed, colour, metas, input_meta, round + local_rounds, stats, timings, t_start, opts)
+    finish(
+        ed,
+        colour,
+        metas,
+        input_meta,
+        round + local_rounds,
+        stats,
+        timings,
+        t_start,
+        opts,
+    )
 }
 
 /// Merging, compaction, centres, final audit and the result.
@@ -832,7 +864,13 @@ fn finish(
             }
         }
     }
-    let certs = certify::audit(&ed.mesh, &ed.neighbors, &part_of_tet, &positions, Some(&centres));
+    let certs = certify::audit(
+        &ed.mesh,
+        &ed.neighbors,
+        &part_of_tet,
+        &positions,
+        Some(&centres),
+    );
     timings.centres = t.elapsed().as_secs_f64();
     if let Some(c) = certs
         .iter()
@@ -854,7 +892,8 @@ fn finish(
                     tet_volume(c[0], c[1], c[2], c[3])
                 })
                 .collect();
-            let (centre, source, radius) = centre_list[p].unwrap_or((positions[p], CentreSource::Guard, 0.0));
+            let (centre, source, radius) =
+                centre_list[p].unwrap_or((positions[p], CentreSource::Guard, 0.0));
             Part {
                 id: p as u32,
                 guard_vertex: metas[k].vertex,
