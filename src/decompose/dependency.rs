@@ -177,6 +177,48 @@ fn cone_tets(ctx: &Context, vt: &Csr, v: u32, g: &Point, out: &mut Vec<u32>) {
 }
 
 /// Predecessors (region positions) of region position `l`, or `None` when blocked.
+/// Per vertex (through `row_of`, `NONE` when not computed): the tets of its cone towards
+/// the guard ([`cone_tets`]), computed once per guard.
+struct Cones {
+    row_of: Vec<u32>,
+    rows: Csr,
+}
+
+impl Cones {
+    fn new(ctx: &Context, vt: &Csr, region: &Region, g: &Point) -> Cones {
+        let mut verts: Vec<u32> = region
+            .tets
+            .iter()
+            .flat_map(|&t| ctx.mesh.tets[t as usize])
+            .collect();
+        verts.sort_unstable();
+        verts.dedup();
+        let rows: Vec<Vec<u32>> = verts
+            .par_iter()
+            .map(|&v| {
+                let mut out = Vec::new();
+                cone_tets(ctx, vt, v, g, &mut out);
+                out
+            })
+            .collect();
+        let mut row_of = vec![NONE; ctx.mesh.positions.len()];
+        for (i, &v) in verts.iter().enumerate() {
+            row_of[v as usize] = i as u32;
+        }
+        Cones {
+            row_of,
+            rows: Csr::from_rows(&rows),
+        }
+    }
+
+    fn of(&self, v: u32) -> &[u32] {
+        match self.row_of[v as usize] {
+            NONE => &[],
+            r => self.rows.row(r as usize),
+        }
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn predecessors(
     ctx: &Context,
@@ -185,7 +227,7 @@ fn predecessors(
     g: &Point,
     rule: Rule,
     strict: bool,
-    scratch: &mut Vec<u32>,
+    cones: Option<&Cones>,
     deps: &mut Vec<u32>,
 ) -> bool {
     deps.clear();
@@ -202,22 +244,21 @@ fn predecessors(
         }
     }
     if rule != Rule::Face {
-        let vt = match ctx.vertex_tets {
-            Some(vt) => vt,
-            None => return false,
+        let Some(cones) = cones else {
+            return false;
         };
         for &v in &ctx.mesh.tets[t] {
             if ctx.mesh.positions[v as usize] == *g {
                 continue;
             }
-            cone_tets(ctx, vt, v, g, scratch);
-            if scratch.is_empty() {
+            let cone = cones.of(v);
+            if cone.is_empty() {
                 return false;
             }
-            if scratch.contains(&(t as u32)) {
+            if cone.contains(&(t as u32)) {
                 continue;
             }
-            for &c in scratch.iter() {
+            for &c in cone {
                 match region.index(c) {
                     Some(n) => deps.push(n),
                     None => return false,
@@ -414,6 +455,10 @@ fn general(ctx: &Context, region: &Region, g: &Point, rule: Rule, strict: bool) 
     let n = region.tets.len();
     // 1. Predecessor lists, in parallel chunks (deterministic concatenation).
     const CHUNK: usize = 2048;
+    let cones = match (rule, ctx.vertex_tets) {
+        (Rule::Face, _) | (_, None) => None,
+        (_, Some(vt)) => Some(Cones::new(ctx, vt, region, g)),
+    };
     let chunks: Vec<(Vec<u32>, Vec<u32>, Vec<bool>)> = (0..n.div_ceil(CHUNK))
         .into_par_iter()
         .map(|c| {
@@ -422,11 +467,11 @@ fn general(ctx: &Context, region: &Region, g: &Point, rule: Rule, strict: bool) 
             let mut counts = Vec::with_capacity(hi - lo);
             let mut flat = Vec::with_capacity(4 * (hi - lo));
             let mut blocked = Vec::with_capacity(hi - lo);
-            let (mut scratch, mut deps) = (Vec::new(), Vec::new());
+            let mut deps = Vec::new();
             for l in lo..hi {
                 let allowed = region.allowed.map_or(true, |a| a[l]);
                 let ok = allowed
-                    && predecessors(ctx, region, l, g, rule, strict, &mut scratch, &mut deps);
+                    && predecessors(ctx, region, l, g, rule, strict, cones.as_ref(), &mut deps);
                 if ok {
                     counts.push(deps.len() as u32);
                     flat.extend_from_slice(&deps);
