@@ -165,6 +165,9 @@ struct State<'a> {
     new_exclusive: usize,
     /// Guards that gained exclusive tets since the last refresh.
     dirty: Vec<bool>,
+    /// Per region position: the guard of its single live option once it has only one
+    /// (`NONE` before).
+    only: Vec<u32>,
     /// Every (guard, node) that became ready since the last refresh (a superset of the
     /// current frontier, compacted at each refresh).
     frontier: Vec<(u32, u32)>,
@@ -195,6 +198,15 @@ impl<'a> State<'a> {
                 }
             }
         }
+        let only: Vec<u32> = (0..n)
+            .map(|l| {
+                if counts[l + 1] - counts[l] == 1 {
+                    opts[counts[l]].0
+                } else {
+                    NONE
+                }
+            })
+            .collect();
         State {
             region,
             graphs,
@@ -209,6 +221,7 @@ impl<'a> State<'a> {
             heap: BinaryHeap::new(),
             new_exclusive: 0,
             dirty: vec![true; graphs.len()],
+            only,
             frontier: Vec::new(),
         }
     }
@@ -220,20 +233,6 @@ impl<'a> State<'a> {
             return;
         }
         self.new_exclusive = 0;
-        let n = self.colour.len();
-        let mut only = vec![NONE; n];
-        for l in 0..n {
-            if self.colour[l] != NONE || self.live[l] != 1 {
-                continue;
-            }
-            if let Some(&(j, _)) = self
-                .options(l)
-                .iter()
-                .find(|&&(j, w)| self.alive[j as usize][w as usize])
-            {
-                only[l] = j;
-            }
-        }
         let graphs = self.graphs;
         for (k, g) in graphs.iter().enumerate() {
             if !self.dirty[k] {
@@ -248,7 +247,10 @@ impl<'a> State<'a> {
                     g.members
                         .row(v)
                         .iter()
-                        .filter(|&&t| only[self.pos(t)] == k as u32)
+                        .filter(|&&t| {
+                            let l = self.pos(t);
+                            self.colour[l] == NONE && self.only[l] == k as u32
+                        })
                         .count() as u64
                 })
                 .collect();
@@ -351,6 +353,7 @@ impl<'a> State<'a> {
                         .find(|&&(i, w)| i != j && self.alive[i as usize][w as usize])
                     {
                         self.dirty[i as usize] = true;
+                        self.only[l] = i;
                     }
                 }
                 for &(i, w) in self.options(l) {
