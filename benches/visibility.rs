@@ -42,6 +42,17 @@ fn sample_inside(surface: &stardec::Surface, n: usize, seed: u64) -> Vec<Point> 
     out
 }
 
+/// CPU time (user + system) of the whole process, in seconds, from /proc/self/stat; the
+/// machine is shared, so per-thread throughput is also reported per CPU second.
+fn cpu_seconds() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = stat.rsplit(')').next().unwrap_or("");
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok()).unwrap_or(0.0);
+    (ticks(11) + ticks(12)) / 100.0
+}
+
 fn main() {
     let path = std::path::Path::new(MODEL);
     if !path.exists() {
@@ -79,19 +90,26 @@ fn main() {
         .build()
         .unwrap();
     let t = Instant::now();
+    let c0 = cpu_seconds();
     let m1 = pool1
         .install(|| visibility::compute_with_scene(&scene, &cands, &opts, &Progress::hidden()));
     let t1 = t.elapsed().as_secs_f64();
+    let cpu1 = cpu_seconds() - c0;
     let exact_rate = queries / t1;
     println!(
-        "exact, 1 thread: {:.0} queries in {:.2} s = {:.2} M queries/s per thread; {} visible pairs ({:.1}%)",
+        "exact, 1 thread: {:.0} queries in {:.2} s wall ({:.2} s CPU) = {:.2} M queries/s per thread wall, {:.2} M per CPU second; {} visible pairs ({:.1}%)",
         queries,
         t1,
+        cpu1,
         exact_rate / 1e6,
+        queries / cpu1.max(1e-9) / 1e6,
         m1.nnz(),
         100.0 * m1.nnz() as f64 / queries
     );
 
+    if std::env::var("STARDEC_BENCH_EXACT_ONLY").is_ok() {
+        return;
+    }
     // Exact, 2 threads: the whole matrix including the scene build.
     let pool2 = rayon::ThreadPoolBuilder::new()
         .num_threads(2)
@@ -125,6 +143,7 @@ fn main() {
     println!("parry build: {:.3} s", t.elapsed().as_secs_f64());
     let n_base = cands.len().min(100);
     let t = Instant::now();
+    let cb0 = cpu_seconds();
     let mut base_visible = 0usize;
     let mut agree = 0usize;
     for (ci, c) in cands[..n_base].iter().enumerate() {
@@ -144,13 +163,16 @@ fn main() {
         }
     }
     let tb = t.elapsed().as_secs_f64();
+    let cpub = cpu_seconds() - cb0;
     let base_q = (n_base * nv) as f64;
     let base_rate = base_q / tb;
     println!(
-        "parry3d-f64 baseline, 1 thread: {:.0} queries in {:.2} s = {:.2} M queries/s; agrees with exact on {:.3}% ({} visible)",
+        "parry3d-f64 baseline, 1 thread: {:.0} queries in {:.2} s wall ({:.2} s CPU) = {:.2} M queries/s wall, {:.2} M per CPU second; agrees with exact on {:.3}% ({} visible)",
         base_q,
         tb,
+        cpub,
         base_rate / 1e6,
+        base_q / cpub.max(1e-9) / 1e6,
         100.0 * agree as f64 / base_q,
         base_visible
     );

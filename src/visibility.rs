@@ -14,7 +14,8 @@
 //! segment provably misses (conservative slab test). Results do not depend on the thread
 //! count or on query order (each query is independent; rows are combined in candidate order).
 //!
-//! Semantics at the edges of the definition: an empty open segment (`p == v`) is clear; the
+//! Semantics at the edges of the definition: an empty open segment (`p == v`) is clear; a
+//! viewpoint or target with a non-finite coordinate sees nothing; the
 //! triangles incident to the target vertex are still tested (the open segment can lie in
 //! them). Definition 1 alone does not say on which side of the surface a clear segment runs:
 //! from a point strictly inside the solid it runs inside; from a point *on* the surface a
@@ -97,28 +98,55 @@ impl VisibilityMatrix {
     }
 }
 
+/// How [`compute`] answers the queries of one viewpoint (both are exact and give identical
+/// results; they differ in speed only).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Engine {
+    /// Angular bins around the viewpoint (a cube map of triangle lists, built per viewpoint
+    /// in O(n) and conservative), then exact tests of the few triangles in the query's bin.
+    /// The fast path for many targets per viewpoint.
+    DirectionBins,
+    /// One any-hit BVH traversal per query (targets sorted by direction, last blocker tried
+    /// first).
+    Bvh,
+}
+
 /// Options of [`compute`].
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Options {
-    /// Process each candidate's targets in an order sorted by direction, so that consecutive
-    /// queries are coherent (speed only; the result is the same).
-    pub coherent_order: bool,
+    /// Query engine (speed only; the result is the same).
+    pub engine: Engine,
 }
 
 impl Default for Options {
     fn default() -> Self {
         Options {
-            coherent_order: true,
+            engine: Engine::DirectionBins,
         }
     }
 }
+
+/// Batches at least this large use direction bins in [`Scene::visible_vertices`] and
+/// [`Scene::visible_points`].
+const BINS_MIN_TARGETS: usize = 512;
 
 /// The boundary surface prepared for exact segment queries: triangle corners and a BVH.
 #[derive(Clone, Debug)]
 pub struct Scene {
     positions: Vec<Point>,
     triangles: Vec<[u32; 3]>,
+    /// Exact box of each triangle.
+    boxes: Vec<Aabb>,
+    /// Squared diagonal of each triangle box (float, used for conditioning only).
+    diag2: Vec<f64>,
     bvh: Bvh,
+}
+
+/// A query target: a surface vertex (its id), or an arbitrary point.
+#[derive(Clone, Copy, Debug)]
+enum Target {
+    Vertex(u32),
+    Point(Point),
 }
 
 impl Scene {
@@ -130,10 +158,19 @@ impl Scene {
             .iter()
             .map(|t| Aabb::of_points(surface.tri(t)))
             .collect();
+        let diag2 = boxes
+            .iter()
+            .map(|b| {
+                let d = b.diagonal();
+                d * d
+            })
+            .collect();
         Scene {
             positions: surface.positions.clone(),
             triangles: surface.triangles.clone(),
             bvh: Bvh::build(&boxes),
+            boxes,
+            diag2,
         }
     }
 
@@ -142,96 +179,136 @@ impl Scene {
         self.positions.len()
     }
 
+    #[inline]
+    fn target_point(&self, t: Target) -> Point {
+        match t {
+            Target::Vertex(v) => self.positions[v as usize],
+            Target::Point(q) => q,
+        }
+    }
+
     /// Does the open segment `(p, q)` touch no triangle?
     pub fn segment_is_clear(&self, p: &Point, q: &Point) -> bool {
         let mut hint = u32::MAX;
-        self.clear_impl(p, q, None, &mut hint)
+        self.clear_bvh(p, q, None, &mut hint)
     }
 
     /// Does `p` see surface vertex `v` (the open segment `(p, positions[v])` touches no
     /// triangle)? Panics if `v` is out of range (a programming error, not a data error).
     pub fn sees_vertex(&self, p: &Point, v: u32) -> bool {
         let mut hint = u32::MAX;
-        self.clear_impl(p, &self.positions[v as usize], Some(v), &mut hint)
+        self.clear_bvh(p, &self.positions[v as usize], Some(v), &mut hint)
     }
 
-    /// For each id in `vertices`, whether `p` sees that surface vertex.
+    /// For each id in `vertices`, whether `p` sees that surface vertex. Panics on an id out
+    /// of range.
     pub fn visible_vertices(&self, p: &Point, vertices: &[u32]) -> Vec<bool> {
-        let order = direction_order(p, vertices.iter().map(|&v| &self.positions[v as usize]));
-        let mut out = vec![false; vertices.len()];
-        let mut hint = u32::MAX;
-        for i in order {
-            let v = vertices[i as usize];
-            out[i as usize] = self.clear_impl(p, &self.positions[v as usize], Some(v), &mut hint);
-        }
-        out
+        let targets: Vec<Target> = vertices.iter().map(|&v| Target::Vertex(v)).collect();
+        self.visible_targets(p, &targets)
     }
 
     /// For each target point (anywhere: interior, on the surface, a surface vertex), whether
     /// the open segment from `p` to it touches no triangle.
     pub fn visible_points(&self, p: &Point, targets: &[Point]) -> Vec<bool> {
-        let order = direction_order(p, targets.iter());
+        let targets: Vec<Target> = targets.iter().map(|&q| Target::Point(q)).collect();
+        self.visible_targets(p, &targets)
+    }
+
+    fn visible_targets(&self, p: &Point, targets: &[Target]) -> Vec<bool> {
         let mut out = vec![false; targets.len()];
-        let mut hint = u32::MAX;
-        for i in order {
-            out[i as usize] = self.clear_impl(p, &targets[i as usize], None, &mut hint);
+        if !finite(p) {
+            return out;
+        }
+        if targets.len() >= BINS_MIN_TARGETS {
+            let mut bins = DirectionBins::default();
+            bins.build(self, p);
+            bins.answer(self, p, targets, &mut out);
+        } else {
+            let order = direction_order(p, targets.iter().map(|&t| self.target_point(t)));
+            let mut hint = u32::MAX;
+            for i in order {
+                let t = targets[i as usize];
+                let v = match t {
+                    Target::Vertex(v) => Some(v),
+                    Target::Point(_) => None,
+                };
+                out[i as usize] = self.clear_bvh(p, &self.target_point(t), v, &mut hint);
+            }
         }
         out
     }
 
     /// Sorted ids of all surface vertices that `p` sees.
     pub fn visible_from(&self, p: &Point, opts: &Options) -> Vec<u32> {
+        let mut bins = DirectionBins::default();
+        self.visible_from_with(p, opts, &mut bins)
+    }
+
+    fn visible_from_with(&self, p: &Point, opts: &Options, bins: &mut DirectionBins) -> Vec<u32> {
         let n = self.positions.len() as u32;
-        let mut hint = u32::MAX;
-        let mut seen = Vec::new();
-        if opts.coherent_order {
-            let order = direction_order(p, self.positions.iter());
-            for v in order {
-                if self.clear_impl(p, &self.positions[v as usize], Some(v), &mut hint) {
-                    seen.push(v);
-                }
+        if !finite(p) {
+            return Vec::new();
+        }
+        let targets: Vec<Target> = (0..n).map(Target::Vertex).collect();
+        let mut vis = vec![false; targets.len()];
+        match opts.engine {
+            Engine::DirectionBins => {
+                bins.build(self, p);
+                bins.answer(self, p, &targets, &mut vis);
             }
-            seen.sort_unstable();
-        } else {
-            for v in 0..n {
-                if self.clear_impl(p, &self.positions[v as usize], Some(v), &mut hint) {
-                    seen.push(v);
+            Engine::Bvh => {
+                let order = direction_order(p, self.positions.iter().copied());
+                let mut hint = u32::MAX;
+                for v in order {
+                    vis[v as usize] =
+                        self.clear_bvh(p, &self.positions[v as usize], Some(v), &mut hint);
                 }
             }
         }
-        seen
+        (0..n).filter(|&v| vis[v as usize]).collect()
     }
 
     /// Exact test of the open segment `(p, q)` against triangle `t`; `target` is the vertex id
     /// of `q` when `q` is a surface vertex (then `orient3d(t, q)` is known to be zero for the
-    /// triangles around it).
+    /// triangles around it). `sp`, when known, is `orient3d(t, p)`.
     #[inline]
-    fn blocks(&self, t: u32, p: &Point, q: &Point, target: Option<u32>) -> bool {
+    fn blocks(&self, t: u32, p: &Point, q: &Point, target: Option<u32>, sp: Option<Sign>) -> bool {
         let tri = &self.triangles[t as usize];
         let a = &self.positions[tri[0] as usize];
         let b = &self.positions[tri[1] as usize];
         let c = &self.positions[tri[2] as usize];
+        let sp = sp.unwrap_or_else(|| orient3d(a, b, c, p));
         match target {
             Some(v) if tri.contains(&v) => {
                 // q is a corner: it lies in the plane exactly.
-                let sp = orient3d(a, b, c, p);
                 sp == Sign::Zero && segment::coplanar_touches(p, q, a, b, c)
             }
-            _ => segment::touches(p, q, a, b, c),
+            _ => {
+                if sp == Sign::Zero {
+                    // Only a coplanar segment can touch; q must be in the plane too.
+                    return orient3d(a, b, c, q) == Sign::Zero
+                        && segment::coplanar_touches(p, q, a, b, c);
+                }
+                let sq = orient3d(a, b, c, q);
+                segment::touches_given_sides(p, q, a, b, c, sp, sq)
+            }
         }
     }
 
-    fn clear_impl(&self, p: &Point, q: &Point, target: Option<u32>, hint: &mut u32) -> bool {
+    fn clear_bvh(&self, p: &Point, q: &Point, target: Option<u32>, hint: &mut u32) -> bool {
+        if !finite(p) || !finite(q) {
+            return false;
+        }
         if p == q {
             return true;
         }
-        if (*hint as usize) < self.triangles.len() && self.blocks(*hint, p, q, target) {
+        if (*hint as usize) < self.triangles.len() && self.blocks(*hint, p, q, target, None) {
             return false;
         }
         let ray = SegmentRay::new(p, q);
         let mut blocker = u32::MAX;
         let r = self.bvh.for_each_segment_candidate(&ray, |t| {
-            if self.blocks(t, p, q, target) {
+            if self.blocks(t, p, q, target, None) {
                 blocker = t;
                 ControlFlow::Break(())
             } else {
@@ -247,12 +324,17 @@ impl Scene {
     }
 }
 
+#[inline]
+fn finite(p: &Point) -> bool {
+    p.iter().all(|x| x.is_finite())
+}
+
 /// Indices of `targets` sorted by the direction from `p` (octahedral map, quantised, Morton
 /// order; ties by index), so that consecutive queries are coherent. Order only affects speed.
-fn direction_order<'a>(p: &Point, targets: impl Iterator<Item = &'a Point>) -> Vec<u32> {
+fn direction_order(p: &Point, targets: impl Iterator<Item = Point>) -> Vec<u32> {
     let mut keyed: Vec<(u64, u32)> = targets
         .enumerate()
-        .map(|(i, t)| (direction_key(p, t), i as u32))
+        .map(|(i, t)| (direction_key(p, &t), i as u32))
         .collect();
     keyed.sort_unstable();
     keyed.into_iter().map(|(_, i)| i).collect()
@@ -280,6 +362,430 @@ fn direction_key(p: &Point, t: &Point) -> u64 {
     key
 }
 
+// ---------------------------------------------------------------------------------------
+// Direction bins: a cube map around the viewpoint.
+//
+// A triangle T can block the segment (p, q) only if the direction q - p lies in the cone
+// {x - p : x in T}. Each cube face F (dominant axis k, sign s) is an n x n grid over the face
+// coordinates (u, w) = (d_i, d_j) / (s d_k) in [-1, 1]^2. Every triangle is listed in every
+// cell that its cone may reach, computed in floating point and made conservative by margins
+// far larger than the rounding errors:
+// - a triangle whose corners all lie well inside one face's pyramid (|u|, |w| <= 1 - MU) is
+//   listed under the box of its three projected corners (the central projection of a
+//   triangle inside the pyramid is the triangle of the projected corners);
+// - any other triangle is clipped, per face, against that face's pyramid enlarged by MU, and
+//   listed under the box of the clipped polygon's projected vertices;
+// - boxes are widened by DELTA before they are turned into cell ranges.
+// Rounding errors are bounded by c * eps * (1 + |T| / dist(p, T)); triangles that are close
+// to p relative to their size (dist(p, box(T)) <= KAPPA * diag(box(T)), including those whose
+// box contains p) are not binned but tested by every query ("near" list), as are triangles
+// whose projection produced a non-finite value. A query picks its face and cell from the
+// float direction q - p (error a few eps, far below MU and DELTA), tests the near list and
+// its cell's triangles exactly, and skips triangles whose box is provably farther from p
+// than q. Cell assignment is only a filter: every reported blocker is an exact test.
+
+/// Pyramid enlargement (relative, face coordinates).
+const MU: f64 = 1.0 / (1u64 << 20) as f64;
+/// Box widening in face coordinates.
+const DELTA: f64 = 1.0 / (1u64 << 30) as f64;
+/// Conditioning threshold for binning (see above).
+const KAPPA2: f64 = 1.0 / (1u64 << 20) as f64; // KAPPA = 2^-10
+
+/// Sub-cell resolution (per cell side) of the triangle boxes stored with each cell entry.
+const SUB: u32 = 256;
+
+#[derive(Clone, Debug, Default)]
+struct DirectionBins {
+    /// Cells per face side.
+    n: usize,
+    /// CSR over the 6 n² cells.
+    start: Vec<u32>,
+    entries: Vec<Entry>,
+    /// Triangles tested by every query.
+    near: Vec<u32>,
+    /// Lower bound on the squared distance from p to each triangle's box (slightly
+    /// under-estimated to absorb rounding).
+    dmin2: Vec<f64>,
+    /// Cached orient3d(T, p) per triangle: -1, 0, 1, or 2 for unknown.
+    side: Vec<i8>,
+    /// Scratch: cell-range records before the fill.
+    recs: Vec<Rec>,
+    /// Scratch: fill cursor per cell.
+    cursor: Vec<u32>,
+}
+
+/// A triangle's conservative box on one face, in fine coordinates (cell * SUB + sub-cell).
+#[derive(Clone, Copy, Debug)]
+struct Rec {
+    tri: u32,
+    face: u8,
+    u0: u32,
+    u1: u32,
+    w0: u32,
+    w1: u32,
+}
+
+/// A cell entry: the triangle and its box within the cell, in sub-cells (inclusive).
+#[derive(Clone, Copy, Debug, Default)]
+struct Entry {
+    tri: u32,
+    u0: u8,
+    u1: u8,
+    w0: u8,
+    w1: u8,
+}
+
+/// Face of a direction: (axis k, sign s as ±1) → index 2k + (s < 0).
+#[inline]
+fn face_of(d: &Point) -> (usize, f64) {
+    let (ax, ay, az) = (d[0].abs(), d[1].abs(), d[2].abs());
+    let k = if ax >= ay && ax >= az {
+        0
+    } else if ay >= az {
+        1
+    } else {
+        2
+    };
+    (k, if d[k] >= 0.0 { 1.0 } else { -1.0 })
+}
+
+#[inline]
+fn face_index(k: usize, s: f64) -> usize {
+    2 * k + (s < 0.0) as usize
+}
+
+/// Fine coordinate of face coordinate `x` (about [-1, 1]) on a grid of `nf` steps: a
+/// monotone function of `x`, clamped to `0..nf` (NaN maps to 0; callers reject NaN first).
+#[inline]
+fn fine_coord(x: f64, nf: f64) -> u32 {
+    let c = (x + 1.0) * 0.5 * nf;
+    if c >= 0.0 {
+        // Truncation is floor for non-negative values (and avoids a libm call).
+        (c.min(nf - 1.0)) as u32
+    } else {
+        0
+    }
+}
+
+impl DirectionBins {
+    fn build(&mut self, scene: &Scene, p: &Point) {
+        let nt = scene.triangles.len();
+        // About 7 entries per cell on average, each with a sub-cell box.
+        let n = (((nt as f64) / 6.0).sqrt().ceil() as usize).clamp(1, 1024);
+        self.n = n;
+        let nf = (n as u32 * SUB) as f64;
+        let ncell = 6 * n * n;
+        self.near.clear();
+        self.recs.clear();
+        self.dmin2.clear();
+        self.dmin2.resize(nt, 0.0);
+        self.side.clear();
+        self.side.resize(nt, 2);
+        let range = |lo: f64, hi: f64| -> (u32, u32) {
+            (fine_coord(lo - DELTA, nf), fine_coord(hi + DELTA, nf))
+        };
+        for t in 0..nt {
+            let b = &scene.boxes[t];
+            let mut d2 = 0.0;
+            for k in 0..3 {
+                let g = (b.min[k] - p[k]).max(p[k] - b.max[k]).max(0.0);
+                d2 += g * g;
+            }
+            // Under-estimate by a relative margin (rounding of the sum and squares), and
+            // absorb gradual underflow of the squares.
+            self.dmin2[t] = (d2 * (1.0 - 1e-12) - f64::MIN_POSITIVE).max(0.0);
+            if !(d2 > KAPPA2 * scene.diag2[t]) || !d2.is_finite() {
+                self.near.push(t as u32);
+                continue;
+            }
+            let tri = &scene.triangles[t];
+            let corner = |i: usize| -> Point {
+                let q = &scene.positions[tri[i] as usize];
+                [q[0] - p[0], q[1] - p[1], q[2] - p[2]]
+            };
+            let c = [corner(0), corner(1), corner(2)];
+            // Fast path: all corners well inside one face's pyramid.
+            let (k, s) = face_of(&c[0]);
+            let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+            let mut fast = true;
+            let (mut umin, mut umax, mut wmin, mut wmax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+            for x in &c {
+                let den = s * x[k];
+                if !(den > 0.0) {
+                    fast = false;
+                    break;
+                }
+                let u = x[i] / den;
+                let w = x[j] / den;
+                if !(u.abs() <= 1.0 - MU && w.abs() <= 1.0 - MU) {
+                    fast = false;
+                    break;
+                }
+                umin = umin.min(u);
+                umax = umax.max(u);
+                wmin = wmin.min(w);
+                wmax = wmax.max(w);
+            }
+            if fast {
+                let (u0, u1) = range(umin, umax);
+                let (w0, w1) = range(wmin, wmax);
+                self.recs.push(Rec {
+                    tri: t as u32,
+                    face: face_index(k, s) as u8,
+                    u0,
+                    u1,
+                    w0,
+                    w1,
+                });
+                continue;
+            }
+            // Slow path: clip against each face's enlarged pyramid.
+            let mut ok = true;
+            let before = self.recs.len();
+            for k in 0..3 {
+                for s in [1.0f64, -1.0] {
+                    match clip_to_pyramid(&c, k, s) {
+                        Clip::Empty => {}
+                        Clip::Bad => ok = false,
+                        Clip::Box(umin, umax, wmin, wmax) => {
+                            let (u0, u1) = range(umin, umax);
+                            let (w0, w1) = range(wmin, wmax);
+                            self.recs.push(Rec {
+                                tri: t as u32,
+                                face: face_index(k, s) as u8,
+                                u0,
+                                u1,
+                                w0,
+                                w1,
+                            });
+                        }
+                    }
+                }
+            }
+            if !ok {
+                self.recs.truncate(before);
+                self.near.push(t as u32);
+            }
+        }
+        // Counting sort of the records into cells.
+        self.start.clear();
+        self.start.resize(ncell + 1, 0);
+        for r in &self.recs {
+            let base = r.face as usize * n * n;
+            for cu in (r.u0 / SUB)..=(r.u1 / SUB) {
+                let row = base + cu as usize * n;
+                for cw in (r.w0 / SUB)..=(r.w1 / SUB) {
+                    self.start[row + cw as usize + 1] += 1;
+                }
+            }
+        }
+        for c in 0..ncell {
+            self.start[c + 1] += self.start[c];
+        }
+        let total = self.start[ncell] as usize;
+        self.entries.clear();
+        self.entries.resize(total, Entry::default());
+        self.cursor.clear();
+        self.cursor.extend_from_slice(&self.start[..ncell]);
+        let sub = |g: u32, cell: u32| -> u8 {
+            (g.clamp(cell * SUB, cell * SUB + SUB - 1) - cell * SUB) as u8
+        };
+        for r in &self.recs {
+            let base = r.face as usize * n * n;
+            for cu in (r.u0 / SUB)..=(r.u1 / SUB) {
+                let row = base + cu as usize * n;
+                let (u0, u1) = (sub(r.u0, cu), sub(r.u1, cu));
+                for cw in (r.w0 / SUB)..=(r.w1 / SUB) {
+                    let cell = row + cw as usize;
+                    self.entries[self.cursor[cell] as usize] = Entry {
+                        tri: r.tri,
+                        u0,
+                        u1,
+                        w0: sub(r.w0, cw),
+                        w1: sub(r.w1, cw),
+                    };
+                    self.cursor[cell] += 1;
+                }
+            }
+        }
+    }
+
+    /// The cell and sub-cell position of direction `d` (finite, non-zero), or `None` if it
+    /// cannot be computed.
+    #[inline]
+    fn locate_dir(&self, d: &Point) -> Option<(usize, u8, u8)> {
+        let (k, s) = face_of(d);
+        let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+        let den = s * d[k];
+        let u = d[i] / den;
+        let w = d[j] / den;
+        if !(den > 0.0) || !u.is_finite() || !w.is_finite() {
+            return None;
+        }
+        let n = self.n;
+        let nf = (n as u32 * SUB) as f64;
+        let (gu, gw) = (fine_coord(u, nf), fine_coord(w, nf));
+        let cell = face_index(k, s) * n * n + (gu / SUB) as usize * n + (gw / SUB) as usize;
+        Some((cell, (gu % SUB) as u8, (gw % SUB) as u8))
+    }
+
+    #[inline]
+    fn test(&mut self, scene: &Scene, t: u32, p: &Point, q: &Point, target: Option<u32>) -> bool {
+        let cached = self.side[t as usize];
+        let sp = if cached == 2 {
+            let tri = &scene.triangles[t as usize];
+            let s = orient3d(
+                &scene.positions[tri[0] as usize],
+                &scene.positions[tri[1] as usize],
+                &scene.positions[tri[2] as usize],
+                p,
+            );
+            self.side[t as usize] = s.as_i32() as i8;
+            s
+        } else {
+            match cached {
+                -1 => Sign::Negative,
+                0 => Sign::Zero,
+                _ => Sign::Positive,
+            }
+        };
+        scene.blocks(t, p, q, target, Some(sp))
+    }
+
+    fn answer(&mut self, scene: &Scene, p: &Point, targets: &[Target], out: &mut [bool]) {
+        let mut hint = u32::MAX;
+        let near = std::mem::take(&mut self.near);
+        for (i, &t) in targets.iter().enumerate() {
+            let q = scene.target_point(t);
+            let vid = match t {
+                Target::Vertex(v) => Some(v),
+                Target::Point(_) => None,
+            };
+            if !finite(&q) {
+                out[i] = false;
+                continue;
+            }
+            let d = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
+            if d == [0.0, 0.0, 0.0] {
+                // Empty open segment (q == p exactly: a difference rounds to 0 only then).
+                out[i] = true;
+                continue;
+            }
+            let Some((cell, su, sw)) = self.locate_dir(&d) else {
+                out[i] = scene.clear_bvh(p, &q, vid, &mut hint);
+                continue;
+            };
+            // Upper bound on |q - p|²: triangles whose box is farther cannot block.
+            let len2 =
+                (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) * (1.0 + 1e-12) + f64::MIN_POSITIVE;
+            if (hint as usize) < scene.triangles.len()
+                && self.dmin2[hint as usize] <= len2
+                && self.test(scene, hint, p, &q, vid)
+            {
+                out[i] = false;
+                continue;
+            }
+            let mut clear = true;
+            for &nt in &near {
+                if self.dmin2[nt as usize] <= len2 && self.test(scene, nt, p, &q, vid) {
+                    clear = false;
+                    hint = nt;
+                    break;
+                }
+            }
+            if clear {
+                let (s, e) = (self.start[cell] as usize, self.start[cell + 1] as usize);
+                for k in s..e {
+                    let en = self.entries[k];
+                    if su < en.u0 || su > en.u1 || sw < en.w0 || sw > en.w1 {
+                        continue;
+                    }
+                    if self.dmin2[en.tri as usize] <= len2 && self.test(scene, en.tri, p, &q, vid) {
+                        clear = false;
+                        hint = en.tri;
+                        break;
+                    }
+                }
+            }
+            out[i] = clear;
+        }
+        self.near = near;
+    }
+}
+
+enum Clip {
+    Empty,
+    /// Non-finite or degenerate projection: the caller lists the triangle as near.
+    Bad,
+    Box(f64, f64, f64, f64),
+}
+
+/// Clip the triangle `c` (corners relative to p) against the pyramid of face (k, s) enlarged
+/// by MU and return the box of the clipped polygon's projection, clamped to [-1, 1]².
+fn clip_to_pyramid(c: &[Point; 3], k: usize, s: f64) -> Clip {
+    let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+    let mut poly: [Point; 12] = [[0.0; 3]; 12];
+    let mut len = 3;
+    poly[..3].copy_from_slice(c);
+    let mut tmp: [Point; 12] = [[0.0; 3]; 12];
+    let planes: [(usize, f64); 4] = [(i, 1.0), (i, -1.0), (j, 1.0), (j, -1.0)];
+    // Quick reject: all corners strictly outside one plane (the same float test the clip
+    // below would make, so the answer is unchanged).
+    for &(axis, sign) in &planes {
+        if c.iter().all(|x| s * x[k] * (1.0 + MU) - sign * x[axis] < 0.0) {
+            return Clip::Empty;
+        }
+    }
+    for &(axis, sign) in &planes {
+        // f(x) = s x_k (1 + MU) - sign * x_axis >= 0
+        let f = |x: &Point| s * x[k] * (1.0 + MU) - sign * x[axis];
+        let mut m = 0;
+        for e in 0..len {
+            let a = poly[e];
+            let b = poly[(e + 1) % len];
+            let (fa, fb) = (f(&a), f(&b));
+            if !fa.is_finite() || !fb.is_finite() {
+                return Clip::Bad;
+            }
+            if fa >= 0.0 {
+                tmp[m] = a;
+                m += 1;
+            }
+            if (fa >= 0.0) != (fb >= 0.0) {
+                let t = fa / (fa - fb);
+                tmp[m] = [
+                    a[0] + t * (b[0] - a[0]),
+                    a[1] + t * (b[1] - a[1]),
+                    a[2] + t * (b[2] - a[2]),
+                ];
+                m += 1;
+            }
+        }
+        len = m;
+        if len == 0 {
+            return Clip::Empty;
+        }
+        poly[..len].copy_from_slice(&tmp[..len]);
+    }
+    let (mut umin, mut umax, mut wmin, mut wmax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for x in &poly[..len] {
+        let den = s * x[k];
+        if !(den > 0.0) {
+            return Clip::Bad;
+        }
+        let u = x[i] / den;
+        let w = x[j] / den;
+        if !u.is_finite() || !w.is_finite() {
+            return Clip::Bad;
+        }
+        umin = umin.min(u);
+        umax = umax.max(u);
+        wmin = wmin.min(w);
+        wmax = wmax.max(w);
+    }
+    Clip::Box(umin.max(-1.0), umax.min(1.0), wmin.max(-1.0), wmax.min(1.0))
+}
+
 /// The whole visibility matrix: for each candidate (row), the sorted ids of the surface
 /// vertices it sees. Parallel over candidates (rayon), deterministic.
 pub fn compute(
@@ -303,8 +809,8 @@ pub fn compute_with_scene(
     let rows: Vec<Vec<u32>> = candidates
         .par_iter()
         .with_max_len(1)
-        .map(|c| {
-            let row = scene.visible_from(c, opts);
+        .map_init(DirectionBins::default, |bins, c| {
+            let row = scene.visible_from_with(c, opts, bins);
             bar.inc(1);
             row
         })

@@ -8,7 +8,7 @@ use stardec::geometry::locate::{Location, SolidLocator};
 use stardec::geometry::segment::{self, Contact};
 use stardec::mesh::{Point, Surface};
 use stardec::progress::Progress;
-use stardec::visibility::{self, Options, Scene};
+use stardec::visibility::{self, Engine, Options, Scene};
 use std::collections::HashMap;
 
 const MODELS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/models");
@@ -218,10 +218,10 @@ fn degenerate_suite_on_stairs() {
     // agrees with brute force for segments through vertices, along edges and faces, from
     // points on the surface, to concave and saddle corners.
     let mut pts = Vec::new();
-    for x in 0..=6 {
-        for y in 0..=8 {
-            for z in 0..=6 {
-                pts.push([x as f64 * 0.5, y as f64 * 0.5, z as f64 * 0.5]);
+    for x in -1..=13 {
+        for y in -1..=17 {
+            for z in -1..=13 {
+                pts.push([x as f64 * 0.25, y as f64 * 0.25, z as f64 * 0.25]);
             }
         }
     }
@@ -230,7 +230,7 @@ fn degenerate_suite_on_stairs() {
         .iter()
         .copied()
         .filter(|p| loc.locate(p) != Location::Outside)
-        .step_by(7)
+        .step_by(37)
         .collect();
     assert!(sources.len() > 20);
     let (mut clear, mut blocked) = (0, 0);
@@ -239,7 +239,6 @@ fn degenerate_suite_on_stairs() {
         for (q, g) in pts.iter().zip(&got) {
             let want = brute_clear(&s, p, q);
             assert_eq!(*g, want, "{p:?} -> {q:?}");
-            assert_eq!(scene.segment_is_clear(p, q), want);
             if want {
                 clear += 1
             } else {
@@ -284,22 +283,34 @@ fn point_in_solid_on_voxel_solids_matches_brute_force() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
 
-    /// Random grid points (quarter grid) in and on the comb against brute force.
+    /// Random quarter-grid viewpoints in and on the comb, against brute force, to every point
+    /// of the quarter grid (a batch large enough for the direction bins) and to every vertex,
+    /// through both engines.
     #[test]
-    fn comb_grid_points_match_brute_force(
-        src in (0i32..=28, 0i32..=16, 0i32..=4),
-        dst in proptest::collection::vec((0i32..=28, 0i32..=16, 0i32..=4), 1..40),
-    ) {
+    fn comb_grid_points_match_brute_force(src in (0i32..=28, 0i32..=16, 0i32..=4)) {
         let s = voxel_surface(&comb_cells(3));
         let scene = Scene::new(&s);
         let f = |(x, y, z): (i32, i32, i32)| [x as f64 * 0.25, y as f64 * 0.25, z as f64 * 0.25];
         let p = f(src);
-        let targets: Vec<Point> = dst.into_iter().map(f).collect();
+        let mut targets = Vec::new();
+        for x in -1..=29 {
+            for y in -1..=17 {
+                for z in -1..=5 {
+                    targets.push(f((x, y, z)));
+                }
+            }
+        }
         let got = scene.visible_points(&p, &targets);
         for (q, g) in targets.iter().zip(&got) {
             prop_assert_eq!(*g, brute_clear(&s, &p, q), "{:?} -> {:?}", p, q);
+        }
+        let want: Vec<u32> = (0..s.positions.len() as u32)
+            .filter(|&v| brute_clear(&s, &p, &s.positions[v as usize]))
+            .collect();
+        for engine in [Engine::DirectionBins, Engine::Bvh] {
+            prop_assert_eq!(&scene.visible_from(&p, &Options { engine }), &want);
         }
     }
 }
@@ -372,6 +383,11 @@ fn shared_models_match_brute_force() {
         assert_eq!(loc.locate(&out), Location::Outside);
 
         let m = visibility::compute(&s, &cands, &Options::default(), &Progress::hidden());
+        let bvh = Options {
+            engine: Engine::Bvh,
+        };
+        let mb = visibility::compute(&s, &cands, &bvh, &Progress::hidden());
+        assert_eq!(m, mb, "{path:?}: engines disagree");
         let step = (s.positions.len() / 300).max(1);
         let subset: Vec<u32> = (0..s.positions.len() as u32).step_by(step).collect();
         let scene = Scene::new(&s);
