@@ -27,7 +27,8 @@
 //! the first blocker); the matrix costs O(#candidates × #vertices) queries and
 //! 8 bytes per visible pair (two u32 CSR orientations) plus the row offsets.
 
-use crate::geometry::bvh::{Bvh, SegmentRay};
+use crate::geometry::bvh::SegmentRay;
+use crate::geometry::locate::{Location, SolidLocator};
 use crate::geometry::predicates::{orient3d, Sign};
 use crate::geometry::segment;
 use crate::mesh::{Aabb, Csr, Point, Surface};
@@ -116,12 +117,17 @@ pub enum Engine {
 pub struct Options {
     /// Query engine (speed only; the result is the same).
     pub engine: Engine,
+    /// Skip back faces for viewpoints strictly inside the solid (direction-bin engine): see
+    /// [`Scene`] for when this applies. Speed only, under the precondition that the surface
+    /// does not intersect itself (a validated solid); disable it for self-intersecting input.
+    pub cull_back_faces: bool,
 }
 
 impl Default for Options {
     fn default() -> Self {
         Options {
             engine: Engine::DirectionBins,
+            cull_back_faces: true,
         }
     }
 }
@@ -130,7 +136,23 @@ impl Default for Options {
 /// [`Scene::visible_points`].
 const BINS_MIN_TARGETS: usize = 512;
 
-/// The boundary surface prepared for exact segment queries: triangle corners and a BVH.
+/// The boundary surface prepared for exact segment queries: triangle corners, a BVH (shared
+/// with an exact [`SolidLocator`]) and the surface's topology verdict.
+///
+/// Back-face culling. For a viewpoint `p` strictly inside a closed, embedded surface whose
+/// triangles are all oriented outward, the open segment `(p, q)` touches the surface iff it
+/// touches a triangle that has `p` strictly on its inner side (`orient3d(T, p) < 0`).
+/// Proof: let `x` be the first contact along the segment from `p` and look at the small
+/// sphere around `x`: the surface cuts it along arcs (one per triangle through `x`) and the
+/// direction `u = (p - x)/|p - x|` lies in the interior region. The arc point `c` nearest to
+/// `u` (at distance < 180°) belongs to some triangle `T`; the geodesic from `c` to `u`
+/// leaves `c` into the interior, i.e. strictly into the inner side of `T`'s great circle, and
+/// stays on that side for less than 180°, so `u`, hence `p`, is strictly on `T`'s inner side.
+/// The engine applies this only when it is certain of the premises: the surface is closed
+/// and consistently oriented (every directed edge is matched by exactly one reverse edge),
+/// edge-connected, `p` is `Inside` by the exact locator, and the locator's ray has
+/// orientation balance +1 (so the orientation is outward). Otherwise every triangle is
+/// tested. Embeddedness is the caller's precondition (validated solids).
 #[derive(Clone, Debug)]
 pub struct Scene {
     positions: Vec<Point>,
@@ -139,7 +161,9 @@ pub struct Scene {
     boxes: Vec<Aabb>,
     /// Squared diagonal of each triangle box (float, used for conditioning only).
     diag2: Vec<f64>,
-    bvh: Bvh,
+    locator: SolidLocator,
+    /// Closed, consistently oriented, edge-connected (see above).
+    closed_connected: bool,
 }
 
 /// A query target: a surface vertex (its id), or an arbitrary point.
@@ -168,10 +192,23 @@ impl Scene {
         Scene {
             positions: surface.positions.clone(),
             triangles: surface.triangles.clone(),
-            bvh: Bvh::build(&boxes),
+            locator: SolidLocator::new(surface),
+            closed_connected: closed_oriented_connected(&surface.triangles),
             boxes,
             diag2,
         }
+    }
+
+    /// The exact point locator of this surface.
+    pub fn locator(&self) -> &SolidLocator {
+        &self.locator
+    }
+
+    /// May back faces be skipped for viewpoint `p`? (See the type's doc.)
+    fn can_cull(&self, p: &Point, opts: &Options) -> bool {
+        opts.cull_back_faces
+            && self.closed_connected
+            && self.locator.locate_with_balance(p) == (Location::Inside, 1)
     }
 
     /// Number of surface vertices (valid ids for [`Scene::sees_vertex`]).
@@ -221,7 +258,7 @@ impl Scene {
         }
         if targets.len() >= BINS_MIN_TARGETS {
             let mut bins = DirectionBins::default();
-            bins.build(self, p);
+            bins.build(self, p, self.can_cull(p, &Options::default()));
             bins.answer(self, p, targets, &mut out);
         } else {
             let order = direction_order(p, targets.iter().map(|&t| self.target_point(t)));
@@ -253,7 +290,7 @@ impl Scene {
         let mut vis = vec![false; targets.len()];
         match opts.engine {
             Engine::DirectionBins => {
-                bins.build(self, p);
+                bins.build(self, p, self.can_cull(p, opts));
                 bins.answer(self, p, &targets, &mut vis);
             }
             Engine::Bvh => {
@@ -274,6 +311,11 @@ impl Scene {
     #[inline]
     fn blocks(&self, t: u32, p: &Point, q: &Point, target: Option<u32>, sp: Option<Sign>) -> bool {
         let tri = &self.triangles[t as usize];
+        let incident = matches!(target, Some(v) if tri.contains(&v));
+        if incident && sp.is_some_and(|s| s != Sign::Zero) {
+            // q is a corner, so in the plane; p is not: no contact.
+            return false;
+        }
         let a = &self.positions[tri[0] as usize];
         let b = &self.positions[tri[1] as usize];
         let c = &self.positions[tri[2] as usize];
@@ -307,7 +349,8 @@ impl Scene {
         }
         let ray = SegmentRay::new(p, q);
         let mut blocker = u32::MAX;
-        let r = self.bvh.for_each_segment_candidate(&ray, |t| {
+        let bvh = self.locator.parts().2;
+        let r = bvh.for_each_segment_candidate(&ray, |t| {
             if self.blocks(t, p, q, target, None) {
                 blocker = t;
                 ControlFlow::Break(())
@@ -322,6 +365,51 @@ impl Scene {
             true
         }
     }
+}
+
+/// Every directed edge matched by exactly one reverse edge (closed, consistently oriented)
+/// and all triangles connected through edges. O(n log n).
+fn closed_oriented_connected(triangles: &[[u32; 3]]) -> bool {
+    if triangles.is_empty() {
+        return false;
+    }
+    let mut directed: Vec<(u64, u32)> = Vec::with_capacity(3 * triangles.len());
+    for (t, tri) in triangles.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (tri[k], tri[(k + 1) % 3]);
+            if a == b {
+                return false;
+            }
+            directed.push((((a as u64) << 32) | b as u64, t as u32));
+        }
+    }
+    directed.sort_unstable();
+    if directed.windows(2).any(|w| w[0].0 == w[1].0) {
+        return false;
+    }
+    // Union-find over triangles through matched edges.
+    let mut parent: Vec<u32> = (0..triangles.len() as u32).collect();
+    fn find(parent: &mut [u32], mut x: u32) -> u32 {
+        while parent[x as usize] != x {
+            parent[x as usize] = parent[parent[x as usize] as usize];
+            x = parent[x as usize];
+        }
+        x
+    }
+    for &(key, t) in &directed {
+        let rev = ((key & 0xffff_ffff) << 32) | (key >> 32);
+        match directed.binary_search_by_key(&rev, |e| e.0) {
+            Ok(i) => {
+                let (a, b) = (find(&mut parent, t), find(&mut parent, directed[i].1));
+                if a != b {
+                    parent[a as usize] = b;
+                }
+            }
+            Err(_) => return false,
+        }
+    }
+    let root = find(&mut parent, 0);
+    (0..triangles.len() as u32).all(|t| find(&mut parent, t) == root)
 }
 
 #[inline]
@@ -468,7 +556,7 @@ fn fine_coord(x: f64, nf: f64) -> u32 {
 }
 
 impl DirectionBins {
-    fn build(&mut self, scene: &Scene, p: &Point) {
+    fn build(&mut self, scene: &Scene, p: &Point, cull: bool) {
         let nt = scene.triangles.len();
         // About 7 entries per cell on average, each with a sub-cell box.
         let n = (((nt as f64) / 6.0).sqrt().ceil() as usize).clamp(1, 1024);
@@ -494,11 +582,23 @@ impl DirectionBins {
             // Under-estimate by a relative margin (rounding of the sum and squares), and
             // absorb gradual underflow of the squares.
             self.dmin2[t] = (d2 * (1.0 - 1e-12) - f64::MIN_POSITIVE).max(0.0);
+            let tri = &scene.triangles[t];
+            if cull {
+                let s = orient3d(
+                    &scene.positions[tri[0] as usize],
+                    &scene.positions[tri[1] as usize],
+                    &scene.positions[tri[2] as usize],
+                    p,
+                );
+                self.side[t] = s.as_i32() as i8;
+                if s != Sign::Negative {
+                    continue;
+                }
+            }
             if !(d2 > KAPPA2 * scene.diag2[t]) || !d2.is_finite() {
                 self.near.push(t as u32);
                 continue;
             }
-            let tri = &scene.triangles[t];
             let corner = |i: usize| -> Point {
                 let q = &scene.positions[tri[i] as usize];
                 [q[0] - p[0], q[1] - p[1], q[2] - p[2]]
@@ -732,7 +832,9 @@ fn clip_to_pyramid(c: &[Point; 3], k: usize, s: f64) -> Clip {
     // Quick reject: all corners strictly outside one plane (the same float test the clip
     // below would make, so the answer is unchanged).
     for &(axis, sign) in &planes {
-        if c.iter().all(|x| s * x[k] * (1.0 + MU) - sign * x[axis] < 0.0) {
+        if c.iter()
+            .all(|x| s * x[k] * (1.0 + MU) - sign * x[axis] < 0.0)
+        {
             return Clip::Empty;
         }
     }
@@ -865,6 +967,51 @@ mod tests {
         assert_eq!(m.seen_by(0), &[0, 1, 2, 3, 4, 5, 6, 7]);
         assert_eq!(m.seen_by(1), &[0, 1, 2, 3, 4, 5, 6, 7]);
         assert!(m.covers(&[0]));
+    }
+
+    #[test]
+    fn culling_only_under_its_premises() {
+        let s = cube();
+        let scene = Scene::new(&s);
+        let opts = Options::default();
+        let inside = [1.0, 1.0, 1.0];
+        assert!(scene.closed_connected);
+        assert!(scene.can_cull(&inside, &opts));
+        assert!(!scene.can_cull(&[1.0, 1.0, 0.0], &opts)); // on the boundary
+        assert!(!scene.can_cull(&[3.0, 1.0, 1.0], &opts)); // outside
+        assert!(!scene.can_cull(
+            &inside,
+            &Options {
+                cull_back_faces: false,
+                ..opts.clone()
+            }
+        ));
+        // Inward orientation: balance -1, no culling, same (exact) answers.
+        let mut inward = s.clone();
+        inward.flip();
+        let si = Scene::new(&inward);
+        assert_eq!(
+            si.locator().locate_with_balance(&inside),
+            (Location::Inside, -1)
+        );
+        assert!(!si.can_cull(&inside, &opts));
+        assert_eq!(si.visible_from(&inside, &opts).len(), 8);
+        // One flipped triangle: not consistently oriented.
+        let mut bad = s.clone();
+        bad.triangles[3].swap(1, 2);
+        assert!(!Scene::new(&bad).closed_connected);
+        // Two disjoint cubes: not edge-connected.
+        let mut two = s.clone();
+        let off = two.positions.len() as u32;
+        two.positions
+            .extend(s.positions.iter().map(|p| [p[0] + 5.0, p[1], p[2]]));
+        two.triangles.extend(
+            s.triangles
+                .iter()
+                .map(|t| [t[0] + off, t[1] + off, t[2] + off]),
+        );
+        assert!(!Scene::new(&two).closed_connected);
+        assert!(scene.locator().locate_with_balance(&inside) == (Location::Inside, 1));
     }
 
     #[test]

@@ -102,6 +102,24 @@ fn stairs_cells() -> Vec<[i32; 3]> {
     v
 }
 
+/// Every engine / culling combination (all exact: they must agree).
+fn all_options() -> Vec<Options> {
+    vec![
+        Options {
+            engine: Engine::DirectionBins,
+            cull_back_faces: true,
+        },
+        Options {
+            engine: Engine::DirectionBins,
+            cull_back_faces: false,
+        },
+        Options {
+            engine: Engine::Bvh,
+            cull_back_faces: false,
+        },
+    ]
+}
+
 fn brute_clear(s: &Surface, p: &Point, q: &Point) -> bool {
     s.triangles.iter().all(|t| {
         let [a, b, c] = s.tri(t);
@@ -309,8 +327,8 @@ proptest! {
         let want: Vec<u32> = (0..s.positions.len() as u32)
             .filter(|&v| brute_clear(&s, &p, &s.positions[v as usize]))
             .collect();
-        for engine in [Engine::DirectionBins, Engine::Bvh] {
-            prop_assert_eq!(&scene.visible_from(&p, &Options { engine }), &want);
+        for opts in all_options() {
+            prop_assert_eq!(&scene.visible_from(&p, &opts), &want, "{:?}", opts);
         }
     }
 }
@@ -383,11 +401,10 @@ fn shared_models_match_brute_force() {
         assert_eq!(loc.locate(&out), Location::Outside);
 
         let m = visibility::compute(&s, &cands, &Options::default(), &Progress::hidden());
-        let bvh = Options {
-            engine: Engine::Bvh,
-        };
-        let mb = visibility::compute(&s, &cands, &bvh, &Progress::hidden());
-        assert_eq!(m, mb, "{path:?}: engines disagree");
+        for opts in all_options() {
+            let mo = visibility::compute(&s, &cands, &opts, &Progress::hidden());
+            assert_eq!(m, mo, "{path:?}: {opts:?} disagrees");
+        }
         let step = (s.positions.len() / 300).max(1);
         let subset: Vec<u32> = (0..s.positions.len() as u32).step_by(step).collect();
         let scene = Scene::new(&s);

@@ -115,18 +115,25 @@ impl SolidLocator {
 
     /// Exact location of `p`. Points with non-finite coordinates are `Outside`.
     pub fn locate(&self, p: &Point) -> Location {
-        if !p.iter().all(|x| x.is_finite()) {
-            return Location::Outside;
-        }
-        if self.triangles.is_empty() {
-            return Location::Outside;
+        self.locate_with_balance(p).0
+    }
+
+    /// [`SolidLocator::locate`], plus the *orientation balance* of the parity ray: the number
+    /// of crossed triangles that have `p` on their negative (inner) side minus the number
+    /// that have it on their positive side. Each crossing from inside to outside of an
+    /// outward-oriented surface has `p` on the inner side, so for a closed, consistently
+    /// oriented surface the balance is +1 for a point inside an outward surface, -1 inside an
+    /// inward one, and 0 outside (or on the boundary, where no ray is cast). Exact.
+    pub fn locate_with_balance(&self, p: &Point) -> (Location, i64) {
+        if !p.iter().all(|x| x.is_finite()) || self.triangles.is_empty() {
+            return (Location::Outside, 0);
         }
         // Outside the bounding box (exact comparisons): outside.
         if (0..3).any(|k| p[k] < self.bbox.min[k] || p[k] > self.bbox.max[k]) {
-            return Location::Outside;
+            return (Location::Outside, 0);
         }
         if self.triangle_containing(p).is_some() {
-            return Location::OnBoundary;
+            return (Location::OnBoundary, 0);
         }
         // Ray along +x to a point strictly beyond the box (exact comparison below guards the
         // rounding of the sum).
@@ -138,40 +145,50 @@ impl SolidLocator {
         let r = [rx, p[1], p[2]];
         let ray = SegmentRay::new(p, &r);
         let mut crossings = 0u32;
+        let mut balance = 0i64;
         let _ = self.bvh.for_each_segment_candidate(&ray, |t| {
-            if !self.flat[t as usize] && self.crosses(p, &r, t) {
-                crossings += 1;
+            if !self.flat[t as usize] {
+                if let Some(sp) = self.crossing_side(p, &r, t) {
+                    crossings += 1;
+                    balance += if sp == Sign::Negative { 1 } else { -1 };
+                }
             }
             ControlFlow::Continue(())
         });
-        if crossings % 2 == 1 {
+        let loc = if crossings % 2 == 1 {
             Location::Inside
         } else {
             Location::Outside
-        }
+        };
+        (loc, balance)
     }
 
-    /// Does the perturbed segment `[p, r + (ε, ε², ε³)]` cross triangle `t`? `p` is on no
-    /// triangle; `t` has non-zero area.
+    /// The surface data (for engines that share this locator's BVH).
+    pub(crate) fn parts(&self) -> (&[Point], &[[u32; 3]], &Bvh) {
+        (&self.positions, &self.triangles, &self.bvh)
+    }
+
+    /// If the perturbed segment `[p, r + (ε, ε², ε³)]` crosses triangle `t`, the side of `p`
+    /// (never zero then). `p` is on no triangle; `t` has non-zero area.
     #[inline]
-    fn crosses(&self, p: &Point, r: &Point, t: u32) -> bool {
+    fn crossing_side(&self, p: &Point, r: &Point, t: u32) -> Option<Sign> {
         let [a, b, c] = self.corners(t);
         let sp = orient3d(a, b, c, p);
         if sp == Sign::Zero {
             // The closed segment meets the plane only at p, which is not on the triangle.
-            return false;
+            return None;
         }
         let sr = orient3d_perturbed(a, b, c, r);
         if sr == sp {
-            return false;
+            return None;
         }
         // orient3d(p, r, a, b) == orient3d(p, a, b, r) (even permutation).
         let o1 = orient3d_perturbed(p, a, b, r);
         let o2 = orient3d_perturbed(p, b, c, r);
-        if o1 != o2 {
-            return false;
+        if o1 != o2 || orient3d_perturbed(p, c, a, r) != o1 {
+            return None;
         }
-        orient3d_perturbed(p, c, a, r) == o1
+        Some(sp)
     }
 }
 
