@@ -412,6 +412,12 @@ fn closed_oriented_connected(triangles: &[[u32; 3]]) -> bool {
     (0..triangles.len() as u32).all(|t| find(&mut parent, t) == root)
 }
 
+/// `a > b`, false when either is NaN (named so that NaN handling reads clearly).
+#[inline]
+fn gt(a: f64, b: f64) -> bool {
+    a > b
+}
+
 #[inline]
 fn finite(p: &Point) -> bool {
     p.iter().all(|x| x.is_finite())
@@ -595,7 +601,7 @@ impl DirectionBins {
                     continue;
                 }
             }
-            if !(d2 > KAPPA2 * scene.diag2[t]) || !d2.is_finite() {
+            if !gt(d2, KAPPA2 * scene.diag2[t]) || !d2.is_finite() {
                 self.near.push(t as u32);
                 continue;
             }
@@ -611,7 +617,7 @@ impl DirectionBins {
             let (mut umin, mut umax, mut wmin, mut wmax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
             for x in &c {
                 let den = s * x[k];
-                if !(den > 0.0) {
+                if !gt(den, 0.0) {
                     fast = false;
                     break;
                 }
@@ -719,7 +725,7 @@ impl DirectionBins {
         let den = s * d[k];
         let u = d[i] / den;
         let w = d[j] / den;
-        if !(den > 0.0) || !u.is_finite() || !w.is_finite() {
+        if !gt(den, 0.0) || !u.is_finite() || !w.is_finite() {
             return None;
         }
         let n = self.n;
@@ -872,7 +878,7 @@ fn clip_to_pyramid(c: &[Point; 3], k: usize, s: f64) -> Clip {
     let (mut umin, mut umax, mut wmin, mut wmax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for x in &poly[..len] {
         let den = s * x[k];
-        if !(den > 0.0) {
+        if !gt(den, 0.0) {
             return Clip::Bad;
         }
         let u = x[i] / den;

@@ -3,6 +3,8 @@
 //! built here (cube, comb, staircase: grid coordinates, every degeneracy) and on every shared
 //! model (/work/shared/models/*.obj).
 
+#![allow(clippy::needless_range_loop)]
+
 use proptest::prelude::*;
 use stardec::geometry::locate::{Location, SolidLocator};
 use stardec::geometry::segment::{self, Contact};
