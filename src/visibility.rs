@@ -29,7 +29,7 @@
 
 use crate::geometry::bvh::SegmentRay;
 use crate::geometry::locate::{Location, SolidLocator};
-use crate::geometry::predicates::{orient3d, Sign};
+use crate::geometry::predicates::{orient3d, orient3d_from_differences, PlaneFilter, Sign};
 use crate::geometry::segment;
 use crate::mesh::{Aabb, Csr, Point, Surface};
 use crate::progress::Progress;
@@ -164,6 +164,8 @@ pub struct Scene {
     locator: SolidLocator,
     /// Closed, consistently oriented, edge-connected (see above).
     closed_connected: bool,
+    /// Float-filtered plane of each triangle.
+    planes: Vec<PlaneFilter>,
 }
 
 /// A query target: a surface vertex (its id), or an arbitrary point.
@@ -194,6 +196,14 @@ impl Scene {
             triangles: surface.triangles.clone(),
             locator: SolidLocator::new(surface),
             closed_connected: closed_oriented_connected(&surface.triangles),
+            planes: surface
+                .triangles
+                .iter()
+                .map(|t| {
+                    let [a, b, c] = surface.tri(t);
+                    PlaneFilter::new(a, b, c)
+                })
+                .collect(),
             boxes,
             diag2,
         }
@@ -506,6 +516,12 @@ struct DirectionBins {
     recs: Vec<Rec>,
     /// Scratch: fill cursor per cell.
     cursor: Vec<u32>,
+    /// Per surface vertex: `fl(v - p)`.
+    rel: Vec<Point>,
+    /// Per surface vertex: face index when well inside one face's pyramid (else 255), and
+    /// its face coordinates.
+    vface: Vec<u8>,
+    vuw: Vec<[f64; 2]>,
 }
 
 /// A triangle's conservative box on one face, in fine coordinates (cell * SUB + sub-cell).
@@ -575,6 +591,23 @@ impl DirectionBins {
         self.dmin2.resize(nt, 0.0);
         self.side.clear();
         self.side.resize(nt, 2);
+        let nv = scene.positions.len();
+        self.rel.clear();
+        self.vface.clear();
+        self.vuw.clear();
+        for q in &scene.positions {
+            let x = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
+            let (k, s) = face_of(&x);
+            let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+            let den = s * x[k];
+            let (u, w) = (x[i] / den, x[j] / den);
+            let ok = gt(den, 0.0) && u.abs() <= 1.0 - MU && w.abs() <= 1.0 - MU;
+            self.rel.push(x);
+            self.vface
+                .push(if ok { face_index(k, s) as u8 } else { 255 });
+            self.vuw.push([u, w]);
+        }
+        debug_assert_eq!(self.rel.len(), nv);
         let range = |lo: f64, hi: f64| -> (u32, u32) {
             (fine_coord(lo - DELTA, nf), fine_coord(hi + DELTA, nf))
         };
@@ -590,7 +623,7 @@ impl DirectionBins {
             self.dmin2[t] = (d2 * (1.0 - 1e-12) - f64::MIN_POSITIVE).max(0.0);
             let tri = &scene.triangles[t];
             if cull {
-                let s = orient3d(
+                let s = scene.planes[t].orient(
                     &scene.positions[tri[0] as usize],
                     &scene.positions[tri[1] as usize],
                     &scene.positions[tri[2] as usize],
@@ -605,39 +638,17 @@ impl DirectionBins {
                 self.near.push(t as u32);
                 continue;
             }
-            let corner = |i: usize| -> Point {
-                let q = &scene.positions[tri[i] as usize];
-                [q[0] - p[0], q[1] - p[1], q[2] - p[2]]
-            };
-            let c = [corner(0), corner(1), corner(2)];
-            // Fast path: all corners well inside one face's pyramid.
-            let (k, s) = face_of(&c[0]);
-            let (i, j) = ((k + 1) % 3, (k + 2) % 3);
-            let mut fast = true;
-            let (mut umin, mut umax, mut wmin, mut wmax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-            for x in &c {
-                let den = s * x[k];
-                if !gt(den, 0.0) {
-                    fast = false;
-                    break;
-                }
-                let u = x[i] / den;
-                let w = x[j] / den;
-                if !(u.abs() <= 1.0 - MU && w.abs() <= 1.0 - MU) {
-                    fast = false;
-                    break;
-                }
-                umin = umin.min(u);
-                umax = umax.max(u);
-                wmin = wmin.min(w);
-                wmax = wmax.max(w);
-            }
-            if fast {
-                let (u0, u1) = range(umin, umax);
-                let (w0, w1) = range(wmin, wmax);
+            let (v0, v1, v2) = (tri[0] as usize, tri[1] as usize, tri[2] as usize);
+            let f = self.vface[v0];
+            if f != 255 && self.vface[v1] == f && self.vface[v2] == f {
+                // Fast path: all corners well inside one face's pyramid (convex), so the
+                // triangle's cone projects to the triangle of the projected corners.
+                let (a, b, c) = (self.vuw[v0], self.vuw[v1], self.vuw[v2]);
+                let (u0, u1) = range(a[0].min(b[0]).min(c[0]), a[0].max(b[0]).max(c[0]));
+                let (w0, w1) = range(a[1].min(b[1]).min(c[1]), a[1].max(b[1]).max(c[1]));
                 self.recs.push(Rec {
                     tri: t as u32,
-                    face: face_index(k, s) as u8,
+                    face: f,
                     u0,
                     u1,
                     w0,
@@ -645,6 +656,7 @@ impl DirectionBins {
                 });
                 continue;
             }
+            let c = [self.rel[v0], self.rel[v1], self.rel[v2]];
             // Slow path: clip against each face's enlarged pyramid.
             let mut ok = true;
             let before = self.recs.len();
@@ -735,27 +747,62 @@ impl DirectionBins {
         Some((cell, (gu % SUB) as u8, (gw % SUB) as u8))
     }
 
+    /// Exact test of the open segment `(p, q)` against triangle `t` (`d = fl(q - p)`), with
+    /// the view's cached side of `p` and float-filtered predicates on the view's differences.
     #[inline]
-    fn test(&mut self, scene: &Scene, t: u32, p: &Point, q: &Point, target: Option<u32>) -> bool {
-        let cached = self.side[t as usize];
-        let sp = if cached == 2 {
-            let tri = &scene.triangles[t as usize];
-            let s = orient3d(
-                &scene.positions[tri[0] as usize],
-                &scene.positions[tri[1] as usize],
-                &scene.positions[tri[2] as usize],
-                p,
-            );
-            self.side[t as usize] = s.as_i32() as i8;
-            s
-        } else {
-            match cached {
-                -1 => Sign::Negative,
-                0 => Sign::Zero,
-                _ => Sign::Positive,
+    #[allow(clippy::too_many_arguments)]
+    fn test(
+        &mut self,
+        scene: &Scene,
+        t: u32,
+        p: &Point,
+        q: &Point,
+        d: &Point,
+        target: Option<u32>,
+    ) -> bool {
+        let tri = &scene.triangles[t as usize];
+        let incident = matches!(target, Some(v) if tri.contains(&v));
+        let (a, b, c) = (
+            &scene.positions[tri[0] as usize],
+            &scene.positions[tri[1] as usize],
+            &scene.positions[tri[2] as usize],
+        );
+        let plane = &scene.planes[t as usize];
+        let sp = match self.side[t as usize] {
+            -1 => Sign::Negative,
+            0 => Sign::Zero,
+            1 => Sign::Positive,
+            _ => {
+                let s = plane.orient(a, b, c, p);
+                self.side[t as usize] = s.as_i32() as i8;
+                s
             }
         };
-        scene.blocks(t, p, q, target, Some(sp))
+        if sp == Sign::Zero {
+            return scene.blocks(t, p, q, target, Some(sp));
+        }
+        if incident {
+            // q is a corner, so in the plane; p is not: no contact.
+            return false;
+        }
+        let sq = plane.orient(a, b, c, q);
+        if sq == Sign::Zero || sq == sp {
+            return false;
+        }
+        // Transversal: the line pq meets the closed triangle iff the three edge signs never
+        // take both strict signs.
+        let (ra, rb, rc) = (
+            &self.rel[tri[0] as usize],
+            &self.rel[tri[1] as usize],
+            &self.rel[tri[2] as usize],
+        );
+        let o1 = orient3d_from_differences(d, ra, rb, p, q, a, b);
+        let o2 = orient3d_from_differences(d, rb, rc, p, q, b, c);
+        if o1.as_i32() * o2.as_i32() < 0 {
+            return false;
+        }
+        let o3 = orient3d_from_differences(d, rc, ra, p, q, c, a);
+        o1.as_i32() * o3.as_i32() >= 0 && o2.as_i32() * o3.as_i32() >= 0
     }
 
     fn answer(&mut self, scene: &Scene, p: &Point, targets: &[Target], out: &mut [bool]) {
@@ -786,14 +833,14 @@ impl DirectionBins {
                 (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) * (1.0 + 1e-12) + f64::MIN_POSITIVE;
             if (hint as usize) < scene.triangles.len()
                 && self.dmin2[hint as usize] <= len2
-                && self.test(scene, hint, p, &q, vid)
+                && self.test(scene, hint, p, &q, &d, vid)
             {
                 out[i] = false;
                 continue;
             }
             let mut clear = true;
             for &nt in &near {
-                if self.dmin2[nt as usize] <= len2 && self.test(scene, nt, p, &q, vid) {
+                if self.dmin2[nt as usize] <= len2 && self.test(scene, nt, p, &q, &d, vid) {
                     clear = false;
                     hint = nt;
                     break;
@@ -806,7 +853,9 @@ impl DirectionBins {
                     if su < en.u0 || su > en.u1 || sw < en.w0 || sw > en.w1 {
                         continue;
                     }
-                    if self.dmin2[en.tri as usize] <= len2 && self.test(scene, en.tri, p, &q, vid) {
+                    if self.dmin2[en.tri as usize] <= len2
+                        && self.test(scene, en.tri, p, &q, &d, vid)
+                    {
                         clear = false;
                         hint = en.tri;
                         break;

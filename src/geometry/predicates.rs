@@ -84,6 +84,101 @@ pub fn orient2d_projected(a: &Point, b: &Point, c: &Point, drop_axis: usize) -> 
     Sign::of(robust::orient2d(p(a), p(b), p(c)))
 }
 
+/// Relative error bound factor of the float filters below (see their docs): comfortably above
+/// the ≈ 9u of the derivations (u = 2⁻⁵³), to absorb the rounding of the bound itself.
+const FILTER_EPS: f64 = 16.0 * f64::EPSILON;
+/// Below this permanent the float filters never decide (guards gradual underflow).
+const FILTER_MIN_PERM: f64 = 1e-250;
+
+/// A triangle's plane prepared for fast exact side tests: the float normal
+/// `n = (b − a) × (c − a)` and the magnitudes `m` of its cofactor terms.
+///
+/// Filter: for `x`, `v = n · fl(x − a)`; each `n_k` is within `γ₄ m_k` of the exact cofactor
+/// and `fl(x − a)` within `u` of the exact difference, so `|v − orient3d| ≤ ≈ 9u Σ|x_k − a_k| m_k`.
+/// When `|v|` exceeds [`FILTER_EPS`] times that permanent the sign of `v` is the exact sign;
+/// otherwise [`orient3d`] decides.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PlaneFilter {
+    pub n: [f64; 3],
+    pub m: [f64; 3],
+}
+
+impl PlaneFilter {
+    /// Prepare the plane of `(a, b, c)`.
+    #[inline]
+    pub fn new(a: &Point, b: &Point, c: &Point) -> PlaneFilter {
+        let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let w = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+        PlaneFilter {
+            n: [
+                u[1] * w[2] - u[2] * w[1],
+                u[2] * w[0] - u[0] * w[2],
+                u[0] * w[1] - u[1] * w[0],
+            ],
+            m: [
+                (u[1] * w[2]).abs() + (u[2] * w[1]).abs(),
+                (u[2] * w[0]).abs() + (u[0] * w[2]).abs(),
+                (u[0] * w[1]).abs() + (u[1] * w[0]).abs(),
+            ],
+        }
+    }
+
+    /// `orient3d(a, b, c, x)` (exact), with `a, b, c` the points this filter was built from.
+    #[inline]
+    pub fn orient(&self, a: &Point, b: &Point, c: &Point, x: &Point) -> Sign {
+        let d = [x[0] - a[0], x[1] - a[1], x[2] - a[2]];
+        let v = self.n[0] * d[0] + self.n[1] * d[1] + self.n[2] * d[2];
+        let perm = self.m[0] * d[0].abs() + self.m[1] * d[1].abs() + self.m[2] * d[2].abs();
+        if perm > FILTER_MIN_PERM {
+            let bound = FILTER_EPS * perm;
+            if v > bound {
+                return Sign::Positive;
+            }
+            if v < -bound {
+                return Sign::Negative;
+            }
+        }
+        orient3d(a, b, c, x)
+    }
+}
+
+/// `orient3d(p, q, a, b)` (exact) given the rounded differences `d = fl(q − p)`,
+/// `ar = fl(a − p)`, `br = fl(b − p)` of the same points: a float filter on
+/// `d · (ar × br)` with the error bound of Shewchuk's orient3d (the same expression shape:
+/// each term a difference times a 2 × 2 minor of differences), falling back to [`orient3d`].
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub fn orient3d_from_differences(
+    d: &Point,
+    ar: &Point,
+    br: &Point,
+    p: &Point,
+    q: &Point,
+    a: &Point,
+    b: &Point,
+) -> Sign {
+    let x0 = ar[1] * br[2];
+    let x1 = ar[2] * br[1];
+    let y0 = ar[2] * br[0];
+    let y1 = ar[0] * br[2];
+    let z0 = ar[0] * br[1];
+    let z1 = ar[1] * br[0];
+    let v = d[0] * (x0 - x1) + d[1] * (y0 - y1) + d[2] * (z0 - z1);
+    let perm = d[0].abs() * (x0.abs() + x1.abs())
+        + d[1].abs() * (y0.abs() + y1.abs())
+        + d[2].abs() * (z0.abs() + z1.abs());
+    if perm > FILTER_MIN_PERM {
+        let bound = FILTER_EPS * perm;
+        if v > bound {
+            return Sign::Positive;
+        }
+        if v < -bound {
+            return Sign::Negative;
+        }
+    }
+    orient3d(p, q, a, b)
+}
+
 /// Sign of `orient3d(a, b, c, d + δ)` for the infinitesimal displacement
 /// `δ = (ε, ε², ε³)`, `ε → 0⁺` (simulation of simplicity on `d` alone).
 ///
@@ -285,6 +380,53 @@ mod tests {
             orient3d_perturbed(&a, &b, &[2.0, 0.0, 0.0], &[1.0, 1.0, 1.0]),
             Sign::Zero
         );
+    }
+
+    #[test]
+    fn float_filters_agree_with_exact_orient3d() {
+        let mut s = 0x2545_F491_4F6C_DD1Du64;
+        let mut rnd = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for i in 0..20000 {
+            // Mix generic points with nearly and exactly coplanar ones.
+            let a = [rnd(), rnd(), rnd()];
+            let b = [rnd(), rnd(), rnd()];
+            let c = [rnd(), rnd(), rnd()];
+            let t = rnd();
+            let x = match i % 3 {
+                0 => [rnd(), rnd(), rnd()],
+                1 => [
+                    a[0] + t * (b[0] - a[0]),
+                    a[1] + t * (b[1] - a[1]),
+                    a[2] + t * (b[2] - a[2]),
+                ],
+                _ => [(i % 7) as f64, 0.0, 0.0],
+            };
+            let (a, b, c, x) = if i % 5 == 0 {
+                // Grid points: exact zeros.
+                let g = |p: Point| {
+                    [
+                        (p[0] * 4.0).floor(),
+                        (p[1] * 4.0).floor(),
+                        (p[2] * 4.0).floor(),
+                    ]
+                };
+                (g(a), g(b), g(c), g(x))
+            } else {
+                (a, b, c, x)
+            };
+            let f = PlaneFilter::new(&a, &b, &c);
+            assert_eq!(f.orient(&a, &b, &c, &x), orient3d(&a, &b, &c, &x));
+            let d = |u: &Point, v: &Point| [u[0] - v[0], u[1] - v[1], u[2] - v[2]];
+            assert_eq!(
+                orient3d_from_differences(&d(&x, &a), &d(&b, &a), &d(&c, &a), &a, &x, &b, &c),
+                orient3d(&a, &x, &b, &c)
+            );
+        }
     }
 
     #[test]
