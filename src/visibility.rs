@@ -500,11 +500,14 @@ const SUB: u32 = 256;
 
 #[derive(Clone, Debug, Default)]
 struct DirectionBins {
-    /// Cells per face side.
+    /// Cells per face side of the fine grid (a multiple of COARSE).
     n: usize,
-    /// CSR over the 6 n² cells.
-    start: Vec<u32>,
-    entries: Vec<Entry>,
+    /// Fine grid (n cells per face side) for small records, coarse grid (n / COARSE) for
+    /// records spanning many fine cells.
+    fine: Grid,
+    coarse: Grid,
+    /// Scratch: records of the coarse grid (coordinates divided by COARSE).
+    recs_big: Vec<Rec>,
     /// Triangles tested by every query.
     near: Vec<u32>,
     /// Lower bound on the squared distance from p to each triangle's box (slightly
@@ -514,8 +517,6 @@ struct DirectionBins {
     side: Vec<i8>,
     /// Scratch: cell-range records before the fill.
     recs: Vec<Rec>,
-    /// Scratch: fill cursor per cell.
-    cursor: Vec<u32>,
     /// Per surface vertex: `fl(v - p)`.
     rel: Vec<Point>,
     /// Per surface vertex: face index when well inside one face's pyramid (else 255), and
@@ -533,6 +534,80 @@ struct Rec {
     u1: u32,
     w0: u32,
     w1: u32,
+}
+
+/// Coarsening factor of the second grid level.
+const COARSE: u32 = 8;
+/// Records spanning more fine cells than this go to the coarse grid.
+const BIG_SPAN: u32 = 16;
+
+/// One grid level: CSR of cell entries over the 6 n² cells.
+#[derive(Clone, Debug, Default)]
+struct Grid {
+    n: usize,
+    start: Vec<u32>,
+    entries: Vec<Entry>,
+    cursor: Vec<u32>,
+}
+
+impl Grid {
+    /// Counting sort of `recs` (fine coordinates of this grid) into cells.
+    fn fill(&mut self, n: usize, recs: &[Rec]) {
+        self.n = n;
+        let nn = n * n;
+        let ncell = 6 * nn;
+        self.start.clear();
+        self.start.resize(ncell + 1, 0);
+        {
+            let start = &mut self.start[..];
+            for r in recs {
+                let base = r.face as usize * nn;
+                let (cu0, cu1) = ((r.u0 / SUB) as usize, (r.u1 / SUB) as usize);
+                let (cw0, cw1) = ((r.w0 / SUB) as usize, (r.w1 / SUB) as usize);
+                for cu in cu0..cu1 + 1 {
+                    let row = base + cu * n + 1;
+                    for c in &mut start[row + cw0..row + cw1 + 1] {
+                        *c += 1;
+                    }
+                }
+            }
+        }
+        for c in 0..ncell {
+            self.start[c + 1] += self.start[c];
+        }
+        let total = self.start[ncell] as usize;
+        // Every slot below `total` is written by the fill; only grow (no clearing).
+        if self.entries.len() < total {
+            self.entries.resize(total, Entry::default());
+        }
+        self.cursor.clear();
+        self.cursor.extend_from_slice(&self.start[..ncell]);
+        let last = (SUB - 1) as u8;
+        for r in recs {
+            let base = r.face as usize * nn;
+            let (cu0, cu1) = ((r.u0 / SUB) as usize, (r.u1 / SUB) as usize);
+            let (cw0, cw1) = ((r.w0 / SUB) as usize, (r.w1 / SUB) as usize);
+            let (su0, su1) = ((r.u0 % SUB) as u8, (r.u1 % SUB) as u8);
+            let (sw0, sw1) = ((r.w0 % SUB) as u8, (r.w1 % SUB) as u8);
+            for cu in cu0..cu1 + 1 {
+                let row = base + cu * n;
+                let u0 = if cu == cu0 { su0 } else { 0 };
+                let u1 = if cu == cu1 { su1 } else { last };
+                for cw in cw0..cw1 + 1 {
+                    let cell = row + cw;
+                    let slot = self.cursor[cell] as usize;
+                    self.cursor[cell] += 1;
+                    self.entries[slot] = Entry {
+                        tri: r.tri,
+                        u0,
+                        u1,
+                        w0: if cw == cw0 { sw0 } else { 0 },
+                        w1: if cw == cw1 { sw1 } else { last },
+                    };
+                }
+            }
+        }
+    }
 }
 
 /// A cell entry: the triangle and its box within the cell, in sub-cells (inclusive).
@@ -581,10 +656,11 @@ impl DirectionBins {
     fn build(&mut self, scene: &Scene, p: &Point, cull: bool) {
         let nt = scene.triangles.len();
         // About 7 entries per cell on average, each with a sub-cell box.
-        let n = (((nt as f64) / 6.0).sqrt().ceil() as usize).clamp(1, 1024);
+        let n0 = (((nt as f64) / 6.0).sqrt().ceil() as usize).clamp(1, 1024);
+        let c = COARSE as usize;
+        let n = n0.div_ceil(c) * c;
         self.n = n;
         let nf = (n as u32 * SUB) as f64;
-        let ncell = 6 * n * n;
         self.near.clear();
         self.recs.clear();
         self.dmin2.clear();
@@ -685,53 +761,36 @@ impl DirectionBins {
                 self.near.push(t as u32);
             }
         }
-        // Counting sort of the records into cells.
-        self.start.clear();
-        self.start.resize(ncell + 1, 0);
-        for r in &self.recs {
-            let base = r.face as usize * n * n;
-            for cu in (r.u0 / SUB)..=(r.u1 / SUB) {
-                let row = base + cu as usize * n;
-                for cw in (r.w0 / SUB)..=(r.w1 / SUB) {
-                    self.start[row + cw as usize + 1] += 1;
-                }
+        // Records spanning many fine cells go to the coarse grid.
+        self.recs_big.clear();
+        let mut k = 0;
+        for r in 0..self.recs.len() {
+            let rec = self.recs[r];
+            let span = (rec.u1 / SUB - rec.u0 / SUB + 1) * (rec.w1 / SUB - rec.w0 / SUB + 1);
+            if span > BIG_SPAN {
+                // Integer division of fine coordinates is monotone: a query inside the fine
+                // box is inside the coarse one.
+                self.recs_big.push(Rec {
+                    u0: rec.u0 / COARSE,
+                    u1: rec.u1 / COARSE,
+                    w0: rec.w0 / COARSE,
+                    w1: rec.w1 / COARSE,
+                    ..rec
+                });
+            } else {
+                self.recs[k] = rec;
+                k += 1;
             }
         }
-        for c in 0..ncell {
-            self.start[c + 1] += self.start[c];
-        }
-        let total = self.start[ncell] as usize;
-        self.entries.clear();
-        self.entries.resize(total, Entry::default());
-        self.cursor.clear();
-        self.cursor.extend_from_slice(&self.start[..ncell]);
-        let sub = |g: u32, cell: u32| -> u8 {
-            (g.clamp(cell * SUB, cell * SUB + SUB - 1) - cell * SUB) as u8
-        };
-        for r in &self.recs {
-            let base = r.face as usize * n * n;
-            for cu in (r.u0 / SUB)..=(r.u1 / SUB) {
-                let row = base + cu as usize * n;
-                let (u0, u1) = (sub(r.u0, cu), sub(r.u1, cu));
-                for cw in (r.w0 / SUB)..=(r.w1 / SUB) {
-                    let cell = row + cw as usize;
-                    self.entries[self.cursor[cell] as usize] = Entry {
-                        tri: r.tri,
-                        u0,
-                        u1,
-                        w0: sub(r.w0, cw),
-                        w1: sub(r.w1, cw),
-                    };
-                    self.cursor[cell] += 1;
-                }
-            }
-        }
+        self.recs.truncate(k);
+        self.fine.fill(n, &self.recs);
+        self.coarse.fill(n / COARSE as usize, &self.recs_big);
     }
 
     /// The cell and sub-cell position of direction `d` (finite, non-zero), or `None` if it
     /// cannot be computed.
     #[inline]
-    fn locate_dir(&self, d: &Point) -> Option<(usize, u8, u8)> {
+    fn locate_dir(&self, d: &Point) -> Option<(usize, u32, u32)> {
         let (k, s) = face_of(d);
         let (i, j) = ((k + 1) % 3, (k + 2) % 3);
         let den = s * d[k];
@@ -743,8 +802,7 @@ impl DirectionBins {
         let n = self.n;
         let nf = (n as u32 * SUB) as f64;
         let (gu, gw) = (fine_coord(u, nf), fine_coord(w, nf));
-        let cell = face_index(k, s) * n * n + (gu / SUB) as usize * n + (gw / SUB) as usize;
-        Some((cell, (gu % SUB) as u8, (gw % SUB) as u8))
+        Some((face_index(k, s), gu, gw))
     }
 
     /// Exact test of the open segment `(p, q)` against triangle `t` (`d = fl(q - p)`), with
@@ -824,7 +882,7 @@ impl DirectionBins {
                 out[i] = true;
                 continue;
             }
-            let Some((cell, su, sw)) = self.locate_dir(&d) else {
+            let Some((face, gu, gw)) = self.locate_dir(&d) else {
                 out[i] = scene.clear_bvh(p, &q, vid, &mut hint);
                 continue;
             };
@@ -847,18 +905,30 @@ impl DirectionBins {
                 }
             }
             if clear {
-                let (s, e) = (self.start[cell] as usize, self.start[cell + 1] as usize);
-                for k in s..e {
-                    let en = self.entries[k];
-                    if su < en.u0 || su > en.u1 || sw < en.w0 || sw > en.w1 {
-                        continue;
-                    }
-                    if self.dmin2[en.tri as usize] <= len2
-                        && self.test(scene, en.tri, p, &q, &d, vid)
-                    {
-                        clear = false;
-                        hint = en.tri;
-                        break;
+                'levels: for level in 0..2 {
+                    let (gu, gw) = if level == 0 {
+                        (gu / COARSE, gw / COARSE)
+                    } else {
+                        (gu, gw)
+                    };
+                    let (su, sw) = ((gu % SUB) as u8, (gw % SUB) as u8);
+                    let grid = if level == 0 { &self.coarse } else { &self.fine };
+                    let c =
+                        face * grid.n * grid.n + (gu / SUB) as usize * grid.n + (gw / SUB) as usize;
+                    let (s, e) = (grid.start[c] as usize, grid.start[c + 1] as usize);
+                    for k in s..e {
+                        let grid = if level == 0 { &self.coarse } else { &self.fine };
+                        let en = grid.entries[k];
+                        if su < en.u0 || su > en.u1 || sw < en.w0 || sw > en.w1 {
+                            continue;
+                        }
+                        if self.dmin2[en.tri as usize] <= len2
+                            && self.test(scene, en.tri, p, &q, &d, vid)
+                        {
+                            clear = false;
+                            hint = en.tri;
+                            break 'levels;
+                        }
                     }
                 }
             }
