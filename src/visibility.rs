@@ -153,6 +153,12 @@ const BINS_MIN_TARGETS: usize = 512;
 /// edge-connected, `p` is `Inside` by the exact locator, and the locator's ray has
 /// orientation balance +1 (so the orientation is outward). Otherwise every triangle is
 /// tested. Embeddedness is the caller's precondition (validated solids).
+///
+/// The same argument, read at a surface vertex `v` with `x = v`, gives an early exit under
+/// the same premises: if `p` is strictly on the inner side of *no* triangle around `v`, then
+/// the direction from `v` to `p` is not in the interior cone at `v`, the open segment has
+/// points near `v` that are on the surface or outside, and since `p` is inside it touches
+/// the surface: `v` is not visible.
 #[derive(Clone, Debug)]
 pub struct Scene {
     positions: Vec<Point>,
@@ -166,6 +172,8 @@ pub struct Scene {
     closed_connected: bool,
     /// Float-filtered plane of each triangle.
     planes: Vec<PlaneFilter>,
+    /// Triangles around each vertex.
+    vertex_tris: Csr,
 }
 
 /// A query target: a surface vertex (its id), or an arbitrary point.
@@ -204,6 +212,20 @@ impl Scene {
                     PlaneFilter::new(a, b, c)
                 })
                 .collect(),
+            vertex_tris: {
+                let rows: Vec<Vec<u32>> = {
+                    let mut r = vec![Vec::new(); surface.positions.len()];
+                    for (t, tri) in surface.triangles.iter().enumerate() {
+                        for &v in tri {
+                            if let Some(row) = r.get_mut(v as usize) {
+                                row.push(t as u32);
+                            }
+                        }
+                    }
+                    r
+                };
+                Csr::from_rows(rows.iter())
+            },
             boxes,
             diag2,
         }
@@ -517,6 +539,8 @@ struct DirectionBins {
     side: Vec<i8>,
     /// Scratch: cell-range records before the fill.
     recs: Vec<Rec>,
+    /// Back faces culled in this view (the premises of [`Scene`]'s lemmas hold).
+    culled: bool,
     /// Per surface vertex: `fl(v - p)`.
     rel: Vec<Point>,
     /// Per surface vertex: face index when well inside one face's pyramid (else 255), and
@@ -654,6 +678,7 @@ fn fine_coord(x: f64, nf: f64) -> u32 {
 
 impl DirectionBins {
     fn build(&mut self, scene: &Scene, p: &Point, cull: bool) {
+        self.culled = cull;
         let nt = scene.triangles.len();
         // About 7 entries per cell on average, each with a sub-cell box.
         let n0 = (((nt as f64) / 6.0).sqrt().ceil() as usize).clamp(1, 1024);
@@ -790,7 +815,7 @@ impl DirectionBins {
     /// The cell and sub-cell position of direction `d` (finite, non-zero), or `None` if it
     /// cannot be computed.
     #[inline]
-    fn locate_dir(&self, d: &Point) -> Option<(usize, u32, u32)> {
+    fn locate_dir(&self, d: &Point) -> Option<(usize, u32, u32, [f64; 2])> {
         let (k, s) = face_of(d);
         let (i, j) = ((k + 1) % 3, (k + 2) % 3);
         let den = s * d[k];
@@ -802,7 +827,43 @@ impl DirectionBins {
         let n = self.n;
         let nf = (n as u32 * SUB) as f64;
         let (gu, gw) = (fine_coord(u, nf), fine_coord(w, nf));
-        Some((face_index(k, s), gu, gw))
+        Some((face_index(k, s), gu, gw, [u, w]))
+    }
+
+    /// Float filter (conservative): may the cone of triangle `tri` contain the query direction
+    /// with face `face` and face coordinates `uw`? Decides only for triangles whose corners
+    /// are all well inside one face's pyramid: their cone projects onto the triangle of the
+    /// projected corners, and those corners and `uw` are within a few ulps (|u|, |w| <= 1) of
+    /// their exact values, far below the margin used here. Otherwise answers `true`.
+    #[inline]
+    fn may_cover(&self, tri: &[u32; 3], face: usize, uw: [f64; 2]) -> bool {
+        let f = self.vface[tri[0] as usize];
+        if f == 255 || self.vface[tri[1] as usize] != f || self.vface[tri[2] as usize] != f {
+            return true;
+        }
+        if f as usize != face {
+            // The cone is inside another face's pyramid, MU away from its boundary.
+            return false;
+        }
+        let a = self.vuw[tri[0] as usize];
+        let b = self.vuw[tri[1] as usize];
+        let c = self.vuw[tri[2] as usize];
+        let cross = |o: &[f64; 2], e: &[f64; 2], x: &[f64; 2]| {
+            (e[0] - o[0]) * (x[1] - o[1]) - (e[1] - o[1]) * (x[0] - o[0])
+        };
+        let area = cross(&a, &b, &c);
+        if area.abs() <= 1e-9 {
+            return true;
+        }
+        let sigma = area.signum();
+        for (o, e) in [(&a, &b), (&b, &c), (&c, &a)] {
+            let len = (e[0] - o[0]).abs() + (e[1] - o[1]).abs();
+            // Distance margin 1e-9 (face units) plus 1e-12 for rounding (errors are ~1e-15).
+            if sigma * cross(o, e, &uw) < -(1e-9 * len + 1e-12) {
+                return false;
+            }
+        }
+        true
     }
 
     /// Exact test of the open segment `(p, q)` against triangle `t` (`d = fl(q - p)`), with
@@ -817,6 +878,8 @@ impl DirectionBins {
         q: &Point,
         d: &Point,
         target: Option<u32>,
+        face: usize,
+        uw: [f64; 2],
     ) -> bool {
         let tri = &scene.triangles[t as usize];
         let incident = matches!(target, Some(v) if tri.contains(&v));
@@ -841,6 +904,9 @@ impl DirectionBins {
         }
         if incident {
             // q is a corner, so in the plane; p is not: no contact.
+            return false;
+        }
+        if !self.may_cover(tri, face, uw) {
             return false;
         }
         let sq = plane.orient(a, b, c, q);
@@ -882,7 +948,17 @@ impl DirectionBins {
                 out[i] = true;
                 continue;
             }
-            let Some((face, gu, gw)) = self.locate_dir(&d) else {
+            if self.culled {
+                if let Some(v) = vid {
+                    let around = scene.vertex_tris.row(v as usize);
+                    // Sides are all known in a culled view.
+                    if !around.is_empty() && around.iter().all(|&t| self.side[t as usize] >= 0) {
+                        out[i] = false;
+                        continue;
+                    }
+                }
+            }
+            let Some((face, gu, gw, uw)) = self.locate_dir(&d) else {
                 out[i] = scene.clear_bvh(p, &q, vid, &mut hint);
                 continue;
             };
@@ -891,14 +967,15 @@ impl DirectionBins {
                 (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) * (1.0 + 1e-12) + f64::MIN_POSITIVE;
             if (hint as usize) < scene.triangles.len()
                 && self.dmin2[hint as usize] <= len2
-                && self.test(scene, hint, p, &q, &d, vid)
+                && self.test(scene, hint, p, &q, &d, vid, face, uw)
             {
                 out[i] = false;
                 continue;
             }
             let mut clear = true;
             for &nt in &near {
-                if self.dmin2[nt as usize] <= len2 && self.test(scene, nt, p, &q, &d, vid) {
+                if self.dmin2[nt as usize] <= len2 && self.test(scene, nt, p, &q, &d, vid, face, uw)
+                {
                     clear = false;
                     hint = nt;
                     break;
@@ -923,7 +1000,7 @@ impl DirectionBins {
                             continue;
                         }
                         if self.dmin2[en.tri as usize] <= len2
-                            && self.test(scene, en.tri, p, &q, &d, vid)
+                            && self.test(scene, en.tri, p, &q, &d, vid, face, uw)
                         {
                             clear = false;
                             hint = en.tri;
