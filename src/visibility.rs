@@ -444,6 +444,26 @@ fn closed_oriented_connected(triangles: &[[u32; 3]]) -> bool {
     (0..triangles.len() as u32).all(|t| find(&mut parent, t) == root)
 }
 
+#[inline]
+fn min3(a: f64, b: f64, c: f64) -> f64 {
+    let m = if a < b { a } else { b };
+    if m < c {
+        m
+    } else {
+        c
+    }
+}
+
+#[inline]
+fn max3(a: f64, b: f64, c: f64) -> f64 {
+    let m = if a > b { a } else { b };
+    if m > c {
+        m
+    } else {
+        c
+    }
+}
+
 /// `a > b`, false when either is NaN (named so that NaN handling reads clearly).
 #[inline]
 fn gt(a: f64, b: f64) -> bool {
@@ -693,35 +713,31 @@ impl DirectionBins {
         self.side.clear();
         self.side.resize(nt, 2);
         let nv = scene.positions.len();
-        self.rel.clear();
-        self.vface.clear();
-        self.vuw.clear();
-        for q in &scene.positions {
+        self.rel.resize(nv, [0.0; 3]);
+        self.vface.resize(nv, 255);
+        self.vuw.resize(nv, [0.0; 2]);
+        for (((q, rel), vf), vuw) in scene
+            .positions
+            .iter()
+            .zip(self.rel.iter_mut())
+            .zip(self.vface.iter_mut())
+            .zip(self.vuw.iter_mut())
+        {
             let x = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
             let (k, s) = face_of(&x);
             let (i, j) = ((k + 1) % 3, (k + 2) % 3);
             let den = s * x[k];
             let (u, w) = (x[i] / den, x[j] / den);
             let ok = gt(den, 0.0) && u.abs() <= 1.0 - MU && w.abs() <= 1.0 - MU;
-            self.rel.push(x);
-            self.vface
-                .push(if ok { face_index(k, s) as u8 } else { 255 });
-            self.vuw.push([u, w]);
+            *rel = x;
+            *vf = if ok { face_index(k, s) as u8 } else { 255 };
+            *vuw = [u, w];
         }
         debug_assert_eq!(self.rel.len(), nv);
         let range = |lo: f64, hi: f64| -> (u32, u32) {
             (fine_coord(lo - DELTA, nf), fine_coord(hi + DELTA, nf))
         };
         for t in 0..nt {
-            let b = &scene.boxes[t];
-            let mut d2 = 0.0;
-            for k in 0..3 {
-                let g = (b.min[k] - p[k]).max(p[k] - b.max[k]).max(0.0);
-                d2 += g * g;
-            }
-            // Under-estimate by a relative margin (rounding of the sum and squares), and
-            // absorb gradual underflow of the squares.
-            self.dmin2[t] = (d2 * (1.0 - 1e-12) - f64::MIN_POSITIVE).max(0.0);
             let tri = &scene.triangles[t];
             if cull {
                 let s = scene.planes[t].orient(
@@ -732,9 +748,19 @@ impl DirectionBins {
                 );
                 self.side[t] = s.as_i32() as i8;
                 if s != Sign::Negative {
+                    // Never tested: its dmin2 is never read.
                     continue;
                 }
             }
+            let b = &scene.boxes[t];
+            let mut d2 = 0.0;
+            for k in 0..3 {
+                let g = (b.min[k] - p[k]).max(p[k] - b.max[k]).max(0.0);
+                d2 += g * g;
+            }
+            // Under-estimate by a relative margin (rounding of the sum and squares), and
+            // absorb gradual underflow of the squares.
+            self.dmin2[t] = (d2 * (1.0 - 1e-12) - f64::MIN_POSITIVE).max(0.0);
             if !gt(d2, KAPPA2 * scene.diag2[t]) || !d2.is_finite() {
                 self.near.push(t as u32);
                 continue;
@@ -745,8 +771,9 @@ impl DirectionBins {
                 // Fast path: all corners well inside one face's pyramid (convex), so the
                 // triangle's cone projects to the triangle of the projected corners.
                 let (a, b, c) = (self.vuw[v0], self.vuw[v1], self.vuw[v2]);
-                let (u0, u1) = range(a[0].min(b[0]).min(c[0]), a[0].max(b[0]).max(c[0]));
-                let (w0, w1) = range(a[1].min(b[1]).min(c[1]), a[1].max(b[1]).max(c[1]));
+                // (All finite here: plain comparisons, no NaN handling needed.)
+                let (u0, u1) = range(min3(a[0], b[0], c[0]), max3(a[0], b[0], c[0]));
+                let (w0, w1) = range(min3(a[1], b[1], c[1]), max3(a[1], b[1], c[1]));
                 self.recs.push(Rec {
                     tri: t as u32,
                     face: f,
