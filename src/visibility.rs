@@ -581,9 +581,9 @@ struct Rec {
 }
 
 /// Coarsening factor of the second grid level.
-const COARSE: u32 = 8;
+const COARSE: u32 = 4;
 /// Records spanning more fine cells than this go to the coarse grid.
-const BIG_SPAN: u32 = 16;
+const BIG_SPAN: u32 = 8;
 
 /// One grid level: CSR of cell entries over the 6 n² cells.
 #[derive(Clone, Debug, Default)]
@@ -895,7 +895,7 @@ impl DirectionBins {
 
     /// Exact test of the open segment `(p, q)` against triangle `t` (`d = fl(q - p)`), with
     /// the view's cached side of `p` and float-filtered predicates on the view's differences.
-    #[inline]
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn test(
         &mut self,
@@ -910,13 +910,21 @@ impl DirectionBins {
     ) -> bool {
         let tri = &scene.triangles[t as usize];
         let incident = matches!(target, Some(v) if tri.contains(&v));
+        let cached = self.side[t as usize];
+        if incident && (cached == -1 || cached == 1) {
+            // q is a corner, so in the plane; p is not: no contact.
+            return false;
+        }
+        if (cached == -1 || cached == 1) && !self.may_cover(tri, face, uw) {
+            return false;
+        }
         let (a, b, c) = (
             &scene.positions[tri[0] as usize],
             &scene.positions[tri[1] as usize],
             &scene.positions[tri[2] as usize],
         );
         let plane = &scene.planes[t as usize];
-        let sp = match self.side[t as usize] {
+        let sp = match cached {
             -1 => Sign::Negative,
             0 => Sign::Zero,
             1 => Sign::Positive,
@@ -929,11 +937,7 @@ impl DirectionBins {
         if sp == Sign::Zero {
             return scene.blocks(t, p, q, target, Some(sp));
         }
-        if incident {
-            // q is a corner, so in the plane; p is not: no contact.
-            return false;
-        }
-        if !self.may_cover(tri, face, uw) {
+        if incident || !self.may_cover(tri, face, uw) {
             return false;
         }
         let sq = plane.orient(a, b, c, q);
