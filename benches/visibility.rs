@@ -116,16 +116,48 @@ fn main() {
         .build()
         .unwrap();
     let t = Instant::now();
+    let c0 = cpu_seconds();
     let m2 = pool2.install(|| visibility::compute(&surface, &cands, &opts, &Progress::hidden()));
     let t2 = t.elapsed().as_secs_f64();
+    let cpu2 = cpu_seconds() - c0;
     println!(
-        "exact, 2 threads: whole matrix in {:.2} s ({:.2} M queries/s); identical to 1 thread: {}",
+        "exact, 2 threads: whole matrix (with scene build) in {:.2} s wall, {:.2} s CPU ({:.2} M queries/s wall); identical to 1 thread: {}",
         t2,
+        cpu2,
         queries / t2 / 1e6,
         m1 == m2
     );
     if m1 != m2 {
         eprintln!("FAIL: results differ between thread counts");
+        std::process::exit(1);
+    }
+
+    // The BVH engine (one any-hit traversal per query), 1 thread, on a subset.
+    let n_sub = cands.len().min(100);
+    let bvh_opts = Options {
+        engine: visibility::Engine::Bvh,
+        cull_back_faces: false,
+    };
+    let t = Instant::now();
+    let c0 = cpu_seconds();
+    let mb = pool1.install(|| {
+        visibility::compute_with_scene(&scene, &cands[..n_sub], &bvh_opts, &Progress::hidden())
+    });
+    let tbv = t.elapsed().as_secs_f64();
+    let cpubv = cpu_seconds() - c0;
+    let sub_q = (n_sub * nv) as f64;
+    let same = (0..n_sub).all(|c| mb.seen_by(c) == m1.seen_by(c));
+    println!(
+        "exact BVH engine, 1 thread: {:.0} queries in {:.2} s wall ({:.2} s CPU) = {:.2} M queries/s wall, {:.2} M per CPU second; same rows: {}",
+        sub_q,
+        tbv,
+        cpubv,
+        sub_q / tbv / 1e6,
+        sub_q / cpubv.max(1e-9) / 1e6,
+        same
+    );
+    if !same {
+        eprintln!("FAIL: engines disagree");
         std::process::exit(1);
     }
 

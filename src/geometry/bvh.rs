@@ -1,7 +1,8 @@
 //! Bounding-volume hierarchy over axis-aligned boxes (triangles, tets, anything boxable).
 //!
-//! Built top-down by median split along the widest centroid axis: O(n log n) build, O(n)
-//! memory (2n nodes at most). Queries visit only nodes whose box overlaps the query, so a box
+//! Built top-down with a binned surface-area heuristic along the widest centroid axis
+//! (16 bins; median split when the bins cannot separate the items): O(n log n) build, O(n)
+//! memory (2n nodes at most). Deterministic (no randomness, stable partitions). Queries visit only nodes whose box overlaps the query, so a box
 //! query costs O(log n + k) in practice for k reported items.
 //!
 //! Boxes are `f64` and closed; a query that touches a box reports it. Callers that need
@@ -80,12 +81,17 @@ impl Bvh {
                 nodes[ni].count = n as u32;
                 continue;
             }
-            let mid = lo + n / 2;
-            items[lo..hi].select_nth_unstable_by(n / 2, |&a, &b| {
-                centroids[a as usize][axis]
-                    .total_cmp(&centroids[b as usize][axis])
-                    .then(a.cmp(&b))
-            });
+            let mid = match sah_split(&mut items[lo..hi], boxes, &centroids, &cbox, axis) {
+                Some(k) => lo + k,
+                None => {
+                    items[lo..hi].select_nth_unstable_by(n / 2, |&a, &b| {
+                        centroids[a as usize][axis]
+                            .total_cmp(&centroids[b as usize][axis])
+                            .then(a.cmp(&b))
+                    });
+                    lo + n / 2
+                }
+            };
             let left = nodes.len();
             nodes.push(Node {
                 bbox: Aabb::EMPTY,
@@ -158,10 +164,90 @@ impl Bvh {
     }
 }
 
+/// Number of bins of the SAH split.
+const SAH_BINS: usize = 16;
+
+#[inline]
+fn half_area(b: &Aabb) -> f64 {
+    if b.min[0] > b.max[0] {
+        return 0.0;
+    }
+    let d = [
+        b.max[0] - b.min[0],
+        b.max[1] - b.min[1],
+        b.max[2] - b.min[2],
+    ];
+    d[0] * d[1] + d[1] * d[2] + d[2] * d[0]
+}
+
+/// Binned surface-area-heuristic split of `items` along `axis` (centroid bounds `cbox`):
+/// partitions `items` (stable, so deterministic) and returns the size of the left part, or
+/// `None` when no bin boundary separates the items.
+fn sah_split(
+    items: &mut [u32],
+    boxes: &[Aabb],
+    centroids: &[[f64; 3]],
+    cbox: &Aabb,
+    axis: usize,
+) -> Option<usize> {
+    let (c0, c1) = (cbox.min[axis], cbox.max[axis]);
+    let scale = SAH_BINS as f64 / (c1 - c0);
+    if !scale.is_finite() {
+        return None;
+    }
+    let bin_of = |it: u32| -> usize {
+        (((centroids[it as usize][axis] - c0) * scale) as usize).min(SAH_BINS - 1)
+    };
+    let mut count = [0usize; SAH_BINS];
+    let mut bb = [Aabb::EMPTY; SAH_BINS];
+    for &it in items.iter() {
+        let b = bin_of(it);
+        count[b] += 1;
+        bb[b].union(&boxes[it as usize]);
+    }
+    // Sweep from the right, then from the left.
+    let mut right_area = [0.0f64; SAH_BINS];
+    let mut acc = Aabb::EMPTY;
+    for b in (1..SAH_BINS).rev() {
+        acc.union(&bb[b]);
+        right_area[b] = half_area(&acc);
+    }
+    let mut best: Option<(f64, usize)> = None;
+    let mut left = Aabb::EMPTY;
+    let mut nl = 0usize;
+    for b in 0..SAH_BINS - 1 {
+        left.union(&bb[b]);
+        nl += count[b];
+        let nr = items.len() - nl;
+        if nl == 0 || nr == 0 {
+            continue;
+        }
+        let cost = half_area(&left) * nl as f64 + right_area[b + 1] * nr as f64;
+        if best.map_or(true, |(c, _)| cost < c) {
+            best = Some((cost, b));
+        }
+    }
+    let (_, split) = best?;
+    let (mut l, mut r): (Vec<u32>, Vec<u32>) = (Vec::new(), Vec::new());
+    for &it in items.iter() {
+        if bin_of(it) <= split {
+            l.push(it);
+        } else {
+            r.push(it);
+        }
+    }
+    let k = l.len();
+    items[..k].copy_from_slice(&l);
+    items[k..].copy_from_slice(&r);
+    Some(k)
+}
+
 /// A segment `p + t (q - p)`, `t` in `[0, 1]`, prepared for conservative box tests.
 #[derive(Clone, Copy, Debug)]
 pub struct SegmentRay {
     pub origin: Point,
+    /// `q - p` (rounded; used for ordering only).
+    pub dir: Point,
     pub inv_dir: Point,
     /// Per axis: the direction component is exactly zero.
     pub flat: [bool; 3],
@@ -178,6 +264,7 @@ impl SegmentRay {
     pub fn new(p: &Point, q: &Point) -> SegmentRay {
         let mut inv_dir = [0.0; 3];
         let mut flat = [false; 3];
+        let dir = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
         for k in 0..3 {
             let d = q[k] - p[k];
             // `q[k] - p[k]` rounds to zero only when q[k] == p[k] (Sterbenz / gradual
@@ -187,6 +274,7 @@ impl SegmentRay {
         }
         SegmentRay {
             origin: *p,
+            dir,
             inv_dir,
             flat,
         }
@@ -221,7 +309,8 @@ impl SegmentRay {
 impl Bvh {
     /// Visit every item in a leaf whose box the segment `[p, q]` may touch (conservative
     /// boxes test: never skips a box the exact segment touches), until `f` breaks.
-    /// Visiting order is fixed (left child first); callers must not rely on it.
+    /// Children are visited nearer-first along the segment (by box centre), so any-hit
+    /// queries tend to stop early; callers must not rely on the order.
     pub fn for_each_segment_candidate<F>(&self, ray: &SegmentRay, mut f: F) -> ControlFlow<()>
     where
         F: FnMut(u32) -> ControlFlow<()>,
@@ -246,13 +335,29 @@ impl Bvh {
             } else {
                 let l = node.first;
                 let r = l + 1;
-                let hl = ray.may_hit(&self.nodes[l as usize].bbox);
-                let hr = ray.may_hit(&self.nodes[r as usize].bbox);
-                if hr {
-                    stack.push(r);
-                }
-                if hl {
-                    stack.push(l);
+                let bl = &self.nodes[l as usize].bbox;
+                let br = &self.nodes[r as usize].bbox;
+                let hl = ray.may_hit(bl);
+                let hr = ray.may_hit(br);
+                let key = |b: &Aabb| {
+                    let c = b.center();
+                    (c[0] - ray.origin[0]) * ray.dir[0]
+                        + (c[1] - ray.origin[1]) * ray.dir[1]
+                        + (c[2] - ray.origin[2]) * ray.dir[2]
+                };
+                match (hl, hr) {
+                    (true, true) => {
+                        if key(bl) <= key(br) {
+                            stack.push(r);
+                            stack.push(l);
+                        } else {
+                            stack.push(l);
+                            stack.push(r);
+                        }
+                    }
+                    (true, false) => stack.push(l),
+                    (false, true) => stack.push(r),
+                    (false, false) => {}
                 }
             }
         }
@@ -263,6 +368,83 @@ impl Bvh {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Exact reference on integer coordinates: does the closed segment p + t d, t in [0, 1],
+    /// touch the closed box? Slab intervals compared as rationals in i128.
+    fn exact_segment_box(p: [i64; 3], q: [i64; 3], b: ([i64; 3], [i64; 3])) -> bool {
+        // Interval [lo, hi] of t as fractions (num, den > 0).
+        let mut lo = (0i128, 1i128);
+        let mut hi = (1i128, 1i128);
+        for k in 0..3 {
+            let d = (q[k] - p[k]) as i128;
+            let (a, c) = ((b.0[k] - p[k]) as i128, (b.1[k] - p[k]) as i128);
+            if d == 0 {
+                if a > 0 || c < 0 {
+                    return false;
+                }
+                continue;
+            }
+            let (t0, t1) = if d > 0 {
+                ((a, d), (c, d))
+            } else {
+                ((-c, -d), (-a, -d))
+            };
+            if t0.0 * lo.1 > lo.0 * t0.1 {
+                lo = t0;
+            }
+            if t1.0 * hi.1 < hi.0 * t1.1 {
+                hi = t1;
+            }
+        }
+        lo.0 * hi.1 <= hi.0 * lo.1
+    }
+
+    #[test]
+    fn segment_traversal_is_conservative_on_grid_degeneracies() {
+        let mut s = 99u64;
+        let mut rnd = |m: u64| {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s % m) as i64
+        };
+        let mut ib = Vec::new();
+        for _ in 0..400 {
+            let a = [rnd(20), rnd(20), rnd(20)];
+            let e = [rnd(4), rnd(4), rnd(4)];
+            ib.push((a, [a[0] + e[0], a[1] + e[1], a[2] + e[2]]));
+        }
+        let f = |v: [i64; 3]| [v[0] as f64, v[1] as f64, v[2] as f64];
+        let boxes: Vec<Aabb> = ib
+            .iter()
+            .map(|b| Aabb {
+                min: f(b.0),
+                max: f(b.1),
+            })
+            .collect();
+        let bvh = Bvh::build(&boxes);
+        let mut touched = 0;
+        for _ in 0..500 {
+            let p = [rnd(24) - 2, rnd(24) - 2, rnd(24) - 2];
+            let q = [rnd(24) - 2, rnd(24) - 2, rnd(24) - 2];
+            let ray = SegmentRay::new(&f(p), &f(q));
+            let mut got = Vec::new();
+            let _ = bvh.for_each_segment_candidate(&ray, |it| {
+                got.push(it);
+                ControlFlow::Continue(())
+            });
+            for (i, b) in ib.iter().enumerate() {
+                if exact_segment_box(p, q, *b) {
+                    touched += 1;
+                    assert!(
+                        got.contains(&(i as u32)),
+                        "box {i} {b:?} missed by {p:?}-{q:?}"
+                    );
+                }
+            }
+        }
+        assert!(touched > 500, "{touched}");
+    }
 
     #[test]
     fn box_query_matches_brute_force() {
