@@ -9,23 +9,40 @@
 //! `segment_is_clear`) for later stages (the decomposition asks whether a guard sees a
 //! tet-mesh vertex, interior or boundary).
 //!
-//! Guarantee: exact. Every decision is [`crate::geometry::segment::touches`] (signs of exact
-//! predicates) on the input coordinates; the BVH only discards triangles whose box the
-//! segment provably misses (conservative slab test). Results do not depend on the thread
-//! count or on query order (each query is independent; rows are combined in candidate order).
+//! Guarantee: exact. Every reported contact is decided by signs of exact predicates on the
+//! input coordinates (the open-segment/closed-triangle logic of
+//! [`crate::geometry::segment`], with the float-filtered forms of `orient3d` from
+//! [`crate::geometry::predicates`] that fall back to exact arithmetic). Everything in front of
+//! those tests only *discards* triangles that provably cannot touch the segment: the BVH's
+//! conservative slab test, the direction bins' conservative cells, box distances, and two
+//! exact lemmas for viewpoints inside a closed outward surface (see [`Scene`]). Results do not
+//! depend on the engine, the thread count or the query order (each query is independent;
+//! rows are combined in candidate order).
+//!
+//! Engines ([`Engine`]):
+//! - *Direction bins* (default for [`compute`] and large batches): per viewpoint, a cube map
+//!   of triangle lists is built in O(n) (n triangles) with margins far larger than rounding
+//!   errors; a query tests the few triangles listed in its direction's cell that are nearer
+//!   than the target. For an interior viewpoint of a valid solid, back faces are skipped and
+//!   vertices that face away are rejected at once. This is the fast path: written by hand
+//!   because ray-tracing crates are floating-point and per-ray, while all queries here share
+//!   one origin.
+//! - *BVH*: one any-hit traversal per query (SAH BVH over triangle boxes, near-first, last
+//!   blocker tried first); used for single queries and small batches.
 //!
 //! Semantics at the edges of the definition: an empty open segment (`p == v`) is clear; a
-//! viewpoint or target with a non-finite coordinate sees nothing; the
-//! triangles incident to the target vertex are still tested (the open segment can lie in
-//! them). Definition 1 alone does not say on which side of the surface a clear segment runs:
-//! from a point strictly inside the solid it runs inside; from a point *on* the surface a
-//! clear segment may run outside (callers that query from surface points and need interior
-//! segments must check that themselves).
+//! viewpoint or target with a non-finite coordinate sees nothing; the triangles incident to
+//! the target vertex are still tested (the open segment can lie in them). Definition 1 alone
+//! does not say on which side of the surface a clear segment runs: from a point strictly
+//! inside the solid it runs inside; from a point *on* the surface a clear segment may run
+//! outside (callers that query from surface points and need interior segments must check
+//! that themselves).
 //!
-//! Cost: building the scene is O(n log n) for n triangles; a query is one any-hit BVH
-//! traversal, O(log n + k) for the k triangles whose boxes the segment crosses (stopping at
-//! the first blocker); the matrix costs O(#candidates × #vertices) queries and
-//! 8 bytes per visible pair (two u32 CSR orientations) plus the row offsets.
+//! Cost: building the scene is O(n log n); a BVH query is O(log n + k) for the k triangles
+//! whose boxes the segment crosses; a viewpoint's bins cost O(n + v) for v vertices, then
+//! O(c) per query for the c triangles listed in its cell. The matrix costs O(#candidates ×
+//! (n + #vertices)) and 8 bytes per visible pair (two u32 CSR orientations) plus the row
+//! offsets (8 bytes per row).
 
 use crate::geometry::bvh::SegmentRay;
 use crate::geometry::locate::{Location, SolidLocator};
@@ -150,7 +167,7 @@ const BINS_MIN_TARGETS: usize = 512;
 /// stays on that side for less than 180°, so `u`, hence `p`, is strictly on `T`'s inner side.
 /// The engine applies this only when it is certain of the premises: the surface is closed
 /// and consistently oriented (every directed edge is matched by exactly one reverse edge),
-/// edge-connected, `p` is `Inside` by the exact locator, and the locator's ray has
+/// edge-connected, free of zero-area triangles, `p` is `Inside` by the exact locator, and the locator's ray has
 /// orientation balance +1 (so the orientation is outward). Otherwise every triangle is
 /// tested. Embeddedness is the caller's precondition (validated solids).
 ///
@@ -168,7 +185,7 @@ pub struct Scene {
     /// Squared diagonal of each triangle box (float, used for conditioning only).
     diag2: Vec<f64>,
     locator: SolidLocator,
-    /// Closed, consistently oriented, edge-connected (see above).
+    /// Closed, consistently oriented, edge-connected, no zero-area triangle (see above).
     closed_connected: bool,
     /// Float-filtered plane of each triangle.
     planes: Vec<PlaneFilter>,
@@ -199,11 +216,14 @@ impl Scene {
                 d * d
             })
             .collect();
+        let locator = SolidLocator::new(surface);
+        let closed_connected =
+            !locator.has_flat_triangles() && closed_oriented_connected(&surface.triangles);
         Scene {
             positions: surface.positions.clone(),
             triangles: surface.triangles.clone(),
-            locator: SolidLocator::new(surface),
-            closed_connected: closed_oriented_connected(&surface.triangles),
+            locator,
+            closed_connected,
             planes: surface
                 .triangles
                 .iter()
@@ -272,25 +292,36 @@ impl Scene {
     /// For each id in `vertices`, whether `p` sees that surface vertex. Panics on an id out
     /// of range.
     pub fn visible_vertices(&self, p: &Point, vertices: &[u32]) -> Vec<bool> {
-        let targets: Vec<Target> = vertices.iter().map(|&v| Target::Vertex(v)).collect();
-        self.visible_targets(p, &targets)
+        self.visible_vertices_with(p, vertices, &Options::default())
     }
 
     /// For each target point (anywhere: interior, on the surface, a surface vertex), whether
     /// the open segment from `p` to it touches no triangle.
     pub fn visible_points(&self, p: &Point, targets: &[Point]) -> Vec<bool> {
-        let targets: Vec<Target> = targets.iter().map(|&q| Target::Point(q)).collect();
-        self.visible_targets(p, &targets)
+        self.visible_points_with(p, targets, &Options::default())
     }
 
-    fn visible_targets(&self, p: &Point, targets: &[Target]) -> Vec<bool> {
+    /// [`Scene::visible_points`] with explicit options (`cull_back_faces`; large batches use
+    /// direction bins whatever `engine` says).
+    pub fn visible_points_with(&self, p: &Point, targets: &[Point], opts: &Options) -> Vec<bool> {
+        let targets: Vec<Target> = targets.iter().map(|&q| Target::Point(q)).collect();
+        self.visible_targets(p, &targets, opts)
+    }
+
+    /// [`Scene::visible_vertices`] with explicit options.
+    pub fn visible_vertices_with(&self, p: &Point, vertices: &[u32], opts: &Options) -> Vec<bool> {
+        let targets: Vec<Target> = vertices.iter().map(|&v| Target::Vertex(v)).collect();
+        self.visible_targets(p, &targets, opts)
+    }
+
+    fn visible_targets(&self, p: &Point, targets: &[Target], opts: &Options) -> Vec<bool> {
         let mut out = vec![false; targets.len()];
         if !finite(p) {
             return out;
         }
         if targets.len() >= BINS_MIN_TARGETS {
             let mut bins = DirectionBins::default();
-            bins.build(self, p, self.can_cull(p, &Options::default()));
+            bins.build(self, p, self.can_cull(p, opts));
             bins.answer(self, p, targets, &mut out);
         } else {
             let order = direction_order(p, targets.iter().map(|&t| self.target_point(t)));

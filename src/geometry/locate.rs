@@ -163,6 +163,11 @@ impl SolidLocator {
         (loc, balance)
     }
 
+    /// True when some triangle has zero area (exactly collinear corners).
+    pub fn has_flat_triangles(&self) -> bool {
+        self.flat.iter().any(|&f| f)
+    }
+
     /// The surface data (for engines that share this locator's BVH).
     pub(crate) fn parts(&self) -> (&[Point], &[[u32; 3]], &Bvh) {
         (&self.positions, &self.triangles, &self.bvh)
