@@ -6,3 +6,4 @@ pub mod bvh;
 pub mod locate;
 pub mod predicates;
 pub mod segment;
+pub mod tritri;
