@@ -435,3 +435,50 @@ fn shared_models_match_brute_force() {
         );
     }
 }
+
+/// Known answers on the team's built-in shapes (src/shapes.rs): the k points
+/// (2i + 1/2, 1/2, 1/2) in the base of comb-k together see every vertex (k guards suffice),
+/// a point in a tooth sees no tip vertex of another tooth, and an interior point of the cube
+/// sees every vertex; every row also agrees with brute force.
+#[test]
+fn builtin_shapes_known_answers() {
+    let k = 4;
+    let s = stardec::shapes::comb(k, 2);
+    let mut cands: Vec<Point> = (0..k).map(|i| [2.0 * i as f64 + 0.5, 0.5, 0.5]).collect();
+    cands.push([0.5, 3.0, 0.5]); // inside tooth 0
+    cands.push([4.25, 4.5, 0.75]); // inside tooth 2
+    let m = visibility::compute(&s, &cands, &Options::default(), &Progress::hidden());
+    let base: Vec<u32> = (0..k).collect();
+    assert!(m.covers(&base), "the k base points must see every vertex");
+    for drop in 0..k {
+        let fewer: Vec<u32> = base.iter().copied().filter(|&c| c != drop).collect();
+        assert!(!m.covers(&fewer), "k - 1 base points cannot cover comb-{k}");
+    }
+    let tip_of = |v: u32| -> Option<i32> {
+        let p = s.positions[v as usize];
+        (p[1] == 5.0).then(|| (p[0] / 2.0).floor() as i32)
+    };
+    for (c, own) in [(k as usize, 0), (k as usize + 1, 2)] {
+        for &v in m.seen_by(c) {
+            if let Some(t) = tip_of(v) {
+                assert_eq!(t, own, "cand {c} sees a tip vertex of tooth {t}");
+            }
+        }
+        assert!(m.seen_by(c).iter().any(|&v| tip_of(v) == Some(own)));
+    }
+    for (c, p) in cands.iter().enumerate() {
+        let want: Vec<u32> = (0..s.positions.len() as u32)
+            .filter(|&v| brute_clear(&s, p, &s.positions[v as usize]))
+            .collect();
+        assert_eq!(m.seen_by(c), &want[..], "candidate {c}");
+    }
+    let cube = stardec::shapes::cube(3);
+    let mc = visibility::compute(
+        &cube,
+        &[[0.5, 0.5, 0.5], [0.1, 0.9, 0.3]],
+        &Options::default(),
+        &Progress::hidden(),
+    );
+    assert_eq!(mc.seen_by(0).len(), cube.positions.len());
+    assert_eq!(mc.seen_by(1).len(), cube.positions.len());
+}
