@@ -721,7 +721,7 @@ fn fine_coord(x: f64, nf: f64) -> u32 {
     let c = (x + 1.0) * 0.5 * nf;
     if c >= 0.0 {
         // Truncation is floor for non-negative values (and avoids a libm call).
-        (c.min(nf - 1.0)) as u32
+        (if c < nf - 1.0 { c } else { nf - 1.0 }) as u32
     } else {
         0
     }
@@ -786,7 +786,16 @@ impl DirectionBins {
             let b = &scene.boxes[t];
             let mut d2 = 0.0;
             for k in 0..3 {
-                let g = (b.min[k] - p[k]).max(p[k] - b.max[k]).max(0.0);
+                // Plain comparisons (all finite): the gap to the box along axis k.
+                let lo = b.min[k] - p[k];
+                let hi = p[k] - b.max[k];
+                let g = if lo > 0.0 {
+                    lo
+                } else if hi > 0.0 {
+                    hi
+                } else {
+                    0.0
+                };
                 d2 += g * g;
             }
             // Under-estimate by a relative margin (rounding of the sum and squares), and
