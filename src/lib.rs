@@ -16,6 +16,7 @@ pub mod error;
 pub mod geometry;
 pub mod io;
 pub mod mesh;
+pub mod param;
 pub mod progress;
 pub mod visibility;
 

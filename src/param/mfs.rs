@@ -1,0 +1,653 @@
+//! Harmonic radial coordinate `w` of a star part by the method of fundamental solutions.
+//!
+//! What it computes: the Green's function of the part with pole `g`,
+//! `G(x) = 1/(4π|x − g|) − H(x)`, where `H` is harmonic in the part and equals
+//! `1/(4π|x − g|)` on its boundary. `H` is represented as
+//! `Σⱼ cⱼ/|x − sⱼ| + a₀ + a·x` (point sources `sⱼ` outside the part plus the harmonic
+//! polynomials of degree ≤ 1) fitted in least squares to the boundary data. The radial
+//! coordinate is `w = 1/(1 + 4πρ G)`: `w(g) = 0`, `w = 1` where `G = 0` (the boundary), `w`
+//! strictly decreasing in `G`; on a ball of radius `ρ` centred at `g` it is `|x − g|/ρ`.
+//! By the paper's Lemma 1 (`⟨x − g, ∇G⟩` is harmonic and negative on both boundaries) `w`
+//! increases strictly along every ray from `g` for the exact `G`; for the fitted one this is
+//! measured ([`MfsField::radial_derivative`]), and the map built from it is verified exactly.
+//!
+//! Sources: boundary samples pushed *radially* away from `g` by `d` (`s = x + d·(x − g)/|x − g|`).
+//! Because the part is star-shaped with `g` strictly inside its kernel, every ray from `g`
+//! leaves the part once and never re-enters, so such a source is outside the part for any
+//! `d > 0` — no inside/outside test is needed. The offset `d` (in units of the source spacing)
+//! is chosen among [`super::Options::offsets`] by the error on held-out boundary points, and
+//! sources are added near the worst held-out points while the error exceeds
+//! [`super::Options::target_residual`].
+//!
+//! Conditioning: coordinates are translated to `g` and scaled by the largest boundary
+//! distance, columns are scaled to unit norm and a tiny Tikhonov term (`1e-10`) keeps the
+//! coefficients bounded; the dense least-squares problem is solved by Householder QR
+//! (`faer`, sequential so the result does not depend on the thread count).
+//!
+//! Why by hand: no crate does MFS; the linear algebra is `faer`'s.
+//!
+//! Cost: O(m·n²) for the QR of `m` fit points × `n` sources (per tried offset), O(n) per
+//! evaluation of `w`; the boundary sampling is O(F log F) for `F` boundary faces.
+
+use crate::error::{Error, Result};
+use crate::mesh::{cross, dot, sub, Point};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::qr::no_pivoting::{factor as qr_factor, solve as qr_solve};
+use faer::{Conj, Mat, Par};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+
+/// A fitted harmonic radial coordinate (plain data; evaluate with [`MfsField::w`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MfsField {
+    /// The pole `g` (original coordinates).
+    pub center: Point,
+    /// Normalized coordinates are `(p − center)·scale`.
+    pub scale: f64,
+    /// `ρ` of `w = 1/(1 + ρΦ)` with `Φ = 4πG` in normalized coordinates.
+    pub rho: f64,
+    /// Source positions, normalized coordinates.
+    pub sources: Vec<Point>,
+    /// Source strengths.
+    pub coeffs: Vec<f64>,
+    /// Coefficients of `1, x, y, z` (normalized) in `H`.
+    pub affine: [f64; 4],
+}
+
+/// Boundary residual of a fit, in units of `w` (`|w − 1|` on boundary points).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Residuals {
+    pub fit_max: f64,
+    pub fit_mean: f64,
+    pub held_out_max: f64,
+    pub held_out_mean: f64,
+    pub fit_points: usize,
+    pub held_out_points: usize,
+}
+
+impl MfsField {
+    /// `Φ = 1/|x| − H(x)` at a normalized point (`4πG` up to the scale).
+    #[inline]
+    pub fn phi_normalized(&self, x: &Point) -> f64 {
+        let r = dot(x, x).sqrt();
+        1.0 / r - self.h_normalized(x)
+    }
+
+    #[inline]
+    fn h_normalized(&self, x: &Point) -> f64 {
+        let mut h = self.affine[0] + self.affine[1] * x[0] + self.affine[2] * x[1] + self.affine[3] * x[2];
+        for (s, c) in self.sources.iter().zip(&self.coeffs) {
+            let d = [x[0] - s[0], x[1] - s[1], x[2] - s[2]];
+            h += c / (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        }
+        h
+    }
+
+    /// Normalized coordinates of `p`.
+    #[inline]
+    pub fn normalize(&self, p: &Point) -> Point {
+        let d = sub(p, &self.center);
+        [d[0] * self.scale, d[1] * self.scale, d[2] * self.scale]
+    }
+
+    /// The radial coordinate `w(p) = 1/(1 + ρΦ(p))`; `0` at the pole. Values outside `(0, 1)`
+    /// inside the part signal a poor fit.
+    #[inline]
+    pub fn w(&self, p: &Point) -> f64 {
+        let x = self.normalize(p);
+        if x == [0.0; 3] {
+            return 0.0;
+        }
+        w_of_phi(self.rho, self.phi_normalized(&x))
+    }
+
+    /// Derivative of `w` along the ray from the pole through `p`, per unit of normalized
+    /// length (positive where `w` increases outward, as Lemma 1 says it must).
+    pub fn radial_derivative(&self, p: &Point) -> f64 {
+        let x = self.normalize(p);
+        let r = dot(&x, &x).sqrt();
+        if r == 0.0 {
+            return f64::INFINITY;
+        }
+        let u = [x[0] / r, x[1] / r, x[2] / r];
+        // ∂Φ/∂r = −1/r² − ⟨u, ∇H⟩.
+        let mut dh = self.affine[1] * u[0] + self.affine[2] * u[1] + self.affine[3] * u[2];
+        for (s, c) in self.sources.iter().zip(&self.coeffs) {
+            let d = [x[0] - s[0], x[1] - s[1], x[2] - s[2]];
+            let l2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            let l = l2.sqrt();
+            // ∇(1/|x − s|) = −(x − s)/|x − s|³
+            dh -= c * dot(&d, &u) / (l2 * l);
+        }
+        let dphi = -1.0 / (r * r) - dh;
+        let phi = self.phi_normalized(&x);
+        let den = 1.0 + self.rho * phi;
+        -self.rho * dphi / (den * den)
+    }
+
+    /// `|w − 1|` at a normalized boundary point.
+    #[inline]
+    fn boundary_error(&self, x: &Point) -> f64 {
+        (w_of_phi(self.rho, self.phi_normalized(x)) - 1.0).abs()
+    }
+}
+
+#[inline]
+fn w_of_phi(rho: f64, phi: f64) -> f64 {
+    1.0 / (1.0 + rho * phi)
+}
+
+/// Settings of the fit (see [`super::Options`]).
+#[derive(Clone, Debug)]
+pub(crate) struct FitSettings {
+    pub sources: usize,
+    pub max_sources: usize,
+    pub fit_ratio: usize,
+    pub offsets: Vec<f64>,
+    pub target_residual: f64,
+}
+
+/// Result of [`fit`].
+#[derive(Clone, Debug)]
+pub(crate) struct Fit {
+    pub field: MfsField,
+    pub residuals: Residuals,
+    /// Offset chosen, in units of the source spacing.
+    pub offset: f64,
+    /// Sources before the adaptive additions.
+    pub initial_sources: usize,
+}
+
+/// Boundary sample points (normalized) with the area each stands for.
+struct Samples {
+    points: Vec<Point>,
+}
+
+/// Fit the field for a part whose boundary is `triangles` over `positions` with pole `pole`.
+pub(crate) fn fit(
+    positions: &[Point],
+    triangles: &[[u32; 3]],
+    pole: &Point,
+    settings: &FitSettings,
+) -> Result<Fit> {
+    if triangles.is_empty() {
+        return Err(Error::stage("param", "the part has no boundary faces"));
+    }
+    // Normalization.
+    let mut rmax = 0.0f64;
+    for t in triangles {
+        for &v in t {
+            let d = sub(&positions[v as usize], pole);
+            rmax = rmax.max(dot(&d, &d).sqrt());
+        }
+    }
+    if !(rmax > 0.0 && rmax.is_finite()) {
+        return Err(Error::stage("param", "degenerate part: boundary at the pole or not finite"));
+    }
+    let scale = 1.0 / rmax;
+    let norm = |p: &Point| {
+        let d = sub(p, pole);
+        [d[0] * scale, d[1] * scale, d[2] * scale]
+    };
+    let tri_pts = |t: &[u32; 3]| {
+        [
+            norm(&positions[t[0] as usize]),
+            norm(&positions[t[1] as usize]),
+            norm(&positions[t[2] as usize]),
+        ]
+    };
+    // Area and ρ (area-weighted mean distance of the boundary from the pole).
+    let mut area = 0.0;
+    let mut rho_acc = 0.0;
+    for t in triangles {
+        let p = tri_pts(t);
+        let a = 0.5 * norm3(&cross(&sub(&p[1], &p[0]), &sub(&p[2], &p[0])));
+        let c = centroid(&p);
+        area += a;
+        rho_acc += a * norm3(&c);
+    }
+    if !(area > 0.0) {
+        return Err(Error::stage("param", "the part boundary has zero area"));
+    }
+    let rho = rho_acc / area;
+
+    // Candidate boundary points: the boundary vertices and k² sub-triangle centroids per face.
+    let n_src_cap = settings.max_sources.max(settings.sources).max(8);
+    let desired = 3 * settings.fit_ratio.max(1) * n_src_cap;
+    let k = ((desired as f64 / triangles.len() as f64).sqrt().ceil() as usize).clamp(1, 64);
+    let samples = sample_boundary(positions, triangles, &norm, k);
+    let cand = &samples.points;
+
+    // Number of sources: not more than the data supports.
+    let n_src = settings
+        .sources
+        .min(cand.len() / (2 * settings.fit_ratio.max(1)))
+        .max(4);
+    let m_fit = (settings.fit_ratio.max(1) * n_src).min(cand.len());
+    let fit_idx = voxel_subsample(cand, m_fit);
+    let mut is_fit = vec![false; cand.len()];
+    for &i in &fit_idx {
+        is_fit[i] = true;
+    }
+    let held: Vec<Point> = (0..cand.len()).filter(|&i| !is_fit[i]).map(|i| cand[i]).collect();
+    let mut fit_pts: Vec<Point> = fit_idx.iter().map(|&i| cand[i]).collect();
+    let base_idx = voxel_subsample(&fit_pts, n_src);
+    let base: Vec<Point> = base_idx.iter().map(|&i| fit_pts[i]).collect();
+    let spacing = (area / base.len() as f64).sqrt();
+
+    let offsets: Vec<f64> = if settings.offsets.is_empty() {
+        vec![2.0]
+    } else {
+        settings.offsets.clone()
+    };
+    let mut best: Option<(f64, f64, MfsField)> = None;
+    for &alpha in &offsets {
+        if !(alpha > 0.0 && alpha.is_finite()) {
+            return Err(Error::Option(format!(
+                "param offsets must be positive and finite, got {alpha}"
+            )));
+        }
+        let sources: Vec<Point> = base.iter().map(|x| push_out(x, alpha * spacing)).collect();
+        let field = solve(&fit_pts, sources, rho, scale, pole)?;
+        let err = max_error(&field, &held).max(max_error(&field, &fit_pts));
+        if best.as_ref().is_none_or(|b| err < b.0) {
+            best = Some((err, alpha, field));
+        }
+    }
+    let Some((mut err, alpha, mut field)) = best else {
+        return Err(Error::stage("param", "no source offset could be tried"));
+    };
+    let initial_sources = field.sources.len();
+
+    // Adaptive refinement of the source set near the worst held-out points.
+    let mut rounds = 0;
+    while err > settings.target_residual
+        && field.sources.len() < settings.max_sources
+        && !held.is_empty()
+        && rounds < 3
+    {
+        rounds += 1;
+        let add = (field.sources.len() / 3)
+            .min(settings.max_sources - field.sources.len())
+            .max(1);
+        let errs: Vec<f64> = held.par_iter().map(|x| field.boundary_error(x)).collect();
+        let mut order: Vec<usize> = (0..held.len()).collect();
+        order.sort_by(|&a, &b| errs[b].total_cmp(&errs[a]).then(a.cmp(&b)));
+        let worst: Vec<Point> = order.iter().take(4 * add).map(|&i| held[i]).collect();
+        let chosen = voxel_subsample(&worst, add);
+        let mut sources = field.sources.clone();
+        for &i in &chosen {
+            sources.push(push_out(&worst[i], 0.5 * alpha * spacing));
+        }
+        let mut trial_fit = fit_pts.clone();
+        trial_fit.extend(worst.iter().take(2 * add).copied());
+        let trial = solve(&trial_fit, sources, rho, scale, pole)?;
+        let trial_err = max_error(&trial, &held).max(max_error(&trial, &trial_fit));
+        if trial_err < err {
+            err = trial_err;
+            field = trial;
+            fit_pts = trial_fit;
+        } else {
+            break;
+        }
+    }
+
+    let (fit_max, fit_mean) = max_mean(&field, &fit_pts);
+    let (held_out_max, held_out_mean) = max_mean(&field, &held);
+    Ok(Fit {
+        residuals: Residuals {
+            fit_max,
+            fit_mean,
+            held_out_max,
+            held_out_mean,
+            fit_points: fit_pts.len(),
+            held_out_points: held.len(),
+        },
+        field,
+        offset: alpha,
+        initial_sources,
+    })
+}
+
+#[inline]
+fn norm3(a: &Point) -> f64 {
+    dot(a, a).sqrt()
+}
+
+#[inline]
+fn centroid(p: &[Point; 3]) -> Point {
+    [
+        (p[0][0] + p[1][0] + p[2][0]) / 3.0,
+        (p[0][1] + p[1][1] + p[2][1]) / 3.0,
+        (p[0][2] + p[1][2] + p[2][2]) / 3.0,
+    ]
+}
+
+/// Push a normalized boundary point radially outward (away from the pole at the origin).
+#[inline]
+fn push_out(x: &Point, d: f64) -> Point {
+    let r = norm3(x);
+    let f = 1.0 + d / r;
+    [x[0] * f, x[1] * f, x[2] * f]
+}
+
+fn sample_boundary(
+    positions: &[Point],
+    triangles: &[[u32; 3]],
+    norm: &dyn Fn(&Point) -> Point,
+    k: usize,
+) -> Samples {
+    let mut seen = HashMap::new();
+    let mut points = Vec::new();
+    for t in triangles {
+        for &v in t {
+            if seen.insert(v, ()).is_none() {
+                points.push(norm(&positions[v as usize]));
+            }
+        }
+    }
+    // Vertices were pushed in first-seen order (deterministic: faces are in a fixed order).
+    let kf = k as f64;
+    for t in triangles {
+        let p = [
+            norm(&positions[t[0] as usize]),
+            norm(&positions[t[1] as usize]),
+            norm(&positions[t[2] as usize]),
+        ];
+        // Centroids of the k² sub-triangles of the regular subdivision.
+        for i in 0..k {
+            for j in 0..k - i {
+                // upward sub-triangle (i, j), (i+1, j), (i, j+1)
+                let b = [(i as f64 + 1.0 / 3.0) / kf, (j as f64 + 1.0 / 3.0) / kf];
+                points.push(bary(&p, b[0], b[1]));
+                if i + j + 1 < k {
+                    // downward sub-triangle (i+1, j), (i, j+1), (i+1, j+1)
+                    let b = [(i as f64 + 2.0 / 3.0) / kf, (j as f64 + 2.0 / 3.0) / kf];
+                    points.push(bary(&p, b[0], b[1]));
+                }
+            }
+        }
+    }
+    Samples { points }
+}
+
+#[inline]
+fn bary(p: &[Point; 3], s: f64, t: f64) -> Point {
+    let r = 1.0 - s - t;
+    [
+        r * p[0][0] + s * p[1][0] + t * p[2][0],
+        r * p[0][1] + s * p[1][1] + t * p[2][1],
+        r * p[0][2] + s * p[1][2] + t * p[2][2],
+    ]
+}
+
+/// About `target` indices of `points`, spread uniformly: one per cell of a grid whose cell
+/// size is found by bisection (the point nearest the cell centre). Sorted ascending.
+pub(crate) fn voxel_subsample(points: &[Point], target: usize) -> Vec<usize> {
+    if points.len() <= target {
+        return (0..points.len()).collect();
+    }
+    if target == 0 {
+        return Vec::new();
+    }
+    let mut lo_b = [f64::INFINITY; 3];
+    let mut hi_b = [f64::NEG_INFINITY; 3];
+    for p in points {
+        for k in 0..3 {
+            lo_b[k] = lo_b[k].min(p[k]);
+            hi_b[k] = hi_b[k].max(p[k]);
+        }
+    }
+    let diag = ((hi_b[0] - lo_b[0]).powi(2) + (hi_b[1] - lo_b[1]).powi(2) + (hi_b[2] - lo_b[2]).powi(2))
+        .sqrt()
+        .max(1e-300);
+    let select = |h: f64| -> Vec<usize> {
+        let mut cells: HashMap<[i64; 3], (usize, f64)> = HashMap::new();
+        for (i, p) in points.iter().enumerate() {
+            let mut key = [0i64; 3];
+            let mut d2 = 0.0;
+            for k in 0..3 {
+                let c = (p[k] - lo_b[k]) / h;
+                let f = c.floor();
+                key[k] = f as i64;
+                d2 += (c - f - 0.5) * (c - f - 0.5);
+            }
+            let e = cells.entry(key).or_insert((i, d2));
+            if d2 < e.1 || (d2 == e.1 && i < e.0) {
+                *e = (i, d2);
+            }
+        }
+        let mut v: Vec<usize> = cells.into_values().map(|x| x.0).collect();
+        v.sort_unstable();
+        v
+    };
+    // Bisection on log h: more cells for smaller h.
+    let (mut lo, mut hi) = (diag * 1e-6, diag);
+    let mut best = select(hi);
+    for _ in 0..40 {
+        let h = (lo * hi).sqrt();
+        let s = select(h);
+        if s.len() > target {
+            lo = h;
+        } else {
+            hi = h;
+            best = s;
+        }
+        if best.len() * 10 >= target * 9 || hi / lo < 1.0 + 1e-3 {
+            break;
+        }
+    }
+    best
+}
+
+fn max_error(field: &MfsField, pts: &[Point]) -> f64 {
+    pts.par_iter()
+        .map(|x| field.boundary_error(x))
+        .reduce(|| 0.0, f64::max)
+}
+
+fn max_mean(field: &MfsField, pts: &[Point]) -> (f64, f64) {
+    if pts.is_empty() {
+        return (0.0, 0.0);
+    }
+    let errs: Vec<f64> = pts.par_iter().map(|x| field.boundary_error(x)).collect();
+    let max = errs.iter().copied().fold(0.0, f64::max);
+    (max, crate::mesh::pairwise_sum(&errs) / errs.len() as f64)
+}
+
+/// Least-squares fit of `H` on `fit` (normalized) with the given sources.
+fn solve(fit: &[Point], sources: Vec<Point>, rho: f64, scale: f64, pole: &Point) -> Result<MfsField> {
+    let n_s = sources.len();
+    let n = n_s + 4;
+    let m = fit.len();
+    if m < n {
+        return Err(Error::stage(
+            "param",
+            format!("MFS fit: {m} boundary samples are too few for {n} unknowns"),
+        ));
+    }
+    let rows = m + n; // Tikhonov rows appended
+    let mut a = Mat::<f64>::zeros(rows, n);
+    let mut b = Mat::<f64>::zeros(rows, 1);
+    // Fill column by column (column-major storage).
+    let cols: Vec<Vec<f64>> = (0..n)
+        .into_par_iter()
+        .map(|j| {
+            fit.iter()
+                .map(|x| {
+                    if j < n_s {
+                        let s = &sources[j];
+                        let d = [x[0] - s[0], x[1] - s[1], x[2] - s[2]];
+                        1.0 / (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+                    } else if j == n_s {
+                        1.0
+                    } else {
+                        x[j - n_s - 1]
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let mut col_scale = vec![1.0; n];
+    for (j, c) in cols.iter().enumerate() {
+        let nrm = c.iter().map(|v| v * v).sum::<f64>().sqrt();
+        col_scale[j] = if nrm > 0.0 { 1.0 / nrm } else { 1.0 };
+        for (i, v) in c.iter().enumerate() {
+            a[(i, j)] = v * col_scale[j];
+        }
+        a[(m + j, j)] = 1e-10;
+    }
+    for (i, x) in fit.iter().enumerate() {
+        b[(i, 0)] = 1.0 / norm3(x);
+    }
+    let par = Par::Seq;
+    let bs = qr_factor::recommended_block_size::<f64>(rows, n);
+    let mut q_coeff = Mat::<f64>::zeros(bs, n);
+    {
+        let mut mem = MemBuffer::new(qr_factor::qr_in_place_scratch::<f64>(rows, n, bs, par, Default::default()));
+        qr_factor::qr_in_place(a.as_mut(), q_coeff.as_mut(), par, MemStack::new(&mut mem), Default::default());
+    }
+    {
+        let mut mem = MemBuffer::new(qr_solve::solve_lstsq_in_place_scratch::<f64>(rows, n, bs, 1, par));
+        qr_solve::solve_lstsq_in_place_with_conj(
+            a.as_ref(),
+            q_coeff.as_ref(),
+            a.as_ref(),
+            Conj::No,
+            b.as_mut(),
+            par,
+            MemStack::new(&mut mem),
+        );
+    }
+    let x: Vec<f64> = (0..n).map(|j| b[(j, 0)] * col_scale[j]).collect();
+    if x.iter().any(|v| !v.is_finite()) {
+        return Err(Error::stage("param", "MFS fit produced non-finite coefficients"));
+    }
+    Ok(MfsField {
+        center: *pole,
+        scale,
+        rho,
+        coeffs: x[..n_s].to_vec(),
+        affine: [x[n_s], x[n_s + 1], x[n_s + 2], x[n_s + 3]],
+        sources,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Octahedron-like closed surface approximating a sphere (icosphere, subdivided).
+    fn icosphere(level: usize) -> (Vec<Point>, Vec<[u32; 3]>) {
+        let t = (1.0 + 5f64.sqrt()) / 2.0;
+        let mut v: Vec<Point> = vec![
+            [-1.0, t, 0.0], [1.0, t, 0.0], [-1.0, -t, 0.0], [1.0, -t, 0.0],
+            [0.0, -1.0, t], [0.0, 1.0, t], [0.0, -1.0, -t], [0.0, 1.0, -t],
+            [t, 0.0, -1.0], [t, 0.0, 1.0], [-t, 0.0, -1.0], [-t, 0.0, 1.0],
+        ];
+        let mut f: Vec<[u32; 3]> = vec![
+            [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11],
+            [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
+            [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9],
+            [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+        ];
+        for p in &mut v {
+            let r = norm3(p);
+            *p = [p[0] / r, p[1] / r, p[2] / r];
+        }
+        for _ in 0..level {
+            let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
+            let mut nf = Vec::new();
+            for tri in &f {
+                let mut m = [0u32; 3];
+                for e in 0..3 {
+                    let (a, b) = (tri[e], tri[(e + 1) % 3]);
+                    let key = (a.min(b), a.max(b));
+                    m[e] = *mid.entry(key).or_insert_with(|| {
+                        let pa = v[a as usize];
+                        let pb = v[b as usize];
+                        let c = [(pa[0] + pb[0]) / 2.0, (pa[1] + pb[1]) / 2.0, (pa[2] + pb[2]) / 2.0];
+                        let r = norm3(&c);
+                        v.push([c[0] / r, c[1] / r, c[2] / r]);
+                        (v.len() - 1) as u32
+                    });
+                }
+                nf.push([tri[0], m[0], m[2]]);
+                nf.push([tri[1], m[1], m[0]]);
+                nf.push([tri[2], m[2], m[1]]);
+                nf.push(m);
+            }
+            f = nf;
+        }
+        (v, f)
+    }
+
+    fn settings() -> FitSettings {
+        FitSettings {
+            sources: 200,
+            max_sources: 300,
+            fit_ratio: 4,
+            offsets: vec![1.0, 2.0, 4.0],
+            target_residual: 1e-4,
+        }
+    }
+
+    #[test]
+    fn sphere_centred_pole_gives_identity_up_to_scale() {
+        let (v, f) = icosphere(3);
+        let fit = fit(&v, &f, &[0.0; 3], &settings()).unwrap();
+        assert!(fit.residuals.held_out_max < 1e-3, "{:?}", fit.residuals);
+        // Exact Green's function of the unit ball with pole at the centre: w = r/ρ, with
+        // ρ ≈ 1 (mean boundary distance of the inscribed polyhedron).
+        for r in [0.1, 0.3, 0.5, 0.7, 0.9] {
+            let p = [r * 0.6, r * 0.0, r * 0.8];
+            let w = fit.field.w(&p);
+            assert!((w - r / fit.field.rho).abs() < 2e-2, "r={r} w={w}");
+        }
+    }
+
+    #[test]
+    fn off_centre_pole_matches_analytic_green_function() {
+        // Unit ball, pole at a: G(x) = 1/(4π)(1/|x−a| − 1/(|a|·|x − a*|)), a* = a/|a|².
+        let (v, f) = icosphere(4);
+        let a = [0.3, -0.2, 0.1];
+        let fit = fit(&v, &f, &a, &settings()).unwrap();
+        let na = norm3(&a);
+        let astar = [a[0] / (na * na), a[1] / (na * na), a[2] / (na * na)];
+        let field = &fit.field;
+        for p in [[0.5, 0.1, 0.0], [-0.4, 0.4, 0.3], [0.0, -0.7, -0.2], [0.1, 0.1, 0.6]] {
+            let g_exact = 1.0 / norm3(&sub(&p, &a)) - 1.0 / (na * norm3(&sub(&p, &astar)));
+            // Φ = 4πG in normalized units (scale = 1/rmax ≈ 1/(1+|a|)): Φ_norm = g_exact / scale
+            let w_exact = 1.0 / (1.0 + field.rho * g_exact / field.scale);
+            let w = field.w(&p);
+            // The polyhedral sphere differs from the ball by ~1e-3: compare loosely.
+            assert!((w - w_exact).abs() < 1e-2, "p={p:?} w={w} exact={w_exact}");
+        }
+    }
+
+    #[test]
+    fn radial_derivative_positive_inside_ball() {
+        let (v, f) = icosphere(3);
+        let fit = fit(&v, &f, &[0.1, 0.0, 0.0], &settings()).unwrap();
+        for i in 0..50 {
+            let t = i as f64 * 0.37;
+            let r = 0.05 + 0.9 * ((i * 7) % 50) as f64 / 50.0;
+            let p = [r * t.cos() * 0.8, r * t.sin() * 0.8, r * 0.6 * (t * 0.5).cos()];
+            assert!(fit.field.radial_derivative(&p) > 0.0);
+        }
+    }
+
+    #[test]
+    fn voxel_subsample_hits_target_roughly() {
+        let pts: Vec<Point> = (0..10000)
+            .map(|i| {
+                let a = i as f64 * 0.618;
+                [a.sin(), a.cos(), (i as f64 * 0.001).sin()]
+            })
+            .collect();
+        let s = voxel_subsample(&pts, 500);
+        assert!(s.len() <= 500 && s.len() >= 300, "{}", s.len());
+        assert!(s.windows(2).all(|w| w[0] < w[1]));
+    }
+}

@@ -1,0 +1,567 @@
+//! # Ball maps of star parts (paper §5)
+//!
+//! What it computes: for a star part `M` (a positively oriented, face-connected tet mesh that
+//! is star-shaped with respect to a guard vertex `g` strictly inside its kernel) a
+//! piecewise-linear map onto the solid unit ball,
+//! `F(p) = w(p) · (p − g)/|p − g|`, `F(g) = 0`, where `w` is a harmonic radial coordinate with
+//! `w(g) = 0` and `w = 1` on `∂M`:
+//! - [`ball_map`]: `w` from the part's Green's function fitted by the method of fundamental
+//!   solutions ([`mfs`]);
+//! - [`fem_ball_map`]: `w` the linear-FEM harmonic function (cotangent stiffness, sparse
+//!   Cholesky; [`fem`]), for comparison.
+//!
+//! Guarantees (checked, never assumed): boundary vertices land on the unit sphere
+//! (normalized directions, `||F| − 1| ≤ 1e-9`), interior vertices strictly inside, and every
+//! mapped tet is tested with the exact [`orient3d`]. When tets are inverted or flat they are
+//! fixed for real ([`Fix`]): first the radii of the offending vertices are moved inside the
+//! interval that makes all their tets positive (with directions fixed, the signed volume of a
+//! mapped tet is linear in the inverse radii, see `repair`), then tets that no radius can save
+//! are refined by conforming edge bisection and re-mapped. Nothing is dropped or hidden: the
+//! result counts the tets still inverted or flat ([`BallMap::inverted`], [`BallMap::flat`]) and
+//! [`BallMap::success`] is false when any remain. [`verify()`] re-checks a map from the part
+//! and the map alone.
+//!
+//! The per-part functions are pure and `Send`; parallelism over parts is the caller's, and
+//! inside a part evaluation and checks run on rayon with results combined in a fixed order,
+//! so the output does not depend on the thread count (only [`BallMap::seconds`] does).
+//!
+//! Cost (part with `n` tets, `b` boundary faces, `s` sources, `m ≈ 4s` fit points):
+//! validation and adjacency O(n log n); MFS fit O(m·s²) per tried offset; evaluation
+//! O((n + b)·s); exact checks O(n); FEM O(nnz(L)) for the Cholesky factor.
+
+pub mod fem;
+pub mod grid;
+pub mod mfs;
+mod repair;
+pub mod verify;
+
+pub use mfs::{MfsField, Residuals};
+pub use verify::{verify, VerifyReport};
+
+use crate::error::{Error, Result};
+use crate::geometry::predicates::{orient3d, Sign};
+use crate::mesh::{sub, tet_volume, Point, TetMesh, NONE};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// Options of [`ball_map`] and [`fem_ball_map`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Options {
+    /// Initial number of MFS sources (fewer for small parts: at most one per 8 boundary
+    /// samples).
+    pub sources: usize,
+    /// Upper bound on the sources after adaptive additions near badly fitted points.
+    pub max_sources: usize,
+    /// Fit points per source (least squares is over-determined by this factor).
+    pub fit_ratio: usize,
+    /// Candidate source offsets, in units of the mean source spacing; the one with the
+    /// smallest boundary error is kept.
+    pub offsets: Vec<f64>,
+    /// Largest acceptable boundary error `|w − 1|`; above it sources are added.
+    pub target_residual: f64,
+    /// Fix inverted or flat tets (radial repair, then refinement). When false, the map is
+    /// returned as computed, with its defects counted.
+    pub repair: bool,
+    /// Rounds of refinement (each splits one edge of every tet still bad).
+    pub max_refine_rounds: usize,
+    /// Cap on vertices added by refinement; 0 means automatic (`vertices/10 + 1000`).
+    pub max_added_vertices: usize,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            sources: 400,
+            max_sources: 700,
+            fit_ratio: 4,
+            offsets: vec![1.0, 2.5],
+            target_residual: 2e-3,
+            repair: true,
+            max_refine_rounds: 12,
+            max_added_vertices: 0,
+        }
+    }
+}
+
+/// How `w` was computed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Method {
+    /// Green's function by the method of fundamental solutions.
+    Mfs,
+    /// Linear finite elements (cotangent stiffness).
+    Fem,
+}
+
+/// A fix applied to reach a map without inverted or flat tets.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Fix {
+    /// Sources added near the worst-fitted boundary points.
+    MoreSources { from: usize, to: usize },
+    /// Radii of interior vertices moved (directions kept) to make their tets positive.
+    RadialRepair {
+        vertices_moved: usize,
+        bad_before: usize,
+        bad_after: usize,
+    },
+    /// Conforming edge bisection of tets no radius could fix, then re-mapping.
+    Refine {
+        round: usize,
+        edges_split: usize,
+        bad_before: usize,
+        bad_after: usize,
+    },
+}
+
+/// Minimum and mean of a per-tet quantity.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MinMean {
+    pub min: f64,
+    pub mean: f64,
+}
+
+/// The ball map of one part (plain data).
+///
+/// Vertex ids: `0..part.positions.len()` are the part's vertices in its order; refinement
+/// appends vertices, the `k`-th being the midpoint of edge `splits[k]` (ids in the mesh at
+/// that moment). `tets` are the tets actually mapped (equal to the part's when `splits` is
+/// empty); `parent[t]` is the part tet that contains `tets[t]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BallMap {
+    pub method: Method,
+    pub guard_vertex: u32,
+    /// Ball coordinates of every vertex.
+    pub positions: Vec<Point>,
+    /// Edge bisections applied by refinement, in order.
+    pub splits: Vec<[u32; 2]>,
+    pub tets: Vec<[u32; 4]>,
+    pub parent: Vec<u32>,
+    /// Boundary residual `|w − 1|` of the MFS fit (None for FEM, exact on vertices).
+    pub residuals: Option<Residuals>,
+    /// Inverted (negative) and flat (zero volume) mapped tets before any fix.
+    pub initial_inverted: usize,
+    pub initial_flat: usize,
+    /// Inverted and flat mapped tets of the final map (exact `orient3d`).
+    pub inverted: usize,
+    pub flat: usize,
+    /// Ids (in `tets`) of the tets still inverted or flat.
+    pub bad_tets: Vec<u32>,
+    /// Interior vertices where the computed `w` was outside `(0, 1)` (before fixes).
+    pub w_out_of_range: usize,
+    /// Interior vertices where `w` does not increase along the ray from the guard (MFS:
+    /// radial derivative ≤ 0; FEM: not measured, 0).
+    pub nonmonotone_vertices: usize,
+    /// Largest `||F(v)| − 1|` over boundary vertices.
+    pub sphere_error: f64,
+    /// Largest `|F(v)|` over all vertices.
+    pub max_radius: f64,
+    /// Per-tet `(mapped volume / total mapped) / (original volume / total original)`.
+    pub volume_ratio: MinMean,
+    /// Scaled Jacobian of the mapped tets (1 for a regular tet).
+    pub scaled_jacobian: MinMean,
+    /// MFS sources used (0 for FEM).
+    pub sources: usize,
+    /// MFS source offset chosen, in units of the source spacing (0 for FEM).
+    pub offset: f64,
+    pub fixes: Vec<Fix>,
+    /// Wall time of the call.
+    pub seconds: f64,
+    /// The fitted radial coordinate (MFS), to evaluate `w` anywhere in the part.
+    pub field: Option<MfsField>,
+    /// No inverted or flat tet, boundary on the sphere within 1e-9, all vertices in the
+    /// closed unit ball.
+    pub success: bool,
+}
+
+/// A validated part: boundary, star certificate.
+pub(crate) struct Prepared<'a> {
+    pub part: &'a TetMesh,
+    pub guard: u32,
+    pub pole: Point,
+    pub is_boundary: Vec<bool>,
+    /// Outward boundary triangles (part vertex ids).
+    pub boundary_triangles: Vec<[u32; 3]>,
+    /// `(tet, local face)` of each boundary triangle.
+    pub boundary_faces: Vec<(u32, u8)>,
+}
+
+/// Tolerance on `||F| − 1|` for boundary vertices and on `|F| ≤ 1` for all vertices.
+pub const SPHERE_TOLERANCE: f64 = 1e-9;
+
+/// Validate a part and its guard. Errors name the element at fault.
+pub(crate) fn prepare(part: &TetMesh, guard_vertex: u32) -> Result<Prepared<'_>> {
+    crate::mesh::validate::check_tet_indices(part)?;
+    if part.tets.is_empty() {
+        return Err(Error::invalid("part", "the part has no tets"));
+    }
+    let nv = part.positions.len();
+    if guard_vertex as usize >= nv {
+        return Err(Error::invalid(
+            "part",
+            format!("guard vertex {guard_vertex} is out of range ({nv} vertices)"),
+        ));
+    }
+    if let Some(v) = part.positions.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
+        return Err(Error::invalid("part", format!("vertex {v} has a non-finite coordinate")));
+    }
+    let bad = (0..part.tets.len()).into_par_iter().find_first(|&t| {
+        let c = part.corners(t);
+        orient3d(c[0], c[1], c[2], c[3]) != Sign::Positive
+    });
+    if let Some(t) = bad {
+        return Err(Error::invalid(
+            "part",
+            format!("tet {t} {:?} is not positively oriented", part.tets[t]),
+        ));
+    }
+    let mut used = vec![false; nv];
+    for t in &part.tets {
+        for &v in t {
+            used[v as usize] = true;
+        }
+    }
+    if let Some(v) = used.iter().position(|&u| !u) {
+        return Err(Error::invalid(
+            "part",
+            format!("vertex {v} is not used by any tet (parts must be compacted)"),
+        ));
+    }
+    let adj = part.adjacency()?;
+    // Face-connectedness.
+    let mut seen = vec![false; part.tets.len()];
+    let mut stack = vec![0usize];
+    seen[0] = true;
+    let mut count = 1;
+    while let Some(t) = stack.pop() {
+        for &n in &adj.neighbors[t] {
+            if n != NONE && !seen[n as usize] {
+                seen[n as usize] = true;
+                count += 1;
+                stack.push(n as usize);
+            }
+        }
+    }
+    if count != part.tets.len() {
+        let t = seen.iter().position(|&s| !s).unwrap_or(0);
+        return Err(Error::invalid(
+            "part",
+            format!("the part is not face-connected (tet {t} is not reachable from tet 0)"),
+        ));
+    }
+    let mut is_boundary = vec![false; nv];
+    let mut boundary_triangles = Vec::with_capacity(adj.boundary_faces.len());
+    for &(t, i) in &adj.boundary_faces {
+        let f = part.face(t as usize, i as usize);
+        for &v in &f {
+            is_boundary[v as usize] = true;
+        }
+        boundary_triangles.push(f);
+    }
+    if is_boundary[guard_vertex as usize] {
+        return Err(Error::stage(
+            "param",
+            format!(
+                "guard vertex {guard_vertex} lies on the part boundary; it must be strictly inside the kernel"
+            ),
+        ));
+    }
+    let pole = part.positions[guard_vertex as usize];
+    let violations: Vec<usize> = (0..boundary_triangles.len())
+        .into_par_iter()
+        .filter(|&k| {
+            let f = boundary_triangles[k];
+            let p = |i: usize| &part.positions[f[i] as usize];
+            orient3d(p(0), p(1), p(2), &pole) != Sign::Negative
+        })
+        .collect();
+    if let Some(&k) = violations.first() {
+        let f = boundary_triangles[k];
+        let (t, i) = adj.boundary_faces[k];
+        let p = |i: usize| &part.positions[f[i] as usize];
+        let s = orient3d(p(0), p(1), p(2), &pole);
+        return Err(Error::stage(
+            "param",
+            format!(
+                "the part is not star-shaped with respect to guard vertex {guard_vertex}: {} of {} boundary faces do not have it strictly on their inner side (first: face {:?} = local face {i} of tet {t}, guard {})",
+                violations.len(),
+                boundary_triangles.len(),
+                f,
+                if s == Sign::Zero { "on its plane" } else { "on its outer side" }
+            ),
+        ));
+    }
+    Ok(Prepared {
+        part,
+        guard: guard_vertex,
+        pole,
+        is_boundary,
+        boundary_triangles,
+        boundary_faces: adj.boundary_faces,
+    })
+}
+
+/// Unit direction from `pole` to `p` (`[0; 3]` at the pole).
+#[inline]
+pub(crate) fn direction(p: &Point, pole: &Point) -> Point {
+    let d = sub(p, pole);
+    let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    if n == 0.0 {
+        [0.0; 3]
+    } else {
+        [d[0] / n, d[1] / n, d[2] / n]
+    }
+}
+
+/// Exact orientation class of a mapped tet.
+#[inline]
+pub(crate) fn tet_sign(pos: &[Point], t: &[u32; 4]) -> Sign {
+    orient3d(
+        &pos[t[0] as usize],
+        &pos[t[1] as usize],
+        &pos[t[2] as usize],
+        &pos[t[3] as usize],
+    )
+}
+
+/// Count inverted and flat tets (exact) and list the bad ones, in increasing order.
+pub(crate) fn classify(pos: &[Point], tets: &[[u32; 4]]) -> (usize, usize, Vec<u32>) {
+    let signs: Vec<Sign> = tets.par_iter().map(|t| tet_sign(pos, t)).collect();
+    let mut inv = 0;
+    let mut flat = 0;
+    let mut bad = Vec::new();
+    for (i, s) in signs.iter().enumerate() {
+        match s {
+            Sign::Negative => {
+                inv += 1;
+                bad.push(i as u32);
+            }
+            Sign::Zero => {
+                flat += 1;
+                bad.push(i as u32);
+            }
+            Sign::Positive => {}
+        }
+    }
+    (inv, flat, bad)
+}
+
+/// Map the part with the MFS Green's-function radial coordinate. See the module doc.
+///
+/// `guard_vertex` is the id (in `part`) of the guard. Errors: invalid part, guard not
+/// strictly inside the kernel (the part is then not star-shaped with respect to it), or a
+/// failed fit. Remaining inverted tets are not an error: see [`BallMap::success`].
+pub fn ball_map(part: &TetMesh, guard_vertex: u32, options: &Options) -> Result<BallMap> {
+    let start = Instant::now();
+    check_options(options)?;
+    let prep = prepare(part, guard_vertex)?;
+    let settings = mfs::FitSettings {
+        sources: options.sources,
+        max_sources: options.max_sources,
+        fit_ratio: options.fit_ratio,
+        offsets: options.offsets.clone(),
+        target_residual: options.target_residual,
+    };
+    let fit = mfs::fit(
+        &part.positions,
+        &prep.boundary_triangles,
+        &prep.pole,
+        &settings,
+    )?;
+    let field = fit.field;
+    let mut fixes = Vec::new();
+    if field.sources.len() > fit.initial_sources {
+        fixes.push(Fix::MoreSources {
+            from: fit.initial_sources,
+            to: field.sources.len(),
+        });
+    }
+    let radii: Vec<f64> = (0..part.positions.len())
+        .into_par_iter()
+        .map(|v| {
+            if v as u32 == guard_vertex {
+                0.0
+            } else if prep.is_boundary[v] {
+                1.0
+            } else {
+                field.w(&part.positions[v])
+            }
+        })
+        .collect();
+    let nonmonotone = (0..part.positions.len())
+        .into_par_iter()
+        .filter(|&v| {
+            v as u32 != guard_vertex
+                && !prep.is_boundary[v]
+                && !(field.radial_derivative(&part.positions[v]) > 0.0)
+        })
+        .count();
+    let mut map = finish(
+        &prep,
+        Method::Mfs,
+        radii,
+        &|p: &Point, _ra: f64, _rb: f64| field.w(p),
+        options,
+        fixes,
+    );
+    map.residuals = Some(fit.residuals);
+    map.nonmonotone_vertices = nonmonotone;
+    map.sources = field.sources.len();
+    map.offset = fit.offset;
+    map.field = Some(field);
+    map.seconds = start.elapsed().as_secs_f64();
+    Ok(map)
+}
+
+/// Map the part with the linear-FEM harmonic radial coordinate (for comparison with
+/// [`ball_map`]): `w` solves the cotangent-Laplacian system with `w = 0` at the guard and
+/// `w = 1` on the boundary. Same checks and fixes as [`ball_map`] (refinement interpolates `w`
+/// linearly, i.e. evaluates the FEM solution at the new vertex).
+pub fn fem_ball_map(part: &TetMesh, guard_vertex: u32, options: &Options) -> Result<BallMap> {
+    let start = Instant::now();
+    check_options(options)?;
+    let prep = prepare(part, guard_vertex)?;
+    let w = fem::harmonic_radial(part, &prep.is_boundary, guard_vertex)?;
+    let mut map = finish(
+        &prep,
+        Method::Fem,
+        w,
+        &|_p: &Point, ra: f64, rb: f64| 0.5 * (ra + rb),
+        options,
+        Vec::new(),
+    );
+    map.seconds = start.elapsed().as_secs_f64();
+    Ok(map)
+}
+
+fn check_options(o: &Options) -> Result<()> {
+    if o.sources < 4 {
+        return Err(Error::Option(format!("param sources must be at least 4, got {}", o.sources)));
+    }
+    if o.fit_ratio < 2 {
+        return Err(Error::Option(format!(
+            "param fit_ratio must be at least 2, got {}",
+            o.fit_ratio
+        )));
+    }
+    if !(o.target_residual > 0.0) {
+        return Err(Error::Option("param target_residual must be positive".into()));
+    }
+    Ok(())
+}
+
+/// Radii → map, exact check, fixes, statistics.
+fn finish(
+    prep: &Prepared<'_>,
+    method: Method,
+    radii: Vec<f64>,
+    new_radius: &(dyn Fn(&Point, f64, f64) -> f64 + Sync),
+    options: &Options,
+    mut fixes: Vec<Fix>,
+) -> BallMap {
+    let part = prep.part;
+    let w_out_of_range = (0..radii.len())
+        .filter(|&v| {
+            v as u32 != prep.guard && !prep.is_boundary[v] && !(radii[v] > 0.0 && radii[v] < 1.0)
+        })
+        .count();
+    let mut state = repair::State::new(prep, radii);
+    let (initial_inverted, initial_flat, bad) = classify(&state.mapped, &state.mesh.tets);
+    if options.repair && !bad.is_empty() {
+        let max_added = if options.max_added_vertices == 0 {
+            part.positions.len() / 10 + 1000
+        } else {
+            options.max_added_vertices
+        };
+        state.fix(bad, new_radius, options.max_refine_rounds, max_added, &mut fixes);
+    }
+    let (inverted, flat, bad_tets) = classify(&state.mapped, &state.mesh.tets);
+    let stats = distortion(state.orig(), &state.mapped, &state.mesh.tets);
+    let mut sphere_error = 0.0f64;
+    let mut max_radius = 0.0f64;
+    for (v, p) in state.mapped.iter().enumerate() {
+        let r = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+        max_radius = max_radius.max(r);
+        if state.mesh.is_boundary[v] {
+            sphere_error = sphere_error.max((r - 1.0).abs());
+        }
+    }
+    let success = inverted == 0
+        && flat == 0
+        && sphere_error <= SPHERE_TOLERANCE
+        && max_radius <= 1.0 + SPHERE_TOLERANCE;
+    BallMap {
+        method,
+        guard_vertex: prep.guard,
+        positions: state.mapped,
+        splits: state.splits,
+        tets: state.mesh.tets,
+        parent: state.mesh.parent,
+        residuals: None,
+        initial_inverted,
+        initial_flat,
+        inverted,
+        flat,
+        bad_tets,
+        w_out_of_range,
+        nonmonotone_vertices: 0,
+        sphere_error,
+        max_radius,
+        volume_ratio: stats.0,
+        scaled_jacobian: stats.1,
+        sources: 0,
+        offset: 0.0,
+        fixes,
+        seconds: 0.0,
+        field: None,
+        success,
+    }
+}
+
+/// Volume ratio and scaled Jacobian statistics (measurement only).
+pub(crate) fn distortion(orig: &[Point], mapped: &[Point], tets: &[[u32; 4]]) -> (MinMean, MinMean) {
+    let vol = |pos: &[Point], t: &[u32; 4]| {
+        tet_volume(
+            &pos[t[0] as usize],
+            &pos[t[1] as usize],
+            &pos[t[2] as usize],
+            &pos[t[3] as usize],
+        )
+    };
+    let vo: Vec<f64> = tets.par_iter().map(|t| vol(orig, t)).collect();
+    let vm: Vec<f64> = tets.par_iter().map(|t| vol(mapped, t)).collect();
+    let so = crate::mesh::pairwise_sum(&vo);
+    let sm = crate::mesh::pairwise_sum(&vm);
+    let ratios: Vec<f64> = vo
+        .iter()
+        .zip(&vm)
+        .map(|(o, m)| (m / sm) / (o / so))
+        .collect();
+    let sj: Vec<f64> = tets
+        .par_iter()
+        .map(|t| scaled_jacobian(mapped, t))
+        .collect();
+    let mm = |x: &[f64]| MinMean {
+        min: x.iter().copied().fold(f64::INFINITY, f64::min),
+        mean: crate::mesh::pairwise_sum(x) / x.len().max(1) as f64,
+    };
+    (mm(&ratios), mm(&sj))
+}
+
+/// Scaled Jacobian of a tet: min over corners of `det(e₁, e₂, e₃)/(|e₁||e₂||e₃|)`, times √2
+/// (1 for a regular tet, negative when inverted).
+pub fn scaled_jacobian(pos: &[Point], t: &[u32; 4]) -> f64 {
+    // Even permutations: each corner with its three edges in positive order.
+    const CORNERS: [[usize; 4]; 4] = [[0, 1, 2, 3], [1, 0, 3, 2], [2, 3, 0, 1], [3, 2, 1, 0]];
+    let mut best = f64::INFINITY;
+    for c in CORNERS {
+        let o = &pos[t[c[0]] as usize];
+        let e1 = sub(&pos[t[c[1]] as usize], o);
+        let e2 = sub(&pos[t[c[2]] as usize], o);
+        let e3 = sub(&pos[t[c[3]] as usize], o);
+        let det = crate::mesh::dot(&e1, &crate::mesh::cross(&e2, &e3));
+        let l = (crate::mesh::dot(&e1, &e1) * crate::mesh::dot(&e2, &e2) * crate::mesh::dot(&e3, &e3)).sqrt();
+        let q = if l > 0.0 { det / l } else { 0.0 };
+        best = best.min(q);
+    }
+    best * std::f64::consts::SQRT_2
+}

@@ -1,0 +1,551 @@
+//! Fixing inverted or flat mapped tets: radial repair, then conforming edge bisection.
+//!
+//! Radial repair. With the directions `uᵢ = (pᵢ − g)/|pᵢ − g|` fixed and `F(pᵢ) = rᵢuᵢ`, the
+//! signed volume of a mapped tet times `s₀s₁s₂s₃` (`sᵢ = 1/rᵢ`) is
+//! `Σᵢ sᵢ (−1)ⁱ det(u_j, u_k, u_l)` (rows `j < k < l`, `≠ i`): *linear* in the inverse radii.
+//! So, the other radii fixed, the values of `s_v` that make every tet around an interior
+//! vertex `v` positive form an interval, intersected with `s_v > 1` (strictly inside the
+//! ball). A vertex of a bad tet is moved to the point of that interval nearest to its harmonic
+//! value, with a margin; every changed tet is re-checked with the exact `orient3d`.
+//! Tets around the guard (`F(g) = 0`) have a sign that depends on directions only and are
+//! left to refinement, as are tets with all vertices on the boundary (radius fixed to 1).
+//!
+//! Refinement. The longest (in ball space) edge of a tet still bad is bisected; every tet
+//! around the edge is split in two, so the mesh stays conforming. A split is made only if both
+//! children are positively oriented in the original space and the halves of boundary faces
+//! keep the guard strictly on their inner side (exact checks); the new vertex is a boundary
+//! vertex (radius 1) iff the edge is on the boundary, otherwise its radius is the radial
+//! coordinate at the midpoint. Splits are recorded so that [`super::verify()`] can replay them.
+//!
+//! Cost: O(k · d) for `k` bad tets and vertex degree `d` per sweep; refinement O(d) per split
+//! plus O(n) to build the vertex→tet lists once.
+
+use super::{direction, tet_sign, Fix, Prepared};
+use crate::geometry::predicates::{orient3d, Sign};
+use crate::mesh::{Point, TetMesh, TET_FACES};
+use std::collections::BTreeSet;
+
+/// A tet mesh under conforming edge bisection (shared by the fixer and the verifier).
+pub(crate) struct Refiner {
+    pub orig: Vec<Point>,
+    pub tets: Vec<[u32; 4]>,
+    pub parent: Vec<u32>,
+    /// Bit `i` set when local face `i` of the tet is a boundary face.
+    pub bflags: Vec<u8>,
+    pub is_boundary: Vec<bool>,
+    /// Vertex → incident tets (built on first use).
+    pub vertex_tets: Vec<Vec<u32>>,
+}
+
+/// What a split changed.
+pub(crate) struct Split {
+    pub new_vertex: u32,
+    /// Tets modified or created.
+    pub tets: Vec<u32>,
+}
+
+impl Refiner {
+    pub fn new(part: &TetMesh, boundary_faces: &[(u32, u8)], is_boundary: Vec<bool>) -> Refiner {
+        let mut bflags = vec![0u8; part.tets.len()];
+        for &(t, i) in boundary_faces {
+            bflags[t as usize] |= 1 << i;
+        }
+        Refiner {
+            orig: part.positions.clone(),
+            tets: part.tets.clone(),
+            parent: (0..part.tets.len() as u32).collect(),
+            bflags,
+            is_boundary,
+            vertex_tets: Vec::new(),
+        }
+    }
+
+    pub fn build_vertex_tets(&mut self) {
+        if !self.vertex_tets.is_empty() {
+            return;
+        }
+        let mut vt = vec![Vec::new(); self.orig.len()];
+        for (t, tet) in self.tets.iter().enumerate() {
+            for &v in tet {
+                vt[v as usize].push(t as u32);
+            }
+        }
+        self.vertex_tets = vt;
+    }
+
+    /// Tets containing edge `(a, b)`, ascending.
+    pub fn edge_tets(&self, a: u32, b: u32) -> Vec<u32> {
+        let mut v: Vec<u32> = self.vertex_tets[a as usize]
+            .iter()
+            .copied()
+            .filter(|&t| self.tets[t as usize].contains(&b))
+            .collect();
+        v.sort_unstable();
+        v
+    }
+
+    /// Midpoint of `a` and `b`, computed the one way the verifier also uses.
+    pub fn midpoint(&self, a: u32, b: u32) -> Point {
+        let p = &self.orig[a as usize];
+        let q = &self.orig[b as usize];
+        [
+            0.5 * (p[0] + q[0]),
+            0.5 * (p[1] + q[1]),
+            0.5 * (p[2] + q[2]),
+        ]
+    }
+
+    /// Whether the edge is on the boundary (some boundary face contains it).
+    fn edge_on_boundary(&self, a: u32, b: u32, around: &[u32]) -> bool {
+        around.iter().any(|&t| {
+            let tet = &self.tets[t as usize];
+            let flags = self.bflags[t as usize];
+            (0..4).any(|i| flags & (1 << i) != 0 && tet[i] != a && tet[i] != b)
+        })
+    }
+
+    /// The two children of tet `t` when edge `(a, b)` is split at vertex `m`.
+    fn children(&self, t: u32, a: u32, b: u32, m: u32) -> ([u32; 4], u8, [u32; 4], u8) {
+        let old = self.tets[t as usize];
+        let ka = old.iter().position(|&x| x == a).unwrap_or(0);
+        let kb = old.iter().position(|&x| x == b).unwrap_or(0);
+        let flags = self.bflags[t as usize];
+        let mut t1 = old;
+        t1[kb] = m;
+        let mut t2 = old;
+        t2[ka] = m;
+        (t1, flags & !(1 << ka), t2, flags & !(1 << kb))
+    }
+
+    /// Check a split without applying it: children positive in the original space and, when
+    /// `pole` is given, every boundary face of the children strictly facing away from it.
+    pub fn split_is_valid(&self, a: u32, b: u32, pole: Option<&Point>) -> bool {
+        let around = self.edge_tets(a, b);
+        if around.is_empty() {
+            return false;
+        }
+        let m = self.midpoint(a, b);
+        let mid = self.orig.len() as u32;
+        let pos = |v: u32| if v == mid { &m } else { &self.orig[v as usize] };
+        for &t in &around {
+            let (t1, f1, t2, f2) = self.children(t, a, b, mid);
+            for (c, flags) in [(t1, f1), (t2, f2)] {
+                if orient3d(pos(c[0]), pos(c[1]), pos(c[2]), pos(c[3])) != Sign::Positive {
+                    return false;
+                }
+                if let Some(g) = pole {
+                    for i in 0..4 {
+                        if flags & (1 << i) != 0 {
+                            let f = TET_FACES[i];
+                            if orient3d(pos(c[f[0]]), pos(c[f[1]]), pos(c[f[2]]), g)
+                                != Sign::Negative
+                            {
+                                return false;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        true
+    }
+
+    /// Split edge `(a, b)` at its midpoint (no validity check; see [`Self::split_is_valid`]).
+    /// Returns `None` when no tet contains the edge.
+    pub fn split(&mut self, a: u32, b: u32) -> Option<Split> {
+        let around = self.edge_tets(a, b);
+        if around.is_empty() {
+            return None;
+        }
+        let m = self.midpoint(a, b);
+        let mid = self.orig.len() as u32;
+        let on_boundary = self.edge_on_boundary(a, b, &around);
+        self.orig.push(m);
+        self.is_boundary.push(on_boundary);
+        self.vertex_tets.push(Vec::new());
+        let mut changed = Vec::with_capacity(2 * around.len());
+        for &t in &around {
+            let (t1, f1, t2, f2) = self.children(t, a, b, mid);
+            let t2_id = self.tets.len() as u32;
+            self.tets[t as usize] = t1;
+            self.bflags[t as usize] = f1;
+            self.tets.push(t2);
+            self.bflags.push(f2);
+            self.parent.push(self.parent[t as usize]);
+            self.vertex_tets[b as usize].retain(|&x| x != t);
+            self.vertex_tets[mid as usize].push(t);
+            for &v in &t2 {
+                self.vertex_tets[v as usize].push(t2_id);
+            }
+            changed.push(t);
+            changed.push(t2_id);
+        }
+        Some(Split {
+            new_vertex: mid,
+            tets: changed,
+        })
+    }
+}
+
+/// The map under construction.
+pub(crate) struct State {
+    pub mesh: Refiner,
+    pub guard: u32,
+    pub pole: Point,
+    pub dirs: Vec<Point>,
+    pub radii: Vec<f64>,
+    /// Harmonic radii (what repair tries to stay close to).
+    pub target: Vec<f64>,
+    pub mapped: Vec<Point>,
+    pub splits: Vec<[u32; 2]>,
+}
+
+#[inline]
+fn scale(r: f64, u: &Point) -> Point {
+    [r * u[0], r * u[1], r * u[2]]
+}
+
+impl State {
+    pub fn new(prep: &Prepared<'_>, radii: Vec<f64>) -> State {
+        let part = prep.part;
+        let dirs: Vec<Point> = part
+            .positions
+            .iter()
+            .map(|p| direction(p, &prep.pole))
+            .collect();
+        let mapped = dirs
+            .iter()
+            .zip(&radii)
+            .map(|(u, &r)| scale(r, u))
+            .collect();
+        State {
+            mesh: Refiner::new(part, &prep.boundary_faces, prep.is_boundary.clone()),
+            guard: prep.guard,
+            pole: prep.pole,
+            dirs,
+            target: radii.clone(),
+            radii,
+            mapped,
+            splits: Vec::new(),
+        }
+    }
+
+    // Accessors used by `finish`.
+    pub fn orig(&self) -> &[Point] {
+        &self.mesh.orig
+    }
+
+    #[inline]
+    fn is_free(&self, v: u32) -> bool {
+        v != self.guard && !self.mesh.is_boundary[v as usize]
+    }
+
+    fn recheck(&self, tets: &[u32], bad: &mut BTreeSet<u32>) {
+        for &t in tets {
+            if tet_sign(&self.mapped, &self.mesh.tets[t as usize]) == Sign::Positive {
+                bad.remove(&t);
+            } else {
+                bad.insert(t);
+            }
+        }
+    }
+
+    /// The new inverse radius for `v` that makes all its tets positive, if one exists and
+    /// differs from the current one.
+    fn repair_value(&self, v: u32) -> Option<f64> {
+        const ETA: f64 = 1e-7;
+        let mut lo = 1.0f64;
+        let mut hi = f64::INFINITY;
+        for &t in &self.mesh.vertex_tets[v as usize] {
+            let tet = self.mesh.tets[t as usize];
+            if tet.contains(&self.guard) {
+                continue;
+            }
+            let u: [&Point; 4] = [
+                &self.dirs[tet[0] as usize],
+                &self.dirs[tet[1] as usize],
+                &self.dirs[tet[2] as usize],
+                &self.dirs[tet[3] as usize],
+            ];
+            let s: [f64; 4] = [
+                1.0 / self.radii[tet[0] as usize],
+                1.0 / self.radii[tet[1] as usize],
+                1.0 / self.radii[tet[2] as usize],
+                1.0 / self.radii[tet[3] as usize],
+            ];
+            let k = tet.iter().position(|&x| x == v)?;
+            let mut r = 0.0;
+            let mut rabs = 0.0;
+            let mut ck = 0.0;
+            for i in 0..4 {
+                let o: Vec<usize> = (0..4).filter(|&j| j != i).collect();
+                let m = det3(u[o[0]], u[o[1]], u[o[2]]);
+                let c = if i % 2 == 0 { m } else { -m };
+                if i == k {
+                    ck = c;
+                } else {
+                    r += s[i] * c;
+                    rabs += (s[i] * c).abs();
+                }
+            }
+            let need = -r + ETA * rabs;
+            if ck > 0.0 {
+                lo = lo.max(need / ck);
+            } else if ck < 0.0 {
+                hi = hi.min(need / ck);
+            } else if need >= 0.0 {
+                return None;
+            }
+        }
+        if !(lo < hi) || !lo.is_finite() {
+            return None;
+        }
+        let (a, b) = if hi.is_finite() {
+            (lo + 0.25 * (hi - lo), hi - 0.25 * (hi - lo))
+        } else {
+            (lo * 1.05, f64::INFINITY)
+        };
+        let t = self.target[v as usize];
+        let want = if t > 0.0 && t < 1.0 { 1.0 / t } else { a };
+        let s_new = want.clamp(a, b);
+        let s_cur = 1.0 / self.radii[v as usize];
+        if s_new == s_cur || !s_new.is_finite() {
+            None
+        } else {
+            Some(s_new)
+        }
+    }
+
+    fn set_radius(&mut self, v: u32, r: f64) {
+        self.radii[v as usize] = r;
+        self.mapped[v as usize] = scale(r, &self.dirs[v as usize]);
+    }
+
+    /// Gauss–Seidel sweeps of radial repair over the vertices of bad tets. Returns the number
+    /// of distinct vertices moved.
+    fn radial_repair(&mut self, bad: &mut BTreeSet<u32>) -> usize {
+        let mut moved = BTreeSet::new();
+        for _sweep in 0..8 {
+            if bad.is_empty() {
+                break;
+            }
+            let mut progress = false;
+            let list: Vec<u32> = bad.iter().copied().collect();
+            for t in list {
+                if !bad.contains(&t) {
+                    continue;
+                }
+                let tet = self.mesh.tets[t as usize];
+                for &v in &tet {
+                    if !self.is_free(v) {
+                        continue;
+                    }
+                    let Some(s_new) = self.repair_value(v) else {
+                        continue;
+                    };
+                    let old = self.radii[v as usize];
+                    self.set_radius(v, 1.0 / s_new);
+                    let around = self.mesh.vertex_tets[v as usize].clone();
+                    let before = bad.len();
+                    let mut trial = bad.clone();
+                    self.recheck(&around, &mut trial);
+                    if trial.len() < before || (!trial.contains(&t) && trial.len() <= before) {
+                        *bad = trial;
+                        moved.insert(v);
+                        progress = true;
+                    } else {
+                        self.set_radius(v, old);
+                    }
+                    if !bad.contains(&t) {
+                        break;
+                    }
+                }
+            }
+            if !progress {
+                break;
+            }
+        }
+        moved.len()
+    }
+
+    /// Split the longest valid edge of each bad tet. Returns the number of edges split.
+    fn refine(
+        &mut self,
+        bad: &mut BTreeSet<u32>,
+        new_radius: &(dyn Fn(&Point, f64, f64) -> f64 + Sync),
+        budget: usize,
+    ) -> usize {
+        let list: Vec<u32> = bad.iter().copied().collect();
+        let mut done = 0;
+        for t in list {
+            if done >= budget {
+                break;
+            }
+            if !bad.contains(&t) {
+                continue;
+            }
+            let tet = self.mesh.tets[t as usize];
+            let mut edges: Vec<(f64, u32, u32)> = Vec::with_capacity(6);
+            for i in 0..4 {
+                for j in i + 1..4 {
+                    let (a, b) = (tet[i].min(tet[j]), tet[i].max(tet[j]));
+                    let p = &self.mapped[a as usize];
+                    let q = &self.mapped[b as usize];
+                    let l = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
+                    edges.push((l, a, b));
+                }
+            }
+            edges.sort_by(|x, y| y.0.total_cmp(&x.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+            for &(_, a, b) in &edges {
+                if !self.mesh.split_is_valid(a, b, Some(&self.pole)) {
+                    continue;
+                }
+                let Some(split) = self.mesh.split(a, b) else {
+                    continue;
+                };
+                let m = split.new_vertex;
+                let mp = self.mesh.orig[m as usize];
+                let u = direction(&mp, &self.pole);
+                let (ra, rb) = (self.radii[a as usize], self.radii[b as usize]);
+                let r = if self.mesh.is_boundary[m as usize] {
+                    1.0
+                } else {
+                    let r = new_radius(&mp, ra, rb);
+                    if r > 0.0 && r < 1.0 {
+                        r
+                    } else {
+                        (0.5 * (ra + rb)).min(1.0 - 1e-6)
+                    }
+                };
+                self.dirs.push(u);
+                self.radii.push(r);
+                self.target.push(r);
+                self.mapped.push(scale(r, &u));
+                self.splits.push([a, b]);
+                self.recheck(&split.tets, bad);
+                done += 1;
+                break;
+            }
+        }
+        done
+    }
+
+    /// Radial repair, then rounds of refinement + repair, recording the fixes.
+    pub fn fix(
+        &mut self,
+        bad: Vec<u32>,
+        new_radius: &(dyn Fn(&Point, f64, f64) -> f64 + Sync),
+        rounds: usize,
+        max_added: usize,
+        fixes: &mut Vec<Fix>,
+    ) {
+        self.mesh.build_vertex_tets();
+        let mut bad: BTreeSet<u32> = bad.into_iter().collect();
+        let before = bad.len();
+        let moved = self.radial_repair(&mut bad);
+        if moved > 0 {
+            fixes.push(Fix::RadialRepair {
+                vertices_moved: moved,
+                bad_before: before,
+                bad_after: bad.len(),
+            });
+        }
+        let mut added = 0;
+        for round in 1..=rounds {
+            if bad.is_empty() || added >= max_added {
+                break;
+            }
+            let before = bad.len();
+            let split = self.refine(&mut bad, new_radius, max_added - added);
+            added += split;
+            if split == 0 {
+                break;
+            }
+            let _moved = self.radial_repair(&mut bad);
+            fixes.push(Fix::Refine {
+                round,
+                edges_split: split,
+                bad_before: before,
+                bad_after: bad.len(),
+            });
+        }
+    }
+}
+
+#[inline]
+fn det3(a: &Point, b: &Point, c: &Point) -> f64 {
+    a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+        + a[2] * (b[0] * c[1] - b[1] * c[0])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::tet_volume;
+
+    #[test]
+    fn inverse_radius_volume_identity() {
+        // vol(r_i u_i) · Π s_i == Σ s_i (−1)^i det(others)/6, for random data.
+        let u: [Point; 4] = [
+            [0.6, 0.8, 0.0],
+            [0.0, 0.6, 0.8],
+            [0.8, 0.0, 0.6],
+            [-0.48, 0.6, 0.64],
+        ];
+        let r = [0.9, 0.7, 0.4, 0.55];
+        let p: Vec<Point> = (0..4).map(|i| scale(r[i], &u[i])).collect();
+        let vol = tet_volume(&p[0], &p[1], &p[2], &p[3]);
+        let s: Vec<f64> = r.iter().map(|x| 1.0 / x).collect();
+        let mut f = 0.0;
+        for i in 0..4 {
+            let o: Vec<usize> = (0..4).filter(|&j| j != i).collect();
+            let m = det3(&u[o[0]], &u[o[1]], &u[o[2]]);
+            f += s[i] * if i % 2 == 0 { m } else { -m };
+        }
+        let lhs = vol * s.iter().product::<f64>() * 6.0;
+        assert!((lhs - f).abs() < 1e-12 * f.abs().max(1.0), "{lhs} vs {f}");
+    }
+
+    #[test]
+    fn split_keeps_conformity_and_volume() {
+        // Two tets sharing face (1,2,3); split the shared edge (1,2).
+        let m = TetMesh {
+            positions: vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [0.0, 0.0, 1.0],
+                [1.0, 1.0, 1.0],
+            ],
+            tets: vec![[0, 1, 2, 3], [1, 2, 3, 4]],
+            labels: None,
+        };
+        let adj = m.adjacency().unwrap();
+        let mut is_b = vec![true; 5];
+        is_b[0] = true;
+        let mut r = Refiner::new(&m, &adj.boundary_faces, is_b);
+        r.build_vertex_tets();
+        assert!(r.split_is_valid(1, 2, None));
+        let s = r.split(1, 2).unwrap();
+        assert_eq!(s.new_vertex, 5);
+        assert_eq!(r.tets.len(), 4);
+        let refined = TetMesh {
+            positions: r.orig.clone(),
+            tets: r.tets.clone(),
+            labels: None,
+        };
+        assert!((refined.volume() - m.volume()).abs() < 1e-15);
+        let adj2 = refined.adjacency().unwrap();
+        // The boundary of the refined mesh = 6 original faces, 4 of which contain edge (1,2)?
+        // Faces containing edge 1-2: (0,1,2) [tet 0] and (1,2,4) [tet 1]: each split in two.
+        assert_eq!(adj2.boundary_faces.len(), 8);
+        assert!(r.is_boundary[5]);
+        // Boundary flags agree with the recomputed adjacency.
+        let mut flags = vec![0u8; r.tets.len()];
+        for &(t, i) in &adj2.boundary_faces {
+            flags[t as usize] |= 1 << i;
+        }
+        assert_eq!(flags, r.bflags);
+        assert_eq!(r.parent, vec![0, 1, 0, 1]);
+    }
+}

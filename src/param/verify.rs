@@ -1,0 +1,171 @@
+//! Independent re-verification of a ball map from the part and the map alone.
+//!
+//! What it checks (trusting none of the numbers stored in the [`BallMap`]): the part is a
+//! valid star part for the guard (same validation as [`super::ball_map`], exact star
+//! certificate); the recorded edge bisections replay to exactly the stored tets, each split
+//! valid (children positive in the original space, boundary halves still facing away from the
+//! guard); then, on the replayed mesh and the stored ball coordinates, with exact
+//! [`orient3d`]: every mapped tet positive, every mapped boundary triangle with the origin
+//! strictly on its inner side, the guard at the origin, boundary vertices on the unit sphere
+//! within [`super::SPHERE_TOLERANCE`] and all vertices in the closed unit ball.
+//!
+//! Why this proves bijectivity onto the polyhedral ball `B'` bounded by the mapped boundary:
+//! the star certificate makes every cone `(g, a, b, c)` over a boundary face positive, so the
+//! boundary has winding number 1 about `g`; scaling each vertex along its own ray keeps every
+//! cone positive (the cone's volume only gets positive factors), hence the mapped boundary has
+//! winding number 1 about the origin (checked exactly by the cone test). A PL map whose tets are
+//! all positively oriented and whose boundary image has degree 1 covers every point of `B'`
+//! exactly once.
+//!
+//! Cost: O(n log n) for `n` tets (adjacency), O(n) exact predicates, O(k·d) for `k` splits.
+
+use super::repair::Refiner;
+use super::{classify, prepare, BallMap, SPHERE_TOLERANCE};
+use crate::geometry::predicates::{orient3d, Sign};
+use crate::mesh::{TetMesh, TET_FACES};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Outcome of [`verify`].
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct VerifyReport {
+    /// Every check passed.
+    pub ok: bool,
+    pub vertices: usize,
+    pub tets: usize,
+    /// Mapped tets with negative / zero exact orientation.
+    pub inverted: usize,
+    pub flat: usize,
+    /// Replayed tets that are not positive in the original space.
+    pub original_nonpositive: usize,
+    /// Boundary faces (original space) that do not have the guard strictly inside.
+    pub star_violations: usize,
+    /// Mapped boundary faces that do not have the origin strictly inside.
+    pub cone_violations: usize,
+    /// Largest `||F(v)| − 1|` over boundary vertices.
+    pub sphere_error: f64,
+    /// Largest `|F(v)|`.
+    pub max_radius: f64,
+    /// Vertices with `|F(v)| > 1 + tolerance`.
+    pub outside_ball: usize,
+    /// The guard vertex maps to exactly the origin.
+    pub guard_at_origin: bool,
+    /// Structural problems (invalid part, bad split list, stored tets differ, ...).
+    pub problems: Vec<String>,
+}
+
+/// Re-verify `map` for `part`. Never panics on inconsistent data: problems are reported.
+pub fn verify(part: &TetMesh, map: &BallMap) -> VerifyReport {
+    let mut rep = VerifyReport::default();
+    let prep = match prepare(part, map.guard_vertex) {
+        Ok(p) => p,
+        Err(e) => {
+            rep.problems.push(e.to_string());
+            return rep;
+        }
+    };
+    let mut mesh = Refiner::new(part, &prep.boundary_faces, prep.is_boundary.clone());
+    mesh.build_vertex_tets();
+    for (k, &[a, b]) in map.splits.iter().enumerate() {
+        let n = mesh.orig.len() as u32;
+        if a >= n || b >= n || a == b {
+            rep.problems.push(format!("split {k}: edge ({a}, {b}) is not an edge of the mesh"));
+            return rep;
+        }
+        if !mesh.split_is_valid(a, b, Some(&prep.pole)) {
+            rep.problems.push(format!(
+                "split {k}: bisecting edge ({a}, {b}) is not valid (no such edge, a child not positive, or a boundary half facing the guard)"
+            ));
+            return rep;
+        }
+        mesh.split(a, b);
+    }
+    rep.vertices = mesh.orig.len();
+    rep.tets = mesh.tets.len();
+    if map.positions.len() != mesh.orig.len() {
+        rep.problems.push(format!(
+            "the map has {} positions but the (refined) part has {} vertices",
+            map.positions.len(),
+            mesh.orig.len()
+        ));
+        return rep;
+    }
+    if map.tets != mesh.tets {
+        rep.problems
+            .push("the stored tets differ from the replayed refinement of the part".into());
+    }
+    if map.parent != mesh.parent {
+        rep.problems
+            .push("the stored parent tets differ from the replayed refinement".into());
+    }
+    if let Some(v) = map
+        .positions
+        .iter()
+        .position(|p| p.iter().any(|c| !c.is_finite()))
+    {
+        rep.problems
+            .push(format!("ball position of vertex {v} is not finite"));
+        return rep;
+    }
+    let pos = &map.positions;
+    rep.original_nonpositive = mesh
+        .tets
+        .par_iter()
+        .filter(|t| {
+            let p = |i: usize| &mesh.orig[t[i] as usize];
+            orient3d(p(0), p(1), p(2), p(3)) != Sign::Positive
+        })
+        .count();
+    let (inv, flat, _) = classify(pos, &mesh.tets);
+    rep.inverted = inv;
+    rep.flat = flat;
+    let origin = [0.0; 3];
+    let faces: Vec<[u32; 3]> = mesh
+        .tets
+        .iter()
+        .zip(&mesh.bflags)
+        .flat_map(|(t, &f)| {
+            (0..4)
+                .filter(move |i| f & (1 << i) != 0)
+                .map(move |i| {
+                    let l = TET_FACES[i];
+                    [t[l[0]], t[l[1]], t[l[2]]]
+                })
+        })
+        .collect();
+    rep.star_violations = faces
+        .par_iter()
+        .filter(|f| {
+            let p = |i: usize| &mesh.orig[f[i] as usize];
+            orient3d(p(0), p(1), p(2), &prep.pole) != Sign::Negative
+        })
+        .count();
+    rep.cone_violations = faces
+        .par_iter()
+        .filter(|f| {
+            let p = |i: usize| &pos[f[i] as usize];
+            orient3d(p(0), p(1), p(2), &origin) != Sign::Negative
+        })
+        .count();
+    for (v, p) in pos.iter().enumerate() {
+        let r = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+        rep.max_radius = rep.max_radius.max(r);
+        if r > 1.0 + SPHERE_TOLERANCE {
+            rep.outside_ball += 1;
+        }
+        if mesh.is_boundary[v] {
+            rep.sphere_error = rep.sphere_error.max((r - 1.0).abs());
+        }
+    }
+    rep.guard_at_origin = pos[map.guard_vertex as usize] == origin;
+    rep.ok = rep.problems.is_empty()
+        && rep.inverted == 0
+        && rep.flat == 0
+        && rep.original_nonpositive == 0
+        && rep.star_violations == 0
+        && rep.cone_violations == 0
+        && rep.outside_ball == 0
+        && rep.sphere_error <= SPHERE_TOLERANCE
+        && rep.guard_at_origin;
+    rep
+}
