@@ -147,17 +147,18 @@ pub fn ball(n: usize) -> Result<(TetMesh, u32)> {
     Ok((m, g))
 }
 
-/// A star-shaped blob: the [`ball`] scaled along each ray by
-/// `1 + amplitude·sin(3x)·cos(2y)·cos(z)` of the ray direction `(x, y, z)`.
+/// A star-shaped blob: the [`cube`] scaled along each ray by
+/// `1 + amplitude·r²·sin(3x)·cos(2y)·cos(z)` of the ray direction `(x, y, z)` at distance `r`
+/// from the centre (the `r²` keeps the deformation smooth at the centre).
 pub fn star_blob(n: usize, amplitude: f64) -> Result<(TetMesh, u32)> {
-    let (b, g) = ball(n)?;
+    let (b, g) = cube(n)?;
     let m = deform(&b, |p| {
         let l = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
         if l == 0.0 {
             return *p;
         }
         let u = [p[0] / l, p[1] / l, p[2] / l];
-        let f = 1.0 + amplitude * (3.0 * u[0]).sin() * (2.0 * u[1]).cos() * u[2].cos();
+        let f = 1.0 + amplitude * l * l * (3.0 * u[0]).sin() * (2.0 * u[1]).cos() * u[2].cos();
         [p[0] * f, p[1] * f, p[2] * f]
     })?;
     Ok((m, g))

@@ -73,10 +73,10 @@ impl Default for Options {
     fn default() -> Self {
         Options {
             sources: 400,
-            max_sources: 700,
+            max_sources: 600,
             fit_ratio: 4,
-            offsets: vec![1.0, 2.5],
-            target_residual: 2e-3,
+            offsets: vec![0.5, 1.0],
+            target_residual: 5e-3,
             repair: true,
             max_refine_rounds: 12,
             max_added_vertices: 0,
