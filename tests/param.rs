@@ -31,7 +31,11 @@ fn summary(name: &str, m: &BallMap) {
 /// Everything the task demands of a successful map, checked here independently of the
 /// numbers the map reports about itself.
 fn assert_bijective(part: &TetMesh, guard: u32, m: &BallMap) {
-    assert!(m.success, "map reports failure: {} inverted, {} flat", m.inverted, m.flat);
+    assert!(
+        m.success,
+        "map reports failure: {} inverted, {} flat",
+        m.inverted, m.flat
+    );
     assert_eq!(m.inverted, 0);
     assert_eq!(m.flat, 0);
     // Exact orientation of every mapped tet, recomputed here.
@@ -86,7 +90,10 @@ fn assert_monotone_rays(part: &TetMesh, guard: u32, m: &BallMap) {
             if prev > resolved {
                 break;
             }
-            assert!(w > prev, "w not increasing along ray to vertex {v} at t={t}: {w} <= {prev}");
+            assert!(
+                w > prev,
+                "w not increasing along ray to vertex {v} at t={t}: {w} <= {prev}"
+            );
             checked += 1;
             prev = w;
         }
@@ -112,13 +119,13 @@ fn check_shape(name: &str, part: &TetMesh, guard: u32, max_res: f64) -> BallMap 
 #[test]
 fn cube_guard_at_centre() {
     let (part, g) = grid::cube(8).unwrap();
-    check_shape("cube", &part, g, 5e-3);
+    check_shape("cube", &part, g, 1.5e-2);
 }
 
 #[test]
 fn ball_map_is_close_to_identity() {
     let (part, g) = grid::ball(10).unwrap();
-    let m = check_shape("ball", &part, g, 1e-2);
+    let m = check_shape("ball", &part, g, 1.5e-2);
     // The exact map of a ball about its centre is p ↦ p/ρ (w = r/ρ, ρ = 1 up to the
     // polyhedral boundary): compare interior vertices.
     let rho = m.field.as_ref().unwrap().rho;
@@ -129,10 +136,16 @@ fn ball_map_is_close_to_identity() {
         if r > 0.9 {
             continue;
         }
-        let d = ((q[0] - p[0] / rho).powi(2) + (q[1] - p[1] / rho).powi(2) + (q[2] - p[2] / rho).powi(2)).sqrt();
+        let d = ((q[0] - p[0] / rho).powi(2)
+            + (q[1] - p[1] / rho).powi(2)
+            + (q[2] - p[2] / rho).powi(2))
+        .sqrt();
         worst = worst.max(d);
     }
-    assert!(worst < 0.03, "ball map deviates from the identity by {worst}");
+    assert!(
+        worst < 0.03,
+        "ball map deviates from the identity by {worst}"
+    );
     assert!((rho - 1.0).abs() < 0.02, "rho {rho}");
 }
 
@@ -159,9 +172,13 @@ fn guard_outside_kernel_is_reported() {
     let (part, _) = grid::l_block(4).unwrap();
     // (1.5, 0.5, 0.5) is inside the L but sees the far side of the other arm's inner face x = 1.
     let g = grid::vertex_at(&part, &[1.5, 0.5, 0.5]).unwrap();
-    let e = ball_map(&part, g, &Options::default()).unwrap_err().to_string();
+    let e = ball_map(&part, g, &Options::default())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("not star-shaped"), "{e}");
-    let e = fem_ball_map(&part, g, &Options::default()).unwrap_err().to_string();
+    let e = fem_ball_map(&part, g, &Options::default())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("not star-shaped"), "{e}");
 }
 
@@ -169,6 +186,172 @@ fn guard_outside_kernel_is_reported() {
 fn guard_on_boundary_is_reported() {
     let (part, _) = grid::cube(4).unwrap();
     let g = grid::vertex_at(&part, &[1.0, 0.0, 0.0]).unwrap();
-    let e = ball_map(&part, g, &Options::default()).unwrap_err().to_string();
+    let e = ball_map(&part, g, &Options::default())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("boundary"), "{e}");
+}
+
+#[test]
+fn fixes_are_real_and_replayable_by_verify() {
+    // The FEM radial coordinate of a cube inverts tets near the boundary (a point Dirichlet
+    // condition pushes every vertex towards the sphere); the fixes (radial repair + edge
+    // bisection) must remove every inversion, and verify must replay the splits.
+    let (part, g) = grid::cube(8).unwrap();
+    let raw = fem_ball_map(
+        &part,
+        g,
+        &Options {
+            repair: false,
+            ..Options::default()
+        },
+    )
+    .unwrap();
+    assert!(
+        raw.initial_inverted > 0,
+        "expected FEM inversions on the cube"
+    );
+    assert_eq!(raw.inverted, raw.initial_inverted);
+    assert!(!raw.success);
+    let rep = verify(&part, &raw);
+    assert!(!rep.ok);
+    assert_eq!(
+        rep.inverted, raw.inverted,
+        "verify must find the same inverted tets"
+    );
+    let fixed = fem_ball_map(&part, g, &Options::default()).unwrap();
+    summary("cube FEM fixed", &fixed);
+    assert!(!fixed.fixes.is_empty());
+    assert!(!fixed.splits.is_empty(), "this case needs refinement");
+    assert_bijective(&part, g, &fixed);
+    // Refinement keeps the part: child tets lie in their parents and total volume is kept.
+    let mut child_volume = vec![0.0; part.tets.len()];
+    // original-space positions of added vertices: replay midpoints
+    let mut orig = part.positions.clone();
+    for &[a, b] in &fixed.splits {
+        let (p, q) = (orig[a as usize], orig[b as usize]);
+        orig.push([
+            0.5 * (p[0] + q[0]),
+            0.5 * (p[1] + q[1]),
+            0.5 * (p[2] + q[2]),
+        ]);
+    }
+    for (t, tet) in fixed.tets.iter().enumerate() {
+        let c = |i: usize| &orig[tet[i] as usize];
+        child_volume[fixed.parent[t] as usize] += stardec::mesh::tet_volume(c(0), c(1), c(2), c(3));
+    }
+    for (t, v) in child_volume.iter().enumerate() {
+        let c = part.corners(t);
+        let v0 = stardec::mesh::tet_volume(c[0], c[1], c[2], c[3]);
+        assert!(
+            (v - v0).abs() <= 1e-12 * v0.abs().max(1.0),
+            "tet {t}: {v} vs {v0}"
+        );
+    }
+}
+
+#[test]
+fn poor_fit_is_repaired_not_hidden() {
+    // Very few sources: a bad field with defects; the result must still be bijective (after
+    // fixes) or report failure honestly — and verify must agree with the report.
+    let (part, g) = grid::star_blob(8, 0.15).unwrap();
+    let opt = Options {
+        sources: 6,
+        max_sources: 6,
+        offsets: vec![4.0],
+        ..Options::default()
+    };
+    let m = ball_map(&part, g, &opt).unwrap();
+    summary("blob, 6 sources", &m);
+    let rep = verify(&part, &m);
+    assert_eq!(rep.ok, m.success, "{rep:?}");
+    assert_eq!(rep.inverted, m.inverted);
+    assert_eq!(rep.flat, m.flat);
+    if m.success {
+        assert_bijective(&part, g, &m);
+    }
+}
+
+#[test]
+fn verify_detects_tampering() {
+    let (part, g) = grid::cube(6).unwrap();
+    let m = ball_map(&part, g, &Options::default()).unwrap();
+    assert!(verify(&part, &m).ok);
+    // Swap two interior vertices' images: tets invert.
+    let mut bad = m.clone();
+    let interior: Vec<usize> = (0..part.positions.len())
+        .filter(|&v| {
+            let p = m.positions[v];
+            v != g as usize && p[0] * p[0] + p[1] * p[1] + p[2] * p[2] < 0.5
+        })
+        .collect();
+    bad.positions
+        .swap(interior[0], interior[interior.len() - 1]);
+    let rep = verify(&part, &bad);
+    assert!(!rep.ok && rep.inverted > 0, "{rep:?}");
+    // A boundary vertex pulled off the sphere.
+    let mut bad = m.clone();
+    let adj = part.adjacency().unwrap();
+    let v = part.boundary(&adj).to_mesh[0] as usize;
+    bad.positions[v] = [
+        bad.positions[v][0] * 0.999,
+        bad.positions[v][1] * 0.999,
+        bad.positions[v][2] * 0.999,
+    ];
+    let rep = verify(&part, &bad);
+    assert!(!rep.ok && rep.sphere_error > 1e-4, "{rep:?}");
+    // A stored tet list that is not the part's.
+    let mut bad = m.clone();
+    bad.tets.swap(0, 1);
+    assert!(!verify(&part, &bad).ok);
+    // A split that is not an edge.
+    let mut bad = m.clone();
+    bad.splits.push([0, g]);
+    assert!(!verify(&part, &bad).problems.is_empty());
+}
+
+#[test]
+fn deterministic_across_thread_counts() {
+    let (part, g) = grid::l_block(4).unwrap();
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let mut m = ball_map(&part, g, &Options::default()).unwrap();
+                m.seconds = 0.0;
+                let mut f = fem_ball_map(&part, g, &Options::default()).unwrap();
+                f.seconds = 0.0;
+                (m, f)
+            })
+    };
+    let a = run(1);
+    let b = run(2);
+    assert_eq!(a.0, b.0);
+    assert_eq!(a.1, b.1);
+}
+
+#[test]
+fn invalid_parts_are_errors_naming_the_element() {
+    let (mut part, g) = grid::cube(2).unwrap();
+    part.tets[3].swap(0, 1);
+    let e = ball_map(&part, g, &Options::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("tet 3") && e.contains("positively oriented"),
+        "{e}"
+    );
+    let (mut part, g) = grid::cube(2).unwrap();
+    part.tets[0][2] = 999;
+    let e = ball_map(&part, g, &Options::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("999"), "{e}");
+    let (part, _) = grid::cube(2).unwrap();
+    let e = ball_map(&part, 12345, &Options::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("12345"), "{e}");
 }

@@ -82,12 +82,16 @@ pub fn harmonic_radial(part: &TetMesh, is_boundary: &[bool], guard: u32) -> Resu
             }
         }
     }
-    trip.sort_unstable_by(|a, b| (a.1, a.0).cmp(&(b.1, b.0)));
+    trip.sort_unstable_by_key(|a| (a.1, a.0));
     let mut merged: Vec<Triplet<u32, u32, f64>> = Vec::with_capacity(trip.len() / 2);
     for (r, c, v) in trip {
         match merged.last_mut() {
             Some(last) if last.row == r && last.col == c => last.val += v,
-            _ => merged.push(Triplet { row: r, col: c, val: v }),
+            _ => merged.push(Triplet {
+                row: r,
+                col: c,
+                val: v,
+            }),
         }
     }
     let a = SparseColMat::<u32, f64>::try_new_from_triplets(nfree, nfree, &merged)
@@ -102,7 +106,8 @@ pub fn harmonic_radial(part: &TetMesh, is_boundary: &[bool], guard: u32) -> Resu
     .map_err(|e| Error::stage("param", format!("FEM symbolic Cholesky failed: {e:?}")))?;
     let mut values = vec![0.0f64; symbolic.len_val()];
     {
-        let mut mem = MemBuffer::new(symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()));
+        let mut mem =
+            MemBuffer::new(symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default()));
         symbolic
             .factorize_numeric_llt(
                 &mut values,
@@ -136,7 +141,10 @@ pub fn harmonic_radial(part: &TetMesh, is_boundary: &[bool], guard: u32) -> Resu
         }
     }
     if w.iter().any(|x| !x.is_finite()) {
-        return Err(Error::stage("param", "FEM solve produced non-finite values"));
+        return Err(Error::stage(
+            "param",
+            "FEM solve produced non-finite values",
+        ));
     }
     Ok(w)
 }
@@ -147,7 +155,12 @@ mod tests {
 
     #[test]
     fn stiffness_rows_sum_to_zero_and_match_cotangent_formula() {
-        let p = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.2, 0.3, 0.9]];
+        let p = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.2, 0.3, 0.9],
+        ];
         let k = tet_stiffness([&p[0], &p[1], &p[2], &p[3]]);
         for i in 0..4 {
             let s: f64 = k[i].iter().sum();
@@ -163,6 +176,11 @@ mod tests {
         let cos = dot(&ni, &nj) / (dot(&ni, &ni) * dot(&nj, &nj)).sqrt();
         let theta = cos.acos();
         let expected = -len / (6.0 * theta.tan());
-        assert!((k[i][j] - expected).abs() < 1e-12, "{} vs {}", k[i][j], expected);
+        assert!(
+            (k[i][j] - expected).abs() < 1e-12,
+            "{} vs {}",
+            k[i][j],
+            expected
+        );
     }
 }

@@ -181,7 +181,9 @@ pub fn plus_block(n: usize) -> Result<(TetMesh, u32)> {
     let a = 1.0 / 3.0;
     let m = kuhn_grid([3 * n; 3], [-1.0; 3], [1.0; 3], |c| {
         let inside = |x: f64| x.abs() < a;
-        (inside(c[1]) && inside(c[2])) || (inside(c[0]) && inside(c[2])) || (inside(c[0]) && inside(c[1]))
+        (inside(c[1]) && inside(c[2]))
+            || (inside(c[0]) && inside(c[2]))
+            || (inside(c[0]) && inside(c[1]))
     });
     with_guard(m, [0.0; 3])
 }

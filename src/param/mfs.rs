@@ -17,7 +17,8 @@
 //! once and never re-enters: a radial source is outside for any `d > 0`, and a point `q` is
 //! outside iff it is not strictly on the inner side of the boundary face whose cone from `g`
 //! contains it (exact `orient3d` tests; O(F) per source with a direction-box reject). The offset `d` (in units of the source spacing)
-//! is chosen among [`super::Options::offsets`] by the error on held-out boundary points, and
+//! is chosen among [`super::Options::offsets`] by the error on held-out boundary points of a
+//! pilot fit (half the sources and fit points), and
 //! sources are added near the worst held-out points while the error exceeds
 //! [`super::Options::target_residual`].
 //!
@@ -78,7 +79,8 @@ impl MfsField {
 
     #[inline]
     fn h_normalized(&self, x: &Point) -> f64 {
-        let mut h = self.affine[0] + self.affine[1] * x[0] + self.affine[2] * x[1] + self.affine[3] * x[2];
+        let mut h =
+            self.affine[0] + self.affine[1] * x[0] + self.affine[2] * x[1] + self.affine[3] * x[2];
         for (s, c) in self.sources.iter().zip(&self.coeffs) {
             let d = [x[0] - s[0], x[1] - s[1], x[2] - s[2]];
             h += c / (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
@@ -186,7 +188,10 @@ pub(crate) fn fit(
         }
     }
     if !(rmax > 0.0 && rmax.is_finite()) {
-        return Err(Error::stage("param", "degenerate part: boundary at the pole or not finite"));
+        return Err(Error::stage(
+            "param",
+            "degenerate part: boundary at the pole or not finite",
+        ));
     }
     let scale = 1.0 / rmax;
     let norm = |p: &Point| {
@@ -210,7 +215,7 @@ pub(crate) fn fit(
         area += a;
         rho_acc += a * norm3(&c);
     }
-    if !(area > 0.0) {
+    if area.is_nan() || area <= 0.0 {
         return Err(Error::stage("param", "the part boundary has zero area"));
     }
     let rho = rho_acc / area;
@@ -234,7 +239,10 @@ pub(crate) fn fit(
     for &i in &fit_idx {
         is_fit[i] = true;
     }
-    let held: Vec<Point> = (0..cand.len()).filter(|&i| !is_fit[i]).map(|i| cand[i]).collect();
+    let held: Vec<Point> = (0..cand.len())
+        .filter(|&i| !is_fit[i])
+        .map(|i| cand[i])
+        .collect();
     let held_normals: Vec<Point> = (0..cand.len())
         .filter(|&i| !is_fit[i])
         .map(|i| samples.normals[i])
@@ -252,26 +260,59 @@ pub(crate) fn fit(
     } else {
         settings.offsets.clone()
     };
-    let mut best: Option<(f64, f64, MfsField)> = None;
     for &alpha in &offsets {
         if !(alpha > 0.0 && alpha.is_finite()) {
             return Err(Error::Option(format!(
                 "param offsets must be positive and finite, got {alpha}"
             )));
         }
-        let sources: Vec<Point> = base
-            .par_iter()
-            .map(|(x, n)| place_source(&star, x, n, alpha * spacing))
-            .collect();
-        let field = solve(&fit_pts, sources, rho, scale, pole)?;
-        let err = max_error(&field, &held).max(max_error(&field, &fit_pts));
-        if best.as_ref().is_none_or(|b| err < b.0) {
-            best = Some((err, alpha, field));
-        }
     }
-    let Some((mut err, alpha, mut field)) = best else {
-        return Err(Error::stage("param", "no source offset could be tried"));
+    let sources_at = |alpha: f64, base: &[(Point, Point)], spacing: f64| -> Vec<Point> {
+        base.par_iter()
+            .map(|(x, n)| place_source(&star, x, n, alpha * spacing))
+            .collect()
     };
+    // Offset choice by a pilot fit with half the sources and half the fit points (1/8 of
+    // the cost of a full fit per offset), scored on held-out points.
+    let alpha = if offsets.len() == 1 {
+        offsets[0]
+    } else {
+        let pilot_fit: Vec<Point> = voxel_subsample(&fit_pts, fit_pts.len() / 2)
+            .into_iter()
+            .map(|i| fit_pts[i])
+            .collect();
+        let pilot_base: Vec<(Point, Point)> = voxel_subsample(
+            &base.iter().map(|b| b.0).collect::<Vec<_>>(),
+            (base.len() / 2).max(4),
+        )
+        .into_iter()
+        .map(|i| base[i])
+        .collect();
+        let pilot_spacing = (area / pilot_base.len() as f64).sqrt();
+        let mut best: Option<(f64, f64)> = None;
+        for &alpha in &offsets {
+            let field = solve(
+                &pilot_fit,
+                sources_at(alpha, &pilot_base, pilot_spacing),
+                rho,
+                scale,
+                pole,
+            )?;
+            let err = max_error(&field, &held).max(max_error(&field, &fit_pts));
+            if best.map_or(true, |b| err < b.0) {
+                best = Some((err, alpha));
+            }
+        }
+        best.map_or(offsets[0], |b| b.1)
+    };
+    let mut field = solve(
+        &fit_pts,
+        sources_at(alpha, &base, spacing),
+        rho,
+        scale,
+        pole,
+    )?;
+    let mut err = max_error(&field, &held).max(max_error(&field, &fit_pts));
     let initial_sources = field.sources.len();
 
     // Adaptive refinement of the source set near the worst held-out points.
@@ -289,7 +330,11 @@ pub(crate) fn fit(
         let mut order: Vec<usize> = (0..held.len()).collect();
         order.sort_by(|&a, &b| errs[b].total_cmp(&errs[a]).then(a.cmp(&b)));
         let worst: Vec<Point> = order.iter().take(4 * add).map(|&i| held[i]).collect();
-        let worst_n: Vec<Point> = order.iter().take(4 * add).map(|&i| held_normals[i]).collect();
+        let worst_n: Vec<Point> = order
+            .iter()
+            .take(4 * add)
+            .map(|&i| held_normals[i])
+            .collect();
         let chosen = voxel_subsample(&worst, add);
         let mut sources = field.sources.clone();
         let extra: Vec<Point> = chosen
@@ -451,7 +496,7 @@ impl StarBoundary {
         use crate::geometry::predicates::{orient3d, Sign};
         let o = [0.0; 3];
         let r = norm3(q);
-        if !(r > 0.0) {
+        if r.is_nan() || r <= 0.0 {
             return false;
         }
         let u = [q[0] / r, q[1] / r, q[2] / r];
@@ -459,7 +504,11 @@ impl StarBoundary {
         for (t, b) in self.tris.iter().zip(&self.bvh_boxes) {
             // A cone containing q has q's direction inside its spherical triangle, hence
             // (up to chord vs arc) near its direction box: cheap reject with a margin.
-            let m = 0.05 + 0.5 * (b.max[0] - b.min[0]).max(b.max[1] - b.min[1]).max(b.max[2] - b.min[2]);
+            let m = 0.05
+                + 0.5
+                    * (b.max[0] - b.min[0])
+                        .max(b.max[1] - b.min[1])
+                        .max(b.max[2] - b.min[2]);
             if (0..3).any(|k| u[k] < b.min[k] - m || u[k] > b.max[k] + m) {
                 continue;
             }
@@ -515,9 +564,10 @@ pub(crate) fn voxel_subsample(points: &[Point], target: usize) -> Vec<usize> {
             hi_b[k] = hi_b[k].max(p[k]);
         }
     }
-    let diag = ((hi_b[0] - lo_b[0]).powi(2) + (hi_b[1] - lo_b[1]).powi(2) + (hi_b[2] - lo_b[2]).powi(2))
-        .sqrt()
-        .max(1e-300);
+    let diag =
+        ((hi_b[0] - lo_b[0]).powi(2) + (hi_b[1] - lo_b[1]).powi(2) + (hi_b[2] - lo_b[2]).powi(2))
+            .sqrt()
+            .max(1e-300);
     let select = |h: f64| -> Vec<usize> {
         let mut cells: HashMap<[i64; 3], (usize, f64)> = HashMap::new();
         for (i, p) in points.iter().enumerate() {
@@ -573,7 +623,13 @@ fn max_mean(field: &MfsField, pts: &[Point]) -> (f64, f64) {
 }
 
 /// Least-squares fit of `H` on `fit` (normalized) with the given sources.
-fn solve(fit: &[Point], sources: Vec<Point>, rho: f64, scale: f64, pole: &Point) -> Result<MfsField> {
+fn solve(
+    fit: &[Point],
+    sources: Vec<Point>,
+    rho: f64,
+    scale: f64,
+    pole: &Point,
+) -> Result<MfsField> {
     let n_s = sources.len();
     let n = n_s + 4;
     let m = fit.len();
@@ -621,11 +677,25 @@ fn solve(fit: &[Point], sources: Vec<Point>, rho: f64, scale: f64, pole: &Point)
     let bs = qr_factor::recommended_block_size::<f64>(rows, n);
     let mut q_coeff = Mat::<f64>::zeros(bs, n);
     {
-        let mut mem = MemBuffer::new(qr_factor::qr_in_place_scratch::<f64>(rows, n, bs, par, Default::default()));
-        qr_factor::qr_in_place(a.as_mut(), q_coeff.as_mut(), par, MemStack::new(&mut mem), Default::default());
+        let mut mem = MemBuffer::new(qr_factor::qr_in_place_scratch::<f64>(
+            rows,
+            n,
+            bs,
+            par,
+            Default::default(),
+        ));
+        qr_factor::qr_in_place(
+            a.as_mut(),
+            q_coeff.as_mut(),
+            par,
+            MemStack::new(&mut mem),
+            Default::default(),
+        );
     }
     {
-        let mut mem = MemBuffer::new(qr_solve::solve_lstsq_in_place_scratch::<f64>(rows, n, bs, 1, par));
+        let mut mem = MemBuffer::new(qr_solve::solve_lstsq_in_place_scratch::<f64>(
+            rows, n, bs, 1, par,
+        ));
         qr_solve::solve_lstsq_in_place_with_conj(
             a.as_ref(),
             q_coeff.as_ref(),
@@ -638,7 +708,10 @@ fn solve(fit: &[Point], sources: Vec<Point>, rho: f64, scale: f64, pole: &Point)
     }
     let x: Vec<f64> = (0..n).map(|j| b[(j, 0)] * col_scale[j]).collect();
     if x.iter().any(|v| !v.is_finite()) {
-        return Err(Error::stage("param", "MFS fit produced non-finite coefficients"));
+        return Err(Error::stage(
+            "param",
+            "MFS fit produced non-finite coefficients",
+        ));
     }
     Ok(MfsField {
         center: *pole,
@@ -658,15 +731,40 @@ mod tests {
     fn icosphere(level: usize) -> (Vec<Point>, Vec<[u32; 3]>) {
         let t = (1.0 + 5f64.sqrt()) / 2.0;
         let mut v: Vec<Point> = vec![
-            [-1.0, t, 0.0], [1.0, t, 0.0], [-1.0, -t, 0.0], [1.0, -t, 0.0],
-            [0.0, -1.0, t], [0.0, 1.0, t], [0.0, -1.0, -t], [0.0, 1.0, -t],
-            [t, 0.0, -1.0], [t, 0.0, 1.0], [-t, 0.0, -1.0], [-t, 0.0, 1.0],
+            [-1.0, t, 0.0],
+            [1.0, t, 0.0],
+            [-1.0, -t, 0.0],
+            [1.0, -t, 0.0],
+            [0.0, -1.0, t],
+            [0.0, 1.0, t],
+            [0.0, -1.0, -t],
+            [0.0, 1.0, -t],
+            [t, 0.0, -1.0],
+            [t, 0.0, 1.0],
+            [-t, 0.0, -1.0],
+            [-t, 0.0, 1.0],
         ];
         let mut f: Vec<[u32; 3]> = vec![
-            [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11],
-            [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
-            [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9],
-            [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+            [0, 11, 5],
+            [0, 5, 1],
+            [0, 1, 7],
+            [0, 7, 10],
+            [0, 10, 11],
+            [1, 5, 9],
+            [5, 11, 4],
+            [11, 10, 2],
+            [10, 7, 6],
+            [7, 1, 8],
+            [3, 9, 4],
+            [3, 4, 2],
+            [3, 2, 6],
+            [3, 6, 8],
+            [3, 8, 9],
+            [4, 9, 5],
+            [2, 4, 11],
+            [6, 2, 10],
+            [8, 6, 7],
+            [9, 8, 1],
         ];
         for p in &mut v {
             let r = norm3(p);
@@ -683,7 +781,11 @@ mod tests {
                     m[e] = *mid.entry(key).or_insert_with(|| {
                         let pa = v[a as usize];
                         let pb = v[b as usize];
-                        let c = [(pa[0] + pb[0]) / 2.0, (pa[1] + pb[1]) / 2.0, (pa[2] + pb[2]) / 2.0];
+                        let c = [
+                            (pa[0] + pb[0]) / 2.0,
+                            (pa[1] + pb[1]) / 2.0,
+                            (pa[2] + pb[2]) / 2.0,
+                        ];
                         let r = norm3(&c);
                         v.push([c[0] / r, c[1] / r, c[2] / r]);
                         (v.len() - 1) as u32
@@ -735,7 +837,12 @@ mod tests {
         let na = norm3(&a);
         let astar = [a[0] / (na * na), a[1] / (na * na), a[2] / (na * na)];
         let field = &fit.field;
-        for p in [[0.5, 0.1, 0.0], [-0.4, 0.4, 0.3], [0.0, -0.7, -0.2], [0.1, 0.1, 0.6]] {
+        for p in [
+            [0.5, 0.1, 0.0],
+            [-0.4, 0.4, 0.3],
+            [0.0, -0.7, -0.2],
+            [0.1, 0.1, 0.6],
+        ] {
             let g_exact = 1.0 / norm3(&sub(&p, &a)) - 1.0 / (na * norm3(&sub(&p, &astar)));
             // Φ = 4πG in normalized units (scale = 1/rmax ≈ 1/(1+|a|)): Φ_norm = g_exact / scale
             let w_exact = 1.0 / (1.0 + field.rho * g_exact / field.scale);
@@ -752,7 +859,11 @@ mod tests {
         for i in 0..50 {
             let t = i as f64 * 0.37;
             let r = 0.05 + 0.9 * ((i * 7) % 50) as f64 / 50.0;
-            let p = [r * t.cos() * 0.8, r * t.sin() * 0.8, r * 0.6 * (t * 0.5).cos()];
+            let p = [
+                r * t.cos() * 0.8,
+                r * t.sin() * 0.8,
+                r * 0.6 * (t * 0.5).cos(),
+            ];
             assert!(fit.field.radial_derivative(&p) > 0.0);
         }
     }

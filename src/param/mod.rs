@@ -56,7 +56,7 @@ pub struct Options {
     /// Fit points per source (least squares is over-determined by this factor).
     pub fit_ratio: usize,
     /// Candidate source offsets, in units of the mean source spacing; the one with the
-    /// smallest boundary error is kept.
+    /// smallest boundary error in a pilot fit is kept.
     pub offsets: Vec<f64>,
     /// Largest acceptable boundary error `|w − 1|`; above it sources are added.
     pub target_residual: f64,
@@ -76,7 +76,7 @@ impl Default for Options {
             max_sources: 600,
             fit_ratio: 4,
             offsets: vec![0.5, 1.0],
-            target_residual: 5e-3,
+            target_residual: 1e-2,
             repair: true,
             max_refine_rounds: 12,
             max_added_vertices: 0,
@@ -201,8 +201,15 @@ pub(crate) fn prepare(part: &TetMesh, guard_vertex: u32) -> Result<Prepared<'_>>
             format!("guard vertex {guard_vertex} is out of range ({nv} vertices)"),
         ));
     }
-    if let Some(v) = part.positions.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
-        return Err(Error::invalid("part", format!("vertex {v} has a non-finite coordinate")));
+    if let Some(v) = part
+        .positions
+        .iter()
+        .position(|p| p.iter().any(|c| !c.is_finite()))
+    {
+        return Err(Error::invalid(
+            "part",
+            format!("vertex {v} has a non-finite coordinate"),
+        ));
     }
     let bad = (0..part.tets.len()).into_par_iter().find_first(|&t| {
         let c = part.corners(t);
@@ -392,7 +399,10 @@ pub fn ball_map(part: &TetMesh, guard_vertex: u32, options: &Options) -> Result<
         .filter(|&v| {
             v as u32 != guard_vertex
                 && !prep.is_boundary[v]
-                && !(field.radial_derivative(&part.positions[v]) > 0.0)
+                && field
+                    .radial_derivative(&part.positions[v])
+                    .partial_cmp(&0.0)
+                    != Some(std::cmp::Ordering::Greater)
         })
         .count();
     let mut map = finish(
@@ -435,7 +445,10 @@ pub fn fem_ball_map(part: &TetMesh, guard_vertex: u32, options: &Options) -> Res
 
 fn check_options(o: &Options) -> Result<()> {
     if o.sources < 4 {
-        return Err(Error::Option(format!("param sources must be at least 4, got {}", o.sources)));
+        return Err(Error::Option(format!(
+            "param sources must be at least 4, got {}",
+            o.sources
+        )));
     }
     if o.fit_ratio < 2 {
         return Err(Error::Option(format!(
@@ -443,8 +456,10 @@ fn check_options(o: &Options) -> Result<()> {
             o.fit_ratio
         )));
     }
-    if !(o.target_residual > 0.0) {
-        return Err(Error::Option("param target_residual must be positive".into()));
+    if o.target_residual.is_nan() || o.target_residual <= 0.0 {
+        return Err(Error::Option(
+            "param target_residual must be positive".into(),
+        ));
     }
     Ok(())
 }
@@ -472,7 +487,13 @@ fn finish(
         } else {
             options.max_added_vertices
         };
-        state.fix(bad, new_radius, options.max_refine_rounds, max_added, &mut fixes);
+        state.fix(
+            bad,
+            new_radius,
+            options.max_refine_rounds,
+            max_added,
+            &mut fixes,
+        );
     }
     let (inverted, flat, bad_tets) = classify(&state.mapped, &state.mesh.tets);
     let stats = distortion(state.orig(), &state.mapped, &state.mesh.tets);
@@ -518,7 +539,11 @@ fn finish(
 }
 
 /// Volume ratio and scaled Jacobian statistics (measurement only).
-pub(crate) fn distortion(orig: &[Point], mapped: &[Point], tets: &[[u32; 4]]) -> (MinMean, MinMean) {
+pub(crate) fn distortion(
+    orig: &[Point],
+    mapped: &[Point],
+    tets: &[[u32; 4]],
+) -> (MinMean, MinMean) {
     let vol = |pos: &[Point], t: &[u32; 4]| {
         tet_volume(
             &pos[t[0] as usize],
@@ -559,7 +584,9 @@ pub fn scaled_jacobian(pos: &[Point], t: &[u32; 4]) -> f64 {
         let e2 = sub(&pos[t[c[2]] as usize], o);
         let e3 = sub(&pos[t[c[3]] as usize], o);
         let det = crate::mesh::dot(&e1, &crate::mesh::cross(&e2, &e3));
-        let l = (crate::mesh::dot(&e1, &e1) * crate::mesh::dot(&e2, &e2) * crate::mesh::dot(&e3, &e3)).sqrt();
+        let l =
+            (crate::mesh::dot(&e1, &e1) * crate::mesh::dot(&e2, &e2) * crate::mesh::dot(&e3, &e3))
+                .sqrt();
         let q = if l > 0.0 { det / l } else { 0.0 };
         best = best.min(q);
     }

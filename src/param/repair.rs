@@ -213,11 +213,7 @@ impl State {
             .iter()
             .map(|p| direction(p, &prep.pole))
             .collect();
-        let mapped = dirs
-            .iter()
-            .zip(&radii)
-            .map(|(u, &r)| scale(r, u))
-            .collect();
+        let mapped = dirs.iter().zip(&radii).map(|(u, &r)| scale(r, u)).collect();
         State {
             mesh: Refiner::new(part, &prep.boundary_faces, prep.is_boundary.clone()),
             guard: prep.guard,
@@ -297,7 +293,7 @@ impl State {
                 return None;
             }
         }
-        if !(lo < hi) || !lo.is_finite() {
+        if lo.is_nan() || hi.is_nan() || lo >= hi || !lo.is_finite() {
             return None;
         }
         let (a, b) = if hi.is_finite() {
@@ -344,13 +340,28 @@ impl State {
                         continue;
                     };
                     let old = self.radii[v as usize];
+                    let around = &self.mesh.vertex_tets[v as usize];
+                    let before = around.iter().filter(|x| bad.contains(x)).count();
                     self.set_radius(v, 1.0 / s_new);
-                    let around = self.mesh.vertex_tets[v as usize].clone();
-                    let before = bad.len();
-                    let mut trial = bad.clone();
-                    self.recheck(&around, &mut trial);
-                    if trial.len() < before || (!trial.contains(&t) && trial.len() <= before) {
-                        *bad = trial;
+                    let around = &self.mesh.vertex_tets[v as usize];
+                    let signs: Vec<(u32, bool)> = around
+                        .iter()
+                        .map(|&x| {
+                            let ok = tet_sign(&self.mapped, &self.mesh.tets[x as usize])
+                                == Sign::Positive;
+                            (x, ok)
+                        })
+                        .collect();
+                    let after = signs.iter().filter(|s| !s.1).count();
+                    let t_fixed = signs.iter().any(|&(x, ok)| x == t && ok);
+                    if after < before || (t_fixed && after <= before) {
+                        for (x, ok) in signs {
+                            if ok {
+                                bad.remove(&x);
+                            } else {
+                                bad.insert(x);
+                            }
+                        }
                         moved.insert(v);
                         progress = true;
                     } else {

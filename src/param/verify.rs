@@ -69,7 +69,9 @@ pub fn verify(part: &TetMesh, map: &BallMap) -> VerifyReport {
     for (k, &[a, b]) in map.splits.iter().enumerate() {
         let n = mesh.orig.len() as u32;
         if a >= n || b >= n || a == b {
-            rep.problems.push(format!("split {k}: edge ({a}, {b}) is not an edge of the mesh"));
+            rep.problems.push(format!(
+                "split {k}: edge ({a}, {b}) is not an edge of the mesh"
+            ));
             return rep;
         }
         if !mesh.split_is_valid(a, b, Some(&prep.pole)) {
@@ -125,12 +127,10 @@ pub fn verify(part: &TetMesh, map: &BallMap) -> VerifyReport {
         .iter()
         .zip(&mesh.bflags)
         .flat_map(|(t, &f)| {
-            (0..4)
-                .filter(move |i| f & (1 << i) != 0)
-                .map(move |i| {
-                    let l = TET_FACES[i];
-                    [t[l[0]], t[l[1]], t[l[2]]]
-                })
+            (0..4).filter(move |i| f & (1 << i) != 0).map(move |i| {
+                let l = TET_FACES[i];
+                [t[l[0]], t[l[1]], t[l[2]]]
+            })
         })
         .collect();
     rep.star_violations = faces

@@ -1,0 +1,118 @@
+//! Ball-map throughput on a 130k-tet model (target: all parts ≤ 5 s on 2 cores).
+//!
+//! Meshes are built here (Kuhn grids, no shared data needed): (a) one star part, the blob
+//! deformed 28³-cell cube (131,712 tets); (b) the same volume as 8 parts (octants of the
+//! cube, 14³ cells each, guard at each octant's centre), mapped in parallel over parts as the
+//! pipeline will. Baselines measured in the same run: the FEM variant on the same mesh, and a
+//! plain evaluation pass of the fitted field at every vertex. Figures are printed as times
+//! and ratios to the baselines (the machine is shared; ratios are the stable figures).
+
+use rayon::prelude::*;
+use stardec::param::{ball_map, fem_ball_map, grid, Options};
+use std::time::Instant;
+
+fn time<T>(f: impl FnOnce() -> T) -> (T, f64) {
+    let t = Instant::now();
+    let r = f();
+    (r, t.elapsed().as_secs_f64())
+}
+
+fn main() {
+    let opt = Options::default();
+    println!("threads: {}", rayon::current_num_threads());
+
+    // (a) one 130k-tet star part.
+    let (part, g) = grid::star_blob(28, 0.15).expect("blob");
+    println!(
+        "single part: {} tets, {} vertices",
+        part.tets.len(),
+        part.positions.len()
+    );
+    let (m, t_mfs) = time(|| ball_map(&part, g, &opt).expect("ball_map"));
+    let (f, t_fem) = time(|| fem_ball_map(&part, g, &opt).expect("fem_ball_map"));
+    let field = m.field.clone().expect("field");
+    let (sum, t_eval) = time(|| part.positions.par_iter().map(|p| field.w(p)).sum::<f64>());
+    assert!(sum.is_finite());
+    println!(
+        "  MFS ball_map   {t_mfs:.3} s  (success {}, inverted {}→{}, sources {}, residual max {:.2e} mean {:.2e})",
+        m.success,
+        m.initial_inverted,
+        m.inverted,
+        m.sources,
+        m.residuals.map_or(0.0, |r| r.held_out_max),
+        m.residuals.map_or(0.0, |r| r.held_out_mean)
+    );
+    println!(
+        "  FEM ball_map   {t_fem:.3} s  (success {}, inverted {}→{}, splits {})",
+        f.success,
+        f.initial_inverted,
+        f.inverted,
+        f.splits.len()
+    );
+    println!(
+        "  field eval pass {t_eval:.3} s ({} vertices, {} sources)",
+        part.positions.len(),
+        m.sources
+    );
+    println!(
+        "  ratio MFS/FEM {:.2}, MFS/eval {:.1}",
+        t_mfs / t_fem,
+        t_mfs / t_eval
+    );
+    assert!(m.success, "single part map failed");
+
+    // (b) 8 parts of 16k tets, in parallel over parts.
+    let parts: Vec<_> = (0..8)
+        .map(|k| {
+            let lo = [
+                if k & 1 == 0 { -1.0 } else { 0.0 },
+                if k & 2 == 0 { -1.0 } else { 0.0 },
+                if k & 4 == 0 { -1.0 } else { 0.0 },
+            ];
+            let hi = [lo[0] + 1.0, lo[1] + 1.0, lo[2] + 1.0];
+            let mesh = grid::kuhn_grid([14; 3], lo, hi, |_| true);
+            let c = [lo[0] + 0.5, lo[1] + 0.5, lo[2] + 0.5];
+            let g = grid::vertex_at(&mesh, &c).expect("octant centre vertex");
+            (mesh, g)
+        })
+        .collect();
+    let tets: usize = parts.iter().map(|p| p.0.tets.len()).sum();
+    let (maps, t_parts) = time(|| {
+        parts
+            .par_iter()
+            .map(|(p, g)| ball_map(p, *g, &opt).expect("part ball_map"))
+            .collect::<Vec<_>>()
+    });
+    let (fems, t_parts_fem) = time(|| {
+        parts
+            .par_iter()
+            .map(|(p, g)| fem_ball_map(p, *g, &opt).expect("part fem"))
+            .collect::<Vec<_>>()
+    });
+    let ok = maps.iter().filter(|m| m.success).count();
+    let inv0: usize = maps.iter().map(|m| m.initial_inverted).sum();
+    let fem_inv0: usize = fems.iter().map(|m| m.initial_inverted).sum();
+    let fem_inv: usize = fems.iter().map(|m| m.inverted).sum();
+    println!("8 parts: {tets} tets");
+    for (k, m) in maps.iter().enumerate() {
+        println!(
+            "  part {k}: {} tets, sources {}, residual max {:.2e} mean {:.2e}, {:.3} s (alone, in parallel)",
+            m.tets.len(),
+            m.sources,
+            m.residuals.map_or(0.0, |r| r.held_out_max),
+            m.residuals.map_or(0.0, |r| r.held_out_mean),
+            m.seconds
+        );
+    }
+    println!("  MFS all parts  {t_parts:.3} s  ({ok}/8 success, {inv0} inverted before fixes)");
+    println!(
+        "  FEM all parts  {t_parts_fem:.3} s  ({fem_inv0} inverted before fixes, {fem_inv} after)"
+    );
+    println!("  ratio MFS/FEM {:.2}", t_parts / t_parts_fem);
+    println!(
+        "target: ≤ 5 s for a 130k-tet model: single part {} ({t_mfs:.2} s), 8 parts {} ({t_parts:.2} s)",
+        if t_mfs <= 5.0 { "met" } else { "NOT met" },
+        if t_parts <= 5.0 { "met" } else { "NOT met" }
+    );
+    assert_eq!(ok, 8, "a part map failed");
+}
