@@ -18,6 +18,8 @@ pub mod io;
 pub mod mesh;
 pub mod param;
 pub mod progress;
+pub mod shapes;
+pub mod tetrahedralize;
 pub mod visibility;
 
 pub use error::{Error, Result};
