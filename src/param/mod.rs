@@ -31,6 +31,7 @@
 
 pub mod fem;
 pub mod grid;
+mod kernel;
 pub mod mfs;
 mod repair;
 pub mod verify;
@@ -63,10 +64,14 @@ pub struct Options {
     /// Fix inverted or flat tets (radial repair, then refinement). When false, the map is
     /// returned as computed, with its defects counted.
     pub repair: bool,
-    /// Rounds of refinement (each splits one edge of every tet still bad).
+    /// Rounds of refinement (each splits one edge of every tet still bad, then repairs
+    /// radii); stops early after 6 rounds without progress.
     pub max_refine_rounds: usize,
     /// Cap on vertices added by refinement; 0 means automatic (`vertices/10 + 1000`).
     pub max_added_vertices: usize,
+    /// When the map stays defective after the fixes, or the guard is not strictly inside
+    /// the kernel, retry with the guard vertex moved to the kernel's Chebyshev centre.
+    pub move_guard: bool,
 }
 
 impl Default for Options {
@@ -78,8 +83,9 @@ impl Default for Options {
             offsets: vec![0.5, 1.0],
             target_residual: 1e-2,
             repair: true,
-            max_refine_rounds: 12,
+            max_refine_rounds: 40,
             max_added_vertices: 0,
+            move_guard: true,
         }
     }
 }
@@ -104,7 +110,18 @@ pub enum Fix {
         bad_before: usize,
         bad_after: usize,
     },
-    /// Conforming edge bisection of tets no radius could fix, then re-mapping.
+    /// Inverse radii of the vertices around bad tets chosen jointly by a linear program
+    /// (closest to the harmonic values with every tet around them positive).
+    JointRadialRepair {
+        vertices_moved: usize,
+        bad_before: usize,
+        bad_after: usize,
+    },
+    /// The guard vertex moved to the Chebyshev centre of the part's kernel (intersected with
+    /// the region keeping the guard's tets positive); `margin` is that ball's radius.
+    MoveGuard { from: Point, to: Point, margin: f64 },
+    /// Conforming edge bisection of tets no radius could fix, then re-mapping (followed by
+    /// radial repairs).
     Refine {
         round: usize,
         edges_split: usize,
@@ -130,6 +147,9 @@ pub struct MinMean {
 pub struct BallMap {
     pub method: Method,
     pub guard_vertex: u32,
+    /// Position of the guard vertex used for the map: the part's, unless a
+    /// [`Fix::MoveGuard`] moved it (the part is then to be read with this position).
+    pub guard_position: Point,
     /// Ball coordinates of every vertex.
     pub positions: Vec<Point>,
     /// Edge bisections applied by refinement, in order.
@@ -188,8 +208,16 @@ pub(crate) struct Prepared<'a> {
 /// Tolerance on `||F| − 1|` for boundary vertices and on `|F| ≤ 1` for all vertices.
 pub const SPHERE_TOLERANCE: f64 = 1e-9;
 
-/// Validate a part and its guard. Errors name the element at fault.
+/// Validate a part and its guard, including the exact star certificate. Errors name the
+/// element at fault.
 pub(crate) fn prepare(part: &TetMesh, guard_vertex: u32) -> Result<Prepared<'_>> {
+    let prep = validate_part(part, guard_vertex)?;
+    star_certificate(&prep)?;
+    Ok(prep)
+}
+
+/// Validate a part and its guard, without the star certificate.
+pub(crate) fn validate_part(part: &TetMesh, guard_vertex: u32) -> Result<Prepared<'_>> {
     crate::mesh::validate::check_tet_indices(part)?;
     if part.tets.is_empty() {
         return Err(Error::invalid("part", "the part has no tets"));
@@ -273,6 +301,22 @@ pub(crate) fn prepare(part: &TetMesh, guard_vertex: u32) -> Result<Prepared<'_>>
         ));
     }
     let pole = part.positions[guard_vertex as usize];
+    Ok(Prepared {
+        part,
+        guard: guard_vertex,
+        pole,
+        is_boundary,
+        boundary_triangles,
+        boundary_faces: adj.boundary_faces,
+    })
+}
+
+/// The exact star certificate: the guard strictly on the inner side of every boundary face.
+pub(crate) fn star_certificate(prep: &Prepared<'_>) -> Result<()> {
+    let part = prep.part;
+    let pole = prep.pole;
+    let guard_vertex = prep.guard;
+    let boundary_triangles = &prep.boundary_triangles;
     let violations: Vec<usize> = (0..boundary_triangles.len())
         .into_par_iter()
         .filter(|&k| {
@@ -283,7 +327,7 @@ pub(crate) fn prepare(part: &TetMesh, guard_vertex: u32) -> Result<Prepared<'_>>
         .collect();
     if let Some(&k) = violations.first() {
         let f = boundary_triangles[k];
-        let (t, i) = adj.boundary_faces[k];
+        let (t, i) = prep.boundary_faces[k];
         let p = |i: usize| &part.positions[f[i] as usize];
         let s = orient3d(p(0), p(1), p(2), &pole);
         return Err(Error::stage(
@@ -297,14 +341,7 @@ pub(crate) fn prepare(part: &TetMesh, guard_vertex: u32) -> Result<Prepared<'_>>
             ),
         ));
     }
-    Ok(Prepared {
-        part,
-        guard: guard_vertex,
-        pole,
-        is_boundary,
-        boundary_triangles,
-        boundary_faces: adj.boundary_faces,
-    })
+    Ok(())
 }
 
 /// Unit direction from `pole` to `p` (`[0; 3]` at the pole).
@@ -358,9 +395,105 @@ pub(crate) fn classify(pos: &[Point], tets: &[[u32; 4]]) -> (usize, usize, Vec<u
 /// strictly inside the kernel (the part is then not star-shaped with respect to it), or a
 /// failed fit. Remaining inverted tets are not an error: see [`BallMap::success`].
 pub fn ball_map(part: &TetMesh, guard_vertex: u32, options: &Options) -> Result<BallMap> {
+    run(part, guard_vertex, options, Method::Mfs)
+}
+
+/// Map the part with the linear-FEM harmonic radial coordinate (for comparison with
+/// [`ball_map`]): `w` solves the cotangent-Laplacian system with `w = 0` at the guard and
+/// `w = 1` on the boundary. Same checks and fixes as [`ball_map`] (refinement interpolates `w`
+/// linearly, i.e. evaluates the FEM solution at the new vertex).
+pub fn fem_ball_map(part: &TetMesh, guard_vertex: u32, options: &Options) -> Result<BallMap> {
+    run(part, guard_vertex, options, Method::Fem)
+}
+
+/// Map, and when the map stays defective (or the guard is not strictly inside the kernel)
+/// and `options.move_guard`, retry with the guard moved to the kernel's Chebyshev centre;
+/// keep the better map.
+fn run(part: &TetMesh, guard: u32, options: &Options, method: Method) -> Result<BallMap> {
     let start = Instant::now();
     check_options(options)?;
-    let prep = prepare(part, guard_vertex)?;
+    let prep = validate_part(part, guard)?;
+    let star = star_certificate(&prep);
+    let first = match star {
+        Ok(()) => {
+            let m = map_once(&prep, options, method)?;
+            if m.success || !options.repair || !options.move_guard {
+                let mut m = m;
+                m.seconds = start.elapsed().as_secs_f64();
+                return Ok(m);
+            }
+            Some(m)
+        }
+        Err(e) => {
+            if !options.move_guard {
+                return Err(e);
+            }
+            let moved = moved_guard(&prep);
+            let Some((moved_part, margin)) = moved else {
+                return Err(e);
+            };
+            let mprep = prepare(&moved_part, guard).map_err(|_| e)?;
+            let mut m = map_once(&mprep, options, method)?;
+            m.fixes.insert(
+                0,
+                Fix::MoveGuard {
+                    from: prep.pole,
+                    to: mprep.pole,
+                    margin,
+                },
+            );
+            m.guard_position = mprep.pole;
+            m.seconds = start.elapsed().as_secs_f64();
+            return Ok(m);
+        }
+    };
+    let first = first.expect("set above");
+    let mut best = first;
+    if let Some((moved_part, margin)) = moved_guard(&prep) {
+        if let Ok(mprep) = prepare(&moved_part, guard) {
+            if let Ok(mut m) = map_once(&mprep, options, method) {
+                if m.inverted + m.flat < best.inverted + best.flat || (m.success && !best.success) {
+                    let mut fixes = best.fixes.clone();
+                    fixes.push(Fix::MoveGuard {
+                        from: prep.pole,
+                        to: mprep.pole,
+                        margin,
+                    });
+                    fixes.append(&mut m.fixes);
+                    m.fixes = fixes;
+                    m.guard_position = mprep.pole;
+                    best = m;
+                }
+            }
+        }
+    }
+    best.seconds = start.elapsed().as_secs_f64();
+    Ok(best)
+}
+
+/// The part with its guard moved to the Chebyshev centre of its feasible region, and the
+/// radius of the ball around it, when that region has an interior.
+fn moved_guard(prep: &Prepared<'_>) -> Option<(TetMesh, f64)> {
+    let (c, radius) = kernel::kernel_center(prep.part, prep.guard, &prep.boundary_triangles)?;
+    if c == prep.pole {
+        return None;
+    }
+    let mut moved = prep.part.clone();
+    moved.positions[prep.guard as usize] = c;
+    Some((moved, radius))
+}
+
+/// One map with the guard where it is (the part already validated and certified).
+fn map_once(prep: &Prepared<'_>, options: &Options, method: Method) -> Result<BallMap> {
+    match method {
+        Method::Mfs => map_once_mfs(prep, options),
+        Method::Fem => map_once_fem(prep, options),
+    }
+}
+
+fn map_once_mfs(prep: &Prepared<'_>, options: &Options) -> Result<BallMap> {
+    let part = prep.part;
+    let guard_vertex = prep.guard;
     let settings = mfs::FitSettings {
         sources: options.sources,
         max_sources: options.max_sources,
@@ -406,7 +539,7 @@ pub fn ball_map(part: &TetMesh, guard_vertex: u32, options: &Options) -> Result<
         })
         .count();
     let mut map = finish(
-        &prep,
+        prep,
         Method::Mfs,
         radii,
         &|p: &Point, _ra: f64, _rb: f64| field.w(p),
@@ -418,29 +551,19 @@ pub fn ball_map(part: &TetMesh, guard_vertex: u32, options: &Options) -> Result<
     map.sources = field.sources.len();
     map.offset = fit.offset;
     map.field = Some(field);
-    map.seconds = start.elapsed().as_secs_f64();
     Ok(map)
 }
 
-/// Map the part with the linear-FEM harmonic radial coordinate (for comparison with
-/// [`ball_map`]): `w` solves the cotangent-Laplacian system with `w = 0` at the guard and
-/// `w = 1` on the boundary. Same checks and fixes as [`ball_map`] (refinement interpolates `w`
-/// linearly, i.e. evaluates the FEM solution at the new vertex).
-pub fn fem_ball_map(part: &TetMesh, guard_vertex: u32, options: &Options) -> Result<BallMap> {
-    let start = Instant::now();
-    check_options(options)?;
-    let prep = prepare(part, guard_vertex)?;
-    let w = fem::harmonic_radial(part, &prep.is_boundary, guard_vertex)?;
-    let mut map = finish(
-        &prep,
+fn map_once_fem(prep: &Prepared<'_>, options: &Options) -> Result<BallMap> {
+    let w = fem::harmonic_radial(prep.part, &prep.is_boundary, prep.guard)?;
+    Ok(finish(
+        prep,
         Method::Fem,
         w,
         &|_p: &Point, ra: f64, rb: f64| 0.5 * (ra + rb),
         options,
         Vec::new(),
-    );
-    map.seconds = start.elapsed().as_secs_f64();
-    Ok(map)
+    ))
 }
 
 fn check_options(o: &Options) -> Result<()> {
@@ -513,6 +636,7 @@ fn finish(
     BallMap {
         method,
         guard_vertex: prep.guard,
+        guard_position: prep.pole,
         positions: state.mapped,
         splits: state.splits,
         tets: state.mesh.tets,

@@ -96,7 +96,7 @@ impl Refiner {
     }
 
     /// Whether the edge is on the boundary (some boundary face contains it).
-    fn edge_on_boundary(&self, a: u32, b: u32, around: &[u32]) -> bool {
+    pub fn edge_on_boundary(&self, a: u32, b: u32, around: &[u32]) -> bool {
         around.iter().any(|&t| {
             let tet = &self.tets[t as usize];
             let flags = self.bflags[t as usize];
@@ -396,18 +396,29 @@ impl State {
                 continue;
             }
             let tet = self.mesh.tets[t as usize];
-            let mut edges: Vec<(f64, u32, u32)> = Vec::with_capacity(6);
+            // Longest in ball space first; for a tet with all four vertices on the boundary
+            // (no radius to adjust), interior edges first (their midpoint gets a free radius).
+            let all_fixed = tet.iter().all(|&v| !self.is_free(v));
+            let mut edges: Vec<(bool, f64, u32, u32)> = Vec::with_capacity(6);
             for i in 0..4 {
                 for j in i + 1..4 {
                     let (a, b) = (tet[i].min(tet[j]), tet[i].max(tet[j]));
                     let p = &self.mapped[a as usize];
                     let q = &self.mapped[b as usize];
                     let l = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
-                    edges.push((l, a, b));
+                    let on_b = all_fixed && {
+                        let around = self.mesh.edge_tets(a, b);
+                        self.mesh.edge_on_boundary(a, b, &around)
+                    };
+                    edges.push((on_b, l, a, b));
                 }
             }
-            edges.sort_by(|x, y| y.0.total_cmp(&x.0).then((x.1, x.2).cmp(&(y.1, y.2))));
-            for &(_, a, b) in &edges {
+            edges.sort_by(|x, y| {
+                x.0.cmp(&y.0)
+                    .then(y.1.total_cmp(&x.1))
+                    .then((x.2, x.3).cmp(&(y.2, y.3)))
+            });
+            for &(_, _, a, b) in &edges {
                 if !self.mesh.split_is_valid(a, b, Some(&self.pole)) {
                     continue;
                 }
@@ -441,6 +452,134 @@ impl State {
         done
     }
 
+    /// Joint radial repair by linear programming (HiGHS): the inverse radii of the free
+    /// vertices of bad tets and `rings` rings around them are chosen together, as close as
+    /// possible (relative L1) to the harmonic values, subject to every tet around them being
+    /// positive with a margin (soft constraints with a large penalty, so the LP is always
+    /// feasible; tets whose constraint stays violated are left to refinement). Returns the
+    /// number of vertices moved.
+    fn lp_repair(&mut self, bad: &mut BTreeSet<u32>, rings: usize) -> usize {
+        use highs::{HighsModelStatus, RowProblem, Sense};
+        // Variable vertices.
+        let mut var: BTreeSet<u32> = BTreeSet::new();
+        for &t in bad.iter() {
+            for &v in &self.mesh.tets[t as usize] {
+                if self.is_free(v) {
+                    var.insert(v);
+                }
+            }
+        }
+        for _ in 0..rings {
+            let mut next = var.clone();
+            for &v in &var {
+                for &t in &self.mesh.vertex_tets[v as usize] {
+                    for &w in &self.mesh.tets[t as usize] {
+                        if self.is_free(w) {
+                            next.insert(w);
+                        }
+                    }
+                }
+            }
+            var = next;
+        }
+        if var.is_empty() {
+            return 0;
+        }
+        let vars: Vec<u32> = var.iter().copied().collect();
+        let mut col_of = std::collections::HashMap::with_capacity(vars.len());
+        let mut pb = RowProblem::default();
+        let mut cols = Vec::with_capacity(vars.len());
+        for (k, &v) in vars.iter().enumerate() {
+            let t = self.target[v as usize];
+            let s_star = if t > 0.0 && t < 1.0 { 1.0 / t } else { 1.0 / self.radii[v as usize] };
+            let s_star = if s_star.is_finite() { s_star.max(1.0 + 1e-3) } else { 2.0 };
+            let sv = pb.add_column(0.0, (1.0 + 1e-6)..=1e9);
+            let dp = pb.add_column(1.0 / s_star, 0.0..);
+            let dm = pb.add_column(1.0 / s_star, 0.0..);
+            // s − d⁺ + d⁻ = s*
+            pb.add_row(s_star..=s_star, [(sv, 1.0), (dp, -1.0), (dm, 1.0)]);
+            col_of.insert(v, k);
+            cols.push(sv);
+        }
+        // Constraints: every tet around a variable vertex (once), except the guard's.
+        let mut tets: BTreeSet<u32> = BTreeSet::new();
+        for &v in &vars {
+            for &t in &self.mesh.vertex_tets[v as usize] {
+                if !self.mesh.tets[t as usize].contains(&self.guard) {
+                    tets.insert(t);
+                }
+            }
+        }
+        const MARGIN: f64 = 1e-7;
+        const PENALTY: f64 = 1e4;
+        for &t in &tets {
+            let tet = self.mesh.tets[t as usize];
+            let u = [
+                &self.dirs[tet[0] as usize],
+                &self.dirs[tet[1] as usize],
+                &self.dirs[tet[2] as usize],
+                &self.dirs[tet[3] as usize],
+            ];
+            let c = volume_coefficients(u);
+            let scale: f64 = (0..4)
+                .map(|i| (c[i] / self.radii[tet[i] as usize]).abs())
+                .sum();
+            if !(scale > 0.0 && scale.is_finite()) {
+                continue;
+            }
+            let mut row = Vec::with_capacity(5);
+            let mut fixed = 0.0;
+            for i in 0..4 {
+                let v = tet[i];
+                match col_of.get(&v) {
+                    Some(&k) => row.push((cols[k], c[i] / scale)),
+                    None => fixed += c[i] / scale / self.radii[v as usize],
+                }
+            }
+            if !fixed.is_finite() || row.iter().any(|r| !r.1.is_finite()) {
+                continue;
+            }
+            let slack = pb.add_column(PENALTY, 0.0..);
+            row.push((slack, 1.0));
+            pb.add_row((MARGIN - fixed).., row);
+        }
+        let mut model = pb.optimise(Sense::Minimise);
+        model.make_quiet();
+        // Sequential simplex: the same answer whatever the machine's thread count.
+        let _ = model.try_set_option("parallel", "off");
+        let solved = model.solve();
+        if solved.status() != HighsModelStatus::Optimal {
+            return 0;
+        }
+        let sol = solved.get_solution();
+        let x = sol.columns();
+        let mut moved = 0;
+        let old: Vec<f64> = vars.iter().map(|&v| self.radii[v as usize]).collect();
+        for (k, &v) in vars.iter().enumerate() {
+            let s = x[3 * k];
+            if s.is_finite() && s > 1.0 {
+                self.set_radius(v, 1.0 / s);
+            }
+        }
+        let all: Vec<u32> = tets.iter().copied().collect();
+        let mut trial = bad.clone();
+        self.recheck(&all, &mut trial);
+        if trial.len() < bad.len() {
+            for (k, &v) in vars.iter().enumerate() {
+                if self.radii[v as usize] != old[k] {
+                    moved += 1;
+                }
+            }
+            *bad = trial;
+            moved
+        } else {
+            for (k, &v) in vars.iter().enumerate() {
+                self.set_radius(v, old[k]);
+            }
+            0
+        }
+    }
+
     /// Radial repair, then rounds of refinement + repair, recording the fixes.
     pub fn fix(
         &mut self,
@@ -461,9 +600,22 @@ impl State {
                 bad_after: bad.len(),
             });
         }
+        if !bad.is_empty() {
+            let before = bad.len();
+            let moved = self.lp_repair(&mut bad, 4);
+            if moved > 0 {
+                fixes.push(Fix::JointRadialRepair {
+                    vertices_moved: moved,
+                    bad_before: before,
+                    bad_after: bad.len(),
+                });
+            }
+        }
         let mut added = 0;
+        let mut best = bad.len();
+        let mut stalled = 0;
         for round in 1..=rounds {
-            if bad.is_empty() || added >= max_added {
+            if bad.is_empty() || added >= max_added || stalled >= 6 {
                 break;
             }
             let before = bad.len();
@@ -472,7 +624,16 @@ impl State {
             if split == 0 {
                 break;
             }
-            let _moved = self.radial_repair(&mut bad);
+            self.radial_repair(&mut bad);
+            if !bad.is_empty() {
+                self.lp_repair(&mut bad, 4);
+            }
+            if bad.len() < best {
+                best = bad.len();
+                stalled = 0;
+            } else {
+                stalled += 1;
+            }
             fixes.push(Fix::Refine {
                 round,
                 edges_split: split,
@@ -481,6 +642,24 @@ impl State {
             });
         }
     }
+}
+
+/// Coefficients `cᵢ = (−1)ⁱ det(u_j, u_k, u_l)`: the mapped tet is positive iff
+/// `Σ cᵢ sᵢ > 0` (`sᵢ` inverse radii).
+#[inline]
+fn volume_coefficients(u: [&Point; 4]) -> [f64; 4] {
+    let mut c = [0.0; 4];
+    for i in 0..4 {
+        let o: [usize; 3] = match i {
+            0 => [1, 2, 3],
+            1 => [0, 2, 3],
+            2 => [0, 1, 3],
+            _ => [0, 1, 2],
+        };
+        let m = det3(u[o[0]], u[o[1]], u[o[2]]);
+        c[i] = if i % 2 == 0 { m } else { -m };
+    }
+    c
 }
 
 #[inline]

@@ -1,6 +1,7 @@
 //! Independent re-verification of a ball map from the part and the map alone.
 //!
-//! What it checks (trusting none of the numbers stored in the [`BallMap`]): the part is a
+//! What it checks (trusting none of the numbers stored in the [`BallMap`]; the guard at
+//! [`BallMap::guard_position`] if a fix moved it): the part is a
 //! valid star part for the guard (same validation as [`super::ball_map`], exact star
 //! certificate); the recorded edge bisections replay to exactly the stored tets, each split
 //! valid (children positive in the original space, boundary halves still facing away from the
@@ -50,6 +51,9 @@ pub struct VerifyReport {
     pub outside_ball: usize,
     /// The guard vertex maps to exactly the origin.
     pub guard_at_origin: bool,
+    /// The map was made with the guard moved (checked with the guard at its recorded
+    /// position, which must be strictly inside the kernel and keep its tets positive).
+    pub guard_moved: bool,
     /// Structural problems (invalid part, bad split list, stored tets differ, ...).
     pub problems: Vec<String>,
 }
@@ -57,6 +61,26 @@ pub struct VerifyReport {
 /// Re-verify `map` for `part`. Never panics on inconsistent data: problems are reported.
 pub fn verify(part: &TetMesh, map: &BallMap) -> VerifyReport {
     let mut rep = VerifyReport::default();
+    let g = map.guard_vertex as usize;
+    if g >= part.positions.len() {
+        rep.problems.push(format!(
+            "guard vertex {g} is out of range ({} vertices)",
+            part.positions.len()
+        ));
+        return rep;
+    }
+    // A map made after moving the guard (Fix::MoveGuard) is checked on the part with the
+    // guard at the recorded position — which must itself pass every check below.
+    let moved;
+    let part = if map.guard_position != part.positions[g] {
+        rep.guard_moved = true;
+        let mut m = part.clone();
+        m.positions[g] = map.guard_position;
+        moved = m;
+        &moved
+    } else {
+        part
+    };
     let prep = match prepare(part, map.guard_vertex) {
         Ok(p) => p,
         Err(e) => {
