@@ -222,9 +222,9 @@ fn fixes_are_real_and_replayable_by_verify() {
     let fixed = fem_ball_map(&part, g, &Options::default()).unwrap();
     summary("cube FEM fixed", &fixed);
     assert!(!fixed.fixes.is_empty());
-    assert!(!fixed.splits.is_empty(), "this case needs refinement");
     assert_bijective(&part, g, &fixed);
-    // Refinement keeps the part: child tets lie in their parents and total volume is kept.
+    // Refinement (if any) keeps the part: the children of each tet fill exactly its volume.
+    // (Refinement is exercised heavily, with verify replaying it, in tests/param_models.rs.)
     let mut child_volume = vec![0.0; part.tets.len()];
     // original-space positions of added vertices: replay midpoints
     let mut orig = part.positions.clone();
@@ -354,4 +354,32 @@ fn invalid_parts_are_errors_naming_the_element() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("12345"), "{e}");
+}
+
+#[test]
+fn guard_on_kernel_boundary_is_moved_inside_and_verified() {
+    // (1, ½, ½) lies on the plane x = 1 of the inner face of the L's y-arm: not strictly
+    // inside the kernel. With move_guard the guard goes to the kernel's Chebyshev centre.
+    let (part, _) = grid::l_block(4).unwrap();
+    let g = grid::vertex_at(&part, &[1.0, 0.5, 0.5]).unwrap();
+    let strict = Options {
+        move_guard: false,
+        ..Options::default()
+    };
+    let e = ball_map(&part, g, &strict).unwrap_err().to_string();
+    assert!(e.contains("on its plane"), "{e}");
+    let m = ball_map(&part, g, &Options::default()).unwrap();
+    summary("L-block, guard moved", &m);
+    assert!(
+        matches!(m.fixes.first(), Some(stardec::param::Fix::MoveGuard { .. })),
+        "{:?}",
+        m.fixes
+    );
+    let p = m.guard_position;
+    assert!(p[0] < 1.0 && p != part.positions[g as usize], "{p:?}");
+    let mut moved = part.clone();
+    moved.positions[g as usize] = p;
+    assert_bijective(&moved, g, &m);
+    let rep = verify(&part, &m);
+    assert!(rep.ok && rep.guard_moved, "{rep:?}");
 }

@@ -57,13 +57,14 @@ fn carve(mesh: &TetMesh, g: u32, max_tets: usize) -> Option<(TetMesh, u32)> {
         in_part[t as usize] = true;
         count += 1;
     }
-    let push_neighbours = |t: usize, heap: &mut BinaryHeap<(std::cmp::Reverse<u64>, u32)>, in_part: &[bool]| {
-        for &n in &adj.neighbors[t] {
-            if n != NONE && !in_part[n as usize] {
-                heap.push((std::cmp::Reverse(dist(n as usize).to_bits()), n));
+    let push_neighbours =
+        |t: usize, heap: &mut BinaryHeap<(std::cmp::Reverse<u64>, u32)>, in_part: &[bool]| {
+            for &n in &adj.neighbors[t] {
+                if n != NONE && !in_part[n as usize] {
+                    heap.push((std::cmp::Reverse(dist(n as usize).to_bits()), n));
+                }
             }
-        }
-    };
+        };
     for &t in vt.row(g as usize) {
         push_neighbours(t as usize, &mut heap, &in_part);
     }
@@ -127,12 +128,17 @@ fn run_model(name: &str, parts_wanted: usize, max_tets: usize) {
         .filter(|&v| b.of_mesh[v as usize] == NONE)
         .collect();
     assert!(!interior.is_empty());
-    eprintln!("{name}: {} tets, {} interior vertices", mesh.tets.len(), interior.len());
+    eprintln!(
+        "{name}: {} tets, {} interior vertices",
+        mesh.tets.len(),
+        interior.len()
+    );
     let opt = Options::default();
     let mut done = 0;
     let mut tried = 0;
     let mut fem_inverted = Vec::new();
     let mut mfs_inverted = Vec::new();
+    let mut splits = 0;
     let step = (interior.len() / (4 * parts_wanted)).max(1);
     for &g in interior.iter().step_by(step) {
         if done >= parts_wanted {
@@ -169,15 +175,25 @@ fn run_model(name: &str, parts_wanted: usize, max_tets: usize) {
             f.splits.len(),
             f.seconds
         );
-        assert!(m.success, "MFS map of part around vertex {g} of {name} failed: {:?}", m.fixes);
+        assert!(
+            m.success,
+            "MFS map of part around vertex {g} of {name} failed: {:?}",
+            m.fixes
+        );
         assert!(rep.ok, "verify disagrees: {rep:?}");
         assert_eq!(verify(&part, &f).ok, f.success);
         mfs_inverted.push(m.initial_inverted);
+        splits += m.splits.len();
         fem_inverted.push(f.initial_inverted);
         done += 1;
     }
     eprintln!("{name}: {done} parts of {tried} tried; initial inverted MFS {mfs_inverted:?} FEM {fem_inverted:?}");
-    assert_eq!(done, parts_wanted, "could not carve {parts_wanted} parts of ≥ 1000 tets from {name}");
+    assert_eq!(
+        done, parts_wanted,
+        "could not carve {parts_wanted} parts of ≥ 1000 tets from {name}"
+    );
+    // These parts need refinement: the edge bisections were replayed by verify above.
+    assert!(splits > 0, "expected refinement on {name}");
 }
 
 #[test]
@@ -188,88 +204,4 @@ fn spot_parts() {
 #[test]
 fn fandisk_parts() {
     run_model("fandisk.obj", 3, 15_000);
-}
-
-#[test]
-#[ignore]
-fn diagnose() {
-    let mesh = load("fandisk.obj");
-    let adj = mesh.adjacency().unwrap();
-    let b = mesh.boundary(&adj);
-    let g = (0..mesh.positions.len() as u32).find(|&v| b.of_mesh[v as usize] == NONE).unwrap();
-    let (part, pg) = carve(&mesh, g, 15000).unwrap();
-    let m = ball_map(&part, pg, &Options { repair: false, ..Options::default() }).unwrap();
-    let padj = part.adjacency().unwrap();
-    let pb = part.boundary(&padj);
-    let isb = |v: u32| pb.of_mesh[v as usize] != NONE;
-    let mut hist = [0usize; 5];
-    let mut with_guard = 0;
-    for &t in &m.bad_tets {
-        let tet = part.tets[t as usize];
-        let nb = tet.iter().filter(|&&v| isb(v)).count();
-        hist[nb] += 1;
-        if tet.contains(&pg) { with_guard += 1; }
-    }
-    let gp = part.positions[pg as usize];
-    // distance of guard to boundary face planes relative to face size
-    let mut minrel = f64::INFINITY;
-    for t in &pb.surface.triangles {
-        let p = pb.surface.tri(t);
-        let n = stardec::mesh::tet_volume(p[0], p[1], p[2], &gp).abs() * 6.0;
-        let a = stardec::mesh::triangle_area(p) * 2.0;
-        let d = n / a;
-        let c = [(p[0][0]+p[1][0]+p[2][0])/3.0 - gp[0], (p[0][1]+p[1][1]+p[2][1])/3.0 - gp[1], (p[0][2]+p[1][2]+p[2][2])/3.0 - gp[2]];
-        let r = (c[0]*c[0]+c[1]*c[1]+c[2]*c[2]).sqrt();
-        minrel = minrel.min(d / r);
-    }
-    eprintln!("part {} tets, boundary faces {}, bad {} by #boundary verts {:?}, with guard {}, min sin(angle) guard-face {:.3e}, w_out {} nonmono {} res {:?}",
-        part.tets.len(), pb.surface.triangles.len(), m.bad_tets.len(), hist, with_guard, minrel, m.w_out_of_range, m.nonmonotone_vertices, m.residuals);
-    let f = ball_map(&part, pg, &Options::default()).unwrap();
-    let mut hist = [0usize; 5];
-    let mut with_guard = 0;
-    let mut dir_bad = 0;
-    for &t in &f.bad_tets {
-        let tet = f.tets[t as usize];
-        let nb = tet.iter().filter(|&&v| {
-            let p = f.positions[v as usize];
-            ((p[0]*p[0]+p[1]*p[1]+p[2]*p[2]).sqrt() - 1.0).abs() < 1e-12
-        }).count();
-        hist[nb] += 1;
-        if tet.contains(&pg) {
-            with_guard += 1;
-            // directions-only sign
-            let o = tet.iter().position(|&v| v == pg).unwrap();
-            let _ = o;
-            dir_bad += 1;
-        }
-    }
-    eprintln!("after fixes: bad {} by #sphere verts {:?}, with guard {} {}", f.bad_tets.len(), hist, with_guard, dir_bad);
-    // Alone-feasibility: some free vertex with a positive coefficient.
-    let gp2 = f.guard_position;
-    let mut orig = part.positions.clone();
-    orig[pg as usize] = gp2;
-    for &[a, b] in &f.splits {
-        let (p, q) = (orig[a as usize], orig[b as usize]);
-        orig.push([0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1]), 0.5 * (p[2] + q[2])]);
-    }
-    let dir = |v: u32| { let p = orig[v as usize]; let d = [p[0]-gp2[0], p[1]-gp2[1], p[2]-gp2[2]]; let l = (d[0]*d[0]+d[1]*d[1]+d[2]*d[2]).sqrt(); [d[0]/l, d[1]/l, d[2]/l] };
-    let det3 = |a: [f64;3], b: [f64;3], c: [f64;3]| a[0]*(b[1]*c[2]-b[2]*c[1]) - a[1]*(b[0]*c[2]-b[2]*c[0]) + a[2]*(b[0]*c[1]-b[1]*c[0]);
-    let mut alone_ok = 0;
-    let mut cones_bad = 0;
-    for &t in &f.bad_tets {
-        let tet = f.tets[t as usize];
-        let u: Vec<[f64;3]> = tet.iter().map(|&v| dir(v)).collect();
-        let sph = |v: u32| { let p = f.positions[v as usize]; ((p[0]*p[0]+p[1]*p[1]+p[2]*p[2]).sqrt() - 1.0).abs() < 1e-12 };
-        let mut ok = false;
-        for i in 0..4 {
-            let o: Vec<usize> = (0..4).filter(|&j| j != i).collect();
-            let m = det3(u[o[0]], u[o[1]], u[o[2]]);
-            let c = if i % 2 == 0 { m } else { -m };
-            if c > 0.0 && !sph(tet[i]) { ok = true; }
-        }
-        if ok { alone_ok += 1; }
-        // original-space tet orientation w.r.t. guard: how many of its face cones are negative
-        let _ = &mut cones_bad;
-    }
-    eprintln!("bad tets individually fixable by one radius: {alone_ok} of {}; fixes {:?}", f.bad_tets.len(), f.fixes);
 }

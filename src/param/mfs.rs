@@ -248,6 +248,8 @@ pub(crate) fn fit(
         .map(|i| samples.normals[i])
         .collect();
     let mut fit_pts: Vec<Point> = fit_idx.iter().map(|&i| cand[i]).collect();
+    // At least two fit points per unknown (sources + 4 affine terms).
+    let n_src = n_src.min((fit_pts.len() / 2).saturating_sub(4)).max(1);
     let base_idx = voxel_subsample(&fit_pts, n_src);
     let base: Vec<(Point, Point)> = base_idx
         .iter()
@@ -591,11 +593,13 @@ pub(crate) fn voxel_subsample(points: &[Point], target: usize) -> Vec<usize> {
     // Bisection on log h: more cells for smaller h.
     let (mut lo, mut hi) = (diag * 1e-6, diag);
     let mut best = select(hi);
+    let mut over: Option<Vec<usize>> = None;
     for _ in 0..40 {
         let h = (lo * hi).sqrt();
         let s = select(h);
         if s.len() > target {
             lo = h;
+            over = Some(s);
         } else {
             hi = h;
             best = s;
@@ -603,6 +607,11 @@ pub(crate) fn voxel_subsample(points: &[Point], target: usize) -> Vec<usize> {
         if best.len() * 10 >= target * 9 || hi / lo < 1.0 + 1e-3 {
             break;
         }
+    }
+    if best.len() * 10 < target * 9 {
+        // Cell counts jump: thin out the finer selection evenly to exactly `target`.
+        let fine = over.unwrap_or_else(|| (0..points.len()).collect());
+        best = (0..target).map(|k| fine[k * fine.len() / target]).collect();
     }
     best
 }

@@ -13,10 +13,13 @@
 //! Guarantees (checked, never assumed): boundary vertices land on the unit sphere
 //! (normalized directions, `||F| − 1| ≤ 1e-9`), interior vertices strictly inside, and every
 //! mapped tet is tested with the exact [`orient3d`]. When tets are inverted or flat they are
-//! fixed for real ([`Fix`]): first the radii of the offending vertices are moved inside the
-//! interval that makes all their tets positive (with directions fixed, the signed volume of a
-//! mapped tet is linear in the inverse radii, see `repair`), then tets that no radius can save
-//! are refined by conforming edge bisection and re-mapped. Nothing is dropped or hidden: the
+//! fixed for real ([`Fix`]): with directions fixed, the signed volume of a mapped tet is
+//! linear in the inverse radii (see `repair`), so the radii of the offending vertices are moved
+//! one at a time inside the interval that makes all their tets positive, then jointly by a
+//! linear program (closest to the harmonic radii); tets that no radius can save are refined by
+//! conforming edge bisection and re-mapped, round after round; if tets are still bad (or the
+//! guard is on the kernel's boundary) the guard vertex is moved to the Chebyshev centre of the
+//! kernel and everything is redone, keeping the better map. Nothing is dropped or hidden: the
 //! result counts the tets still inverted or flat ([`BallMap::inverted`], [`BallMap::flat`]) and
 //! [`BallMap::success`] is false when any remain. [`verify()`] re-checks a map from the part
 //! and the map alone.

@@ -491,8 +491,16 @@ impl State {
         let mut cols = Vec::with_capacity(vars.len());
         for (k, &v) in vars.iter().enumerate() {
             let t = self.target[v as usize];
-            let s_star = if t > 0.0 && t < 1.0 { 1.0 / t } else { 1.0 / self.radii[v as usize] };
-            let s_star = if s_star.is_finite() { s_star.max(1.0 + 1e-3) } else { 2.0 };
+            let s_star = if t > 0.0 && t < 1.0 {
+                1.0 / t
+            } else {
+                1.0 / self.radii[v as usize]
+            };
+            let s_star = if s_star.is_finite() {
+                s_star.max(1.0 + 1e-3)
+            } else {
+                2.0
+            };
             let sv = pb.add_column(0.0, (1.0 + 1e-6)..=1e9);
             let dp = pb.add_column(1.0 / s_star, 0.0..);
             let dm = pb.add_column(1.0 / s_star, 0.0..);
