@@ -330,6 +330,22 @@ fn deterministic_across_thread_counts() {
     let b = run(2);
     assert_eq!(a.0, b.0);
     assert_eq!(a.1, b.1);
+    // The repair path (Gauss–Seidel radii, LP, refinement) too: FEM on a blob needs it.
+    let (blob, bg) = grid::star_blob(6, 0.15).unwrap();
+    let fem = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let mut f = fem_ball_map(&blob, bg, &Options::default()).unwrap();
+                f.seconds = 0.0;
+                f
+            })
+    };
+    let (f1, f2) = (fem(1), fem(2));
+    assert!(f1.initial_inverted > 0 && !f1.fixes.is_empty());
+    assert_eq!(f1, f2);
 }
 
 #[test]
