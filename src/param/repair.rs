@@ -9,6 +9,12 @@
 //! value, with a margin; every changed tet is re-checked with the exact `orient3d`.
 //! Tets around the guard (`F(g) = 0`) have a sign that depends on directions only and are
 //! left to refinement, as are tets with all vertices on the boundary (radius fixed to 1).
+//! When single-vertex moves are not enough (neighbouring vertices must move together), a
+//! linear program (HiGHS, sequential) chooses the inverse radii of the vertices of the bad
+//! tets and four rings around them jointly: minimize the relative L1 distance to the harmonic
+//! values subject to `Σ cᵢsᵢ ≥ 1e-7·Σ|cᵢ|sᵢ` for every tet around them (soft, with a large
+//! penalty, so the LP is always feasible) and `sᵢ > 1`. The result is kept only if the exact
+//! re-check shows fewer bad tets.
 //!
 //! Refinement. The longest (in ball space) edge of a tet still bad is bisected; every tet
 //! around the edge is split in two, so the mesh stays conforming. A split is made only if both
@@ -17,8 +23,9 @@
 //! vertex (radius 1) iff the edge is on the boundary, otherwise its radius is the radial
 //! coordinate at the midpoint. Splits are recorded so that [`super::verify()`] can replay them.
 //!
-//! Cost: O(k · d) for `k` bad tets and vertex degree `d` per sweep; refinement O(d) per split
-//! plus O(n) to build the vertex→tet lists once.
+//! Cost: O(k · d) for `k` bad tets and vertex degree `d` per sweep; one LP over the O(k·d⁴)
+//! vertices and tets of the neighbourhood per round; refinement O(d) per split plus O(n) to
+//! build the vertex→tet lists once.
 
 use super::{direction, tet_sign, Fix, Prepared};
 use crate::geometry::predicates::{orient3d, Sign};
