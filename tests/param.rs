@@ -399,3 +399,16 @@ fn guard_on_kernel_boundary_is_moved_inside_and_verified() {
     let rep = verify(&part, &m);
     assert!(rep.ok && rep.guard_moved, "{rep:?}");
 }
+
+#[test]
+fn json_round_trip_reverifies() {
+    // `stardec check` re-verifies from files: the map must survive serialization exactly.
+    let (part, g) = grid::star_blob(6, 0.15).unwrap();
+    let m = fem_ball_map(&part, g, &Options::default()).unwrap();
+    assert!(m.success);
+    let text = serde_json::to_string(&m).unwrap();
+    let back: BallMap = serde_json::from_str(&text).unwrap();
+    assert_eq!(back, m);
+    let rep = verify(&part, &back);
+    assert!(rep.ok, "{rep:?}");
+}
