@@ -17,6 +17,7 @@ pub mod geometry;
 pub mod io;
 pub mod mesh;
 pub mod progress;
+pub mod skeleton;
 pub mod visibility;
 
 pub use error::{Error, Result};

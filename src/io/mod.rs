@@ -10,6 +10,7 @@
 
 pub mod atomic;
 pub mod obj;
+pub mod polyline;
 
 use crate::error::{Error, Result};
 use crate::mesh::{Surface, TetMesh};

@@ -1,0 +1,210 @@
+//! Inner Voronoi poles of the boundary vertices (Amenta–Bern): for each surface vertex `v`,
+//! among the circumcentres of the Delaunay tets incident to `v` (the Voronoi vertices of
+//! `v`'s cell), the one farthest from `v` against the outward normal — kept only if it lies
+//! strictly inside the solid (exact test). Poles approximate the medial axis; the skeleton
+//! uses them as attractors during contraction and to centre skeleton nodes.
+//!
+//! The Delaunay tetrahedralization comes from TetGen (through `tritet`), which is not
+//! thread-safe: calls are serialized by [`TETGEN_LOCK`].
+//!
+//! Guarantee: every returned pole is strictly inside the solid (checked with the exact
+//! [`SolidLocator`]); a vertex with no inner circumcentre (or a duplicated input point)
+//! gets `None`.
+//!
+//! Cost: O(n log n) expected for the Delaunay tetrahedralization of n points, plus O(1)
+//! exact point-in-solid queries per vertex (O(log n) each) in the usual case.
+
+use super::inside::SolidLocator;
+use crate::error::{Error, Result};
+use crate::mesh::{cross, dot, sub, Point, Surface};
+use std::sync::Mutex;
+
+/// Serializes every call into TetGen made by this module.
+pub static TETGEN_LOCK: Mutex<()> = Mutex::new(());
+
+/// Delaunay tetrahedralization of `points` (indices into `points`).
+pub fn delaunay(points: &[Point]) -> Result<Vec<[u32; 4]>> {
+    if points.len() < 4 {
+        return Ok(Vec::new());
+    }
+    let stage = |m: String| Error::stage("skeleton: Delaunay (TetGen)", m);
+    let _guard = TETGEN_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+    let mut tg =
+        tritet::Tetgen::new(points.len(), None, None, None).map_err(|e| stage(e.into()))?;
+    for (i, p) in points.iter().enumerate() {
+        tg.set_point(i, 0, p[0], p[1], p[2])
+            .map_err(|e| stage(e.into()))?;
+    }
+    tg.generate_delaunay(false).map_err(|e| stage(e.into()))?;
+    if tg.out_npoint() != points.len() {
+        return Err(stage(format!(
+            "TetGen returned {} points for {} input points",
+            tg.out_npoint(),
+            points.len()
+        )));
+    }
+    for (i, p) in points.iter().enumerate() {
+        let q = [tg.out_point(i, 0), tg.out_point(i, 1), tg.out_point(i, 2)];
+        if q != *p {
+            return Err(stage(format!("TetGen renumbered or moved input point {i}")));
+        }
+    }
+    let n = tg.out_ncell();
+    let mut cells = Vec::with_capacity(n);
+    for c in 0..n {
+        let mut t = [0u32; 4];
+        for (m, v) in t.iter_mut().enumerate() {
+            let idx = tg.out_cell_point(c, m);
+            if idx >= points.len() {
+                return Err(stage(format!("tet {c} references point {idx}")));
+            }
+            *v = idx as u32;
+        }
+        cells.push(t);
+    }
+    Ok(cells)
+}
+
+/// Circumcentre of a tet (floating point; `None` for a flat tet). Measurement only.
+pub fn circumcenter(a: &Point, b: &Point, c: &Point, d: &Point) -> Option<Point> {
+    let ba = sub(b, a);
+    let ca = sub(c, a);
+    let da = sub(d, a);
+    let det = 2.0 * dot(&ba, &cross(&ca, &da));
+    if det == 0.0 || !det.is_finite() {
+        return None;
+    }
+    let (lb, lc, ld) = (dot(&ba, &ba), dot(&ca, &ca), dot(&da, &da));
+    let t1 = cross(&ca, &da);
+    let t2 = cross(&da, &ba);
+    let t3 = cross(&ba, &ca);
+    let mut o = [0.0; 3];
+    for k in 0..3 {
+        o[k] = a[k] + (lb * t1[k] + lc * t2[k] + ld * t3[k]) / det;
+    }
+    o.iter().all(|x| x.is_finite()).then_some(o)
+}
+
+/// Area-weighted vertex normals (unnormalized) of a surface.
+pub fn vertex_normals(surface: &Surface) -> Vec<Point> {
+    let mut n = vec![[0.0; 3]; surface.positions.len()];
+    for t in &surface.triangles {
+        let p = surface.tri(t);
+        let f = cross(&sub(p[1], p[0]), &sub(p[2], p[0]));
+        for &v in t {
+            for k in 0..3 {
+                n[v as usize][k] += f[k];
+            }
+        }
+    }
+    n
+}
+
+/// Inner Voronoi pole of every vertex of `surface` (see the module doc).
+pub fn inner_poles(surface: &Surface, locator: &SolidLocator) -> Result<Vec<Option<Point>>> {
+    let cells = delaunay(&surface.positions)?;
+    let nv = surface.positions.len();
+    let centers: Vec<Option<Point>> = cells
+        .iter()
+        .map(|t| {
+            let p = |i: usize| &surface.positions[t[i] as usize];
+            circumcenter(p(0), p(1), p(2), p(3))
+        })
+        .collect();
+    // Vertex -> incident cells (CSR).
+    let mut offsets = vec![0usize; nv + 1];
+    for t in &cells {
+        for &v in t {
+            offsets[v as usize + 1] += 1;
+        }
+    }
+    for i in 0..nv {
+        offsets[i + 1] += offsets[i];
+    }
+    let mut fill = offsets.clone();
+    let mut inc = vec![0u32; offsets[nv]];
+    for (c, t) in cells.iter().enumerate() {
+        for &v in t {
+            inc[fill[v as usize]] = c as u32;
+            fill[v as usize] += 1;
+        }
+    }
+    let normals = vertex_normals(surface);
+    use rayon::prelude::*;
+    let poles = (0..nv)
+        .into_par_iter()
+        .map(|v| {
+            let pv = &surface.positions[v];
+            let n = &normals[v];
+            // Candidates against the normal, deepest first (ties by cell id).
+            let mut cand: Vec<(f64, u32)> = inc[offsets[v]..offsets[v + 1]]
+                .iter()
+                .filter_map(|&c| {
+                    let o = centers[c as usize]?;
+                    let t = dot(&sub(&o, pv), n);
+                    (t < 0.0).then_some((t, c))
+                })
+                .collect();
+            cand.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            cand.into_iter()
+                .filter_map(|(_, c)| centers[c as usize])
+                .find(|o| locator.strictly_inside(o))
+        })
+        .collect();
+    Ok(poles)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn circumcenter_is_equidistant() {
+        let a = [0.0, 0.0, 0.0];
+        let b = [1.0, 0.0, 0.0];
+        let c = [0.0, 2.0, 0.0];
+        let d = [0.0, 0.0, 3.0];
+        let o = circumcenter(&a, &b, &c, &d).unwrap();
+        let r = |p: &Point| dot(&sub(p, &o), &sub(p, &o));
+        for p in [&b, &c, &d] {
+            assert!((r(p) - r(&a)).abs() < 1e-12);
+        }
+        assert!(circumcenter(&a, &b, &[2.0, 0.0, 0.0], &d).is_none());
+    }
+
+    #[test]
+    fn delaunay_has_empty_circumspheres() {
+        // Random points: every tet's circumsphere contains no other point (exact insphere).
+        let mut s = 7u64;
+        let mut rnd = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s % 100_000) as f64 / 1000.0
+        };
+        let pts: Vec<Point> = (0..200).map(|_| [rnd(), rnd(), rnd()]).collect();
+        let tets = delaunay(&pts).unwrap();
+        assert!(!tets.is_empty());
+        use crate::geometry::predicates::{insphere, orient3d, Sign};
+        let mut vol = 0.0;
+        for t in &tets {
+            let p = |i: usize| &pts[t[i] as usize];
+            let o = orient3d(p(0), p(1), p(2), p(3));
+            assert_ne!(o, Sign::Zero);
+            vol += crate::mesh::tet_volume(p(0), p(1), p(2), p(3)).abs();
+            for (i, q) in pts.iter().enumerate() {
+                if t.contains(&(i as u32)) {
+                    continue;
+                }
+                let s = insphere(p(0), p(1), p(2), p(3), q);
+                let inside = if o == Sign::Positive { s } else { s.flip() };
+                assert_ne!(
+                    inside,
+                    Sign::Positive,
+                    "point {i} inside circumsphere of {t:?}"
+                );
+            }
+        }
+        assert!(vol > 0.0);
+    }
+}
