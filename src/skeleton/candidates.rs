@@ -213,7 +213,7 @@ fn add_skeleton(
             let d = sub(b, a);
             let len = dot(&d, &d).sqrt();
             let k = if spacing.is_finite() {
-                ((len / spacing).ceil() as usize).saturating_sub(1)
+                (len / spacing).round() as usize
             } else {
                 0
             };

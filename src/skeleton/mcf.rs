@@ -76,6 +76,20 @@ pub struct ContractionStats {
     pub symbolic_reuses: usize,
     /// Why the loop ended: "area", "all fixed", "iterations" or "empty".
     pub stop: String,
+    /// State after each iteration.
+    pub history: Vec<IterationRecord>,
+}
+
+/// The meso-skeleton after one iteration.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct IterationRecord {
+    /// Unknowns of the linear solve of this iteration.
+    pub free: usize,
+    pub vertices: usize,
+    pub collapses: usize,
+    pub splits: usize,
+    pub newly_fixed: usize,
+    pub area: f64,
 }
 
 /// Cotangent clamped to `[0, COT_MAX]` (negative weights of obtuse angles dropped, CGAL's
@@ -127,14 +141,7 @@ fn build_pattern(mesh: &MesoMesh) -> Result<Pattern> {
         }
     }
     let n = n as usize;
-    let mut adj_off = vec![0usize; nv + 1];
-    let mut adj = Vec::new();
-    for v in 0..nv {
-        if mesh.v_alive[v] {
-            adj.extend(mesh.neighbors(v as u32));
-        }
-        adj_off[v + 1] = adj.len();
-    }
+    let (adj_off, adj) = mesh.adjacency();
     let mut col_ptr = vec![0usize; n + 1];
     let mut row_idx = Vec::new();
     let mut lap_slot = vec![NONE; adj.len()];
@@ -382,9 +389,12 @@ pub fn detect_degeneracies(mesh: &mut MesoMesh, radius: f64) -> usize {
     let r2 = radius * radius;
     let nv = mesh.pos.len();
     let m = &*mesh;
+    let (off, adj) = m.adjacency();
     let newly: Vec<u32> = (0..nv as u32)
         .into_par_iter()
-        .filter(|&v| m.v_alive[v as usize] && !m.fixed[v as usize] && is_degenerate(m, v, r2))
+        .filter(|&v| {
+            m.v_alive[v as usize] && !m.fixed[v as usize] && is_degenerate(m, &off, &adj, v, r2)
+        })
         .collect();
     for &v in &newly {
         mesh.fixed[v as usize] = true;
@@ -395,19 +405,24 @@ pub fn detect_degeneracies(mesh: &mut MesoMesh, radius: f64) -> usize {
     newly.len()
 }
 
-fn is_degenerate(m: &MesoMesh, root: u32, r2: f64) -> bool {
+fn is_degenerate(m: &MesoMesh, off: &[usize], adj: &[u32], root: u32, r2: f64) -> bool {
     let pr = m.pos[root as usize];
+    let nb = |v: u32| &adj[off[v as usize]..off[v as usize + 1]];
+    let close = |w: u32| {
+        let d = sub(&m.pos[w as usize], &pr);
+        dot(&d, &d) < r2
+    };
+    // Usual case: no neighbour within the radius, the disk is the vertex alone (χ = 1).
+    if !nb(root).iter().any(|&w| close(w)) {
+        return false;
+    }
     let mut disk = vec![root];
     let mut head = 0;
     while head < disk.len() {
         let v = disk[head];
         head += 1;
-        for w in m.neighbors(v) {
-            if disk.contains(&w) {
-                continue;
-            }
-            let d = sub(&m.pos[w as usize], &pr);
-            if dot(&d, &d) < r2 {
+        for &w in nb(v) {
+            if !disk.contains(&w) && close(w) {
                 disk.push(w);
             }
         }
@@ -421,14 +436,10 @@ fn is_degenerate(m: &MesoMesh, root: u32, r2: f64) -> bool {
     let mut e = 0usize;
     let mut f = 0usize;
     for &u in &disk {
-        for w in m.neighbors(u) {
-            if w > u && inside(w) {
-                e += 1;
-            }
-        }
+        e += nb(u).iter().filter(|&&w| w > u && inside(w)).count();
         for &fi in &m.vf[u as usize] {
             let t = m.tris[fi as usize];
-            if t.iter().all(|&x| inside(x)) && *t.iter().min().unwrap_or(&u) == u {
+            if t.iter().all(|&x| inside(x)) && t.iter().min() == Some(&u) {
                 f += 1;
             }
         }
@@ -454,14 +465,30 @@ pub fn contract(mesh: &mut MesoMesh, p: &McfParams, bar: &Bar) -> Result<Contrac
             st.stop = "all fixed".into();
             break;
         }
+        let free = mesh
+            .fixed
+            .iter()
+            .zip(&mesh.v_alive)
+            .filter(|(&f, &a)| a && !f)
+            .count();
         solver.step(mesh, p)?;
-        st.collapses += mesh.collapse_short_edges(p.min_edge_length);
-        st.splits += mesh.split_faces(p.max_angle, p.zero, 16);
+        let collapses = mesh.collapse_short_edges(p.min_edge_length);
+        let splits = mesh.split_faces(p.max_angle, p.zero, 16);
+        st.collapses += collapses;
+        st.splits += splits;
         mesh.compact();
-        detect_degeneracies(mesh, p.min_edge_length);
+        let newly_fixed = detect_degeneracies(mesh, p.min_edge_length);
         st.iterations += 1;
         bar.inc(1);
         let area = mesh.area();
+        st.history.push(IterationRecord {
+            free,
+            vertices: mesh.pos.len(),
+            collapses,
+            splits,
+            newly_fixed,
+            area,
+        });
         if (last_area - area).abs() < p.area_variation_factor * st.original_area {
             st.stop = "area".into();
             break;

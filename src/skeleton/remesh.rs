@@ -367,72 +367,76 @@ impl MesoMesh {
         count
     }
 
-    /// Angle (radians) at the corner opposite each edge of each live face: `angles[3f + k]`
-    /// is the angle at `tris[f][(k + 2) % 3]`, opposite edge `(tris[f][k], tris[f][k + 1])`;
-    /// −1 for faces with an edge shorter than `zero`.
-    fn opposite_angles(&self, zero: f64) -> Vec<f64> {
-        let mut ang = vec![-1.0; 3 * self.tris.len()];
-        for (f, t) in self.tris.iter().enumerate() {
-            if !self.tri_alive[f] {
-                continue;
-            }
-            let p = |k: usize| &self.pos[t[k % 3] as usize];
-            let l = [
-                self.sq_len(t[0], t[1]).sqrt(),
-                self.sq_len(t[1], t[2]).sqrt(),
-                self.sq_len(t[2], t[0]).sqrt(),
-            ];
-            if l.iter().any(|&x| x < zero) {
-                continue;
-            }
-            for k in 0..3 {
-                let c = p(k + 2);
-                let u = sub(p(k), c);
-                let v = sub(p(k + 1), c);
-                let cos = (dot(&u, &v) / (l[(k + 2) % 3] * l[(k + 1) % 3])).clamp(-1.0, 1.0);
-                ang[3 * f + k] = cos.acos();
-            }
+    /// Cosine of the angle at the corner opposite edge `k` (`tris[f][k] → tris[f][k + 1]`)
+    /// of face `f`; +∞ (never split) when the face has an edge shorter than `zero`.
+    fn opposite_cos(&self, f: usize, k: usize, zero: f64) -> f64 {
+        let t = self.tris[f];
+        let c = &self.pos[t[(k + 2) % 3] as usize];
+        let u = sub(&self.pos[t[k] as usize], c);
+        let v = sub(&self.pos[t[(k + 1) % 3] as usize], c);
+        let (lu, lv) = (dot(&u, &u).sqrt(), dot(&v, &v).sqrt());
+        let lw = self.sq_len(t[k], t[(k + 1) % 3]).sqrt();
+        if lu < zero || lv < zero || lw < zero {
+            return f64::INFINITY;
         }
-        ang
+        dot(&u, &v) / (lu * lv)
     }
 
-    /// One pass of splits: every edge whose two opposite angles are at least `max_angle`
-    /// (radians) is split at the projection of the vertex opposite the larger angle onto it.
-    /// Returns the number of splits.
-    pub fn split_flat_triangles(&mut self, max_angle: f64, zero: f64) -> usize {
-        let ang = self.opposite_angles(zero);
-        // Half-edge (a -> b) of face f at slot k.
-        let mut half: Vec<((u32, u32), f64, u32)> = Vec::new();
-        for (f, t) in self.tris.iter().enumerate() {
-            if !self.tri_alive[f] {
+    /// The other face on edge `(a, b)` of face `f`, and the slot of `b → a` in it.
+    fn twin(&self, f: u32, a: u32, b: u32) -> Option<(u32, usize)> {
+        for &g in &self.vf[a as usize] {
+            if g == f {
                 continue;
             }
+            let t = self.tris[g as usize];
             for k in 0..3 {
-                half.push(((t[k], t[(k + 1) % 3]), ang[3 * f + k], t[(k + 2) % 3]));
-            }
-        }
-        let mut by_edge: std::collections::HashMap<(u32, u32), (f64, u32)> =
-            std::collections::HashMap::with_capacity(half.len());
-        for &((a, b), an, k) in &half {
-            if a > b {
-                by_edge.insert((b, a), (an, k));
-            }
-        }
-        let mut to_split = Vec::new();
-        for &((a, b), an, k) in &half {
-            if a < b {
-                if let Some(&(bn, kb)) = by_edge.get(&(a, b)) {
-                    if an >= max_angle && bn >= max_angle {
-                        let opp = if an > bn { k } else { kb };
-                        to_split.push((a, b, opp));
-                    }
+                if t[k] == b && t[(k + 1) % 3] == a {
+                    return Some((g, k));
                 }
             }
         }
-        let mut done = 0;
+        None
+    }
+
+    /// One pass of splits over the edges of `faces`: every edge whose two opposite angles are
+    /// at least `max_angle` (radians) is split at the projection onto it of the vertex
+    /// opposite the larger angle. Returns the faces created or changed.
+    fn split_pass(&mut self, faces: &[u32], max_angle: f64, zero: f64) -> Vec<u32> {
+        let cmax = max_angle.cos();
+        let mut to_split: Vec<(u32, u32, u32)> = Vec::new();
+        for &f in faces {
+            if !self.tri_alive[f as usize] {
+                continue;
+            }
+            let t = self.tris[f as usize];
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                let cf = self.opposite_cos(f as usize, k, zero);
+                if cf > cmax {
+                    continue;
+                }
+                let Some((g, kg)) = self.twin(f, a, b) else {
+                    continue;
+                };
+                let cg = self.opposite_cos(g as usize, kg, zero);
+                if cg > cmax {
+                    continue;
+                }
+                let opp = if cf < cg {
+                    t[(k + 2) % 3]
+                } else {
+                    self.tris[g as usize][(kg + 2) % 3]
+                };
+                to_split.push((a.min(b), a.max(b), opp));
+            }
+        }
+        to_split.sort_unstable();
+        to_split.dedup_by_key(|x| (x.0, x.1));
+        let mut dirty = Vec::new();
         for (s, t, k) in to_split {
-            // Earlier splits in this pass may have removed the edge.
-            if self.edge_faces(s, t).len() != 2 {
+            // Earlier splits in this pass may have removed the edge or the opposite vertex.
+            let ef = self.edge_faces(s, t);
+            if ef.len() != 2 || !ef.iter().any(|&f| self.tris[f as usize].contains(&k)) {
                 continue;
             }
             let ps = self.pos[s as usize];
@@ -445,27 +449,52 @@ impl MesoMesh {
             }
             let u = (dot(&sub(&pk, &ps), &st) / l2).clamp(0.0, 1.0);
             let p = [ps[0] + u * st[0], ps[1] + u * st[1], ps[2] + u * st[2]];
-            self.split(s, t, p);
-            done += 1;
+            let m = self.split(s, t, p);
+            dirty.extend_from_slice(&self.vf[m as usize]);
         }
-        done
+        dirty.sort_unstable();
+        dirty.dedup();
+        dirty
     }
 
-    /// Split until no edge qualifies (at most `max_passes` passes). Returns the number of
-    /// splits.
+    /// Split until no edge qualifies (at most `max_passes` passes; later passes only revisit
+    /// faces changed by the previous one). Returns the number of splits.
     pub fn split_faces(&mut self, max_angle: f64, zero: f64, max_passes: usize) -> usize {
-        let mut total = 0;
+        let before = self.pos.len();
+        let mut faces: Vec<u32> = (0..self.tris.len() as u32)
+            .filter(|&f| self.tri_alive[f as usize])
+            .collect();
         for _ in 0..max_passes {
-            if self.live_vertices() <= 3 {
+            if self.live_vertices() <= 3 || faces.is_empty() {
                 break;
             }
-            let c = self.split_flat_triangles(max_angle, zero);
-            if c == 0 {
-                break;
-            }
-            total += c;
+            faces = self.split_pass(&faces, max_angle, zero);
         }
-        total
+        self.pos.len() - before
+    }
+
+    /// Vertex adjacency as CSR (`offsets`, sorted neighbour lists) over all vertices.
+    pub fn adjacency(&self) -> (Vec<usize>, Vec<u32>) {
+        let n = self.pos.len();
+        let mut off = Vec::with_capacity(n + 1);
+        off.push(0);
+        let mut adj = Vec::with_capacity(6 * n);
+        let mut buf: Vec<u32> = Vec::with_capacity(32);
+        for v in 0..n as u32 {
+            buf.clear();
+            for &f in &self.vf[v as usize] {
+                for &w in &self.tris[f as usize] {
+                    if w != v {
+                        buf.push(w);
+                    }
+                }
+            }
+            buf.sort_unstable();
+            buf.dedup();
+            adj.extend_from_slice(&buf);
+            off.push(adj.len());
+        }
+        (off, adj)
     }
 
     /// Check the structural invariants (closed, oriented, manifold edges; incidence lists
@@ -600,22 +629,17 @@ mod tests {
         let n = m.split_faces(110f64.to_radians(), 1e-7, 10);
         assert!(n > 0);
         m.check(6).unwrap();
-        let ang = m.opposite_angles(1e-7);
         // No edge left with both opposite angles above the threshold.
-        let mut worst = 0.0f64;
+        let cmax = 110f64.to_radians().cos();
         for (f, t) in m.tris.iter().enumerate() {
             for k in 0..3 {
                 let (a, b) = (t[k], t[(k + 1) % 3]);
-                let g = m.edge_faces(a, b);
-                let other = g.iter().copied().find(|&x| x != f as u32).unwrap();
-                let to = m.tris[other as usize];
-                let ko = (0..3)
-                    .find(|&j| to[j] == b && to[(j + 1) % 3] == a)
-                    .unwrap();
-                worst = worst.max(ang[3 * f + k].min(ang[3 * other as usize + ko]));
+                let (g, kg) = m.twin(f as u32, a, b).unwrap();
+                let both = m.opposite_cos(f, k, 1e-7) <= cmax
+                    && m.opposite_cos(g as usize, kg, 1e-7) <= cmax;
+                assert!(!both, "edge ({a}, {b}) still flat on both sides");
             }
         }
-        assert!(worst < 110f64.to_radians(), "{worst}");
     }
 
     #[test]
