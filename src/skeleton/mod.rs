@@ -68,6 +68,11 @@ pub struct Options {
     /// Place nodes at the average inner pole of their surface vertices (else keep the
     /// contracted position when it is inside).
     pub snap_to_poles: bool,
+    /// Before contracting, coarsen each component (shortest edges first, correspondence
+    /// kept) down to this many vertices ...
+    pub coarsen_to_vertices: usize,
+    /// ... collapsing no edge longer than this many minimum edge lengths (0: no coarsening).
+    pub coarsen_max_edge_factor: f64,
 }
 
 impl Default for Options {
@@ -81,6 +86,8 @@ impl Default for Options {
             max_iterations: 500,
             min_edge_length_factor: 0.002,
             snap_to_poles: true,
+            coarsen_to_vertices: 4000,
+            coarsen_max_edge_factor: 10.0,
         }
     }
 }
@@ -312,7 +319,14 @@ pub fn skeletonize(surface: &Surface, opts: &Options, progress: &Progress) -> Re
         }
         let diag = shell.bbox().diagonal();
         let pl: Vec<Option<Point>> = verts.iter().map(|&v| poles[v as usize]).collect();
-        let mesh = remesh::MesoMesh::new(pos, local_tris, &verts, pl);
+        let mut mesh = remesh::MesoMesh::new(pos, local_tris, &verts, pl);
+        if opts.coarsen_max_edge_factor > 0.0 {
+            mesh.coarsen(
+                opts.coarsen_to_vertices,
+                opts.coarsen_max_edge_factor * opts.min_edge_length_factor * diag,
+            );
+            mesh.compact();
+        }
         let params = mcf::McfParams {
             max_angle: opts.max_triangle_angle_deg.to_radians(),
             omega_h: opts.quality_speed_tradeoff,
@@ -365,6 +379,9 @@ fn check_options(o: &Options) -> Result<()> {
     }
     if !(o.min_edge_length_factor > 0.0 && o.min_edge_length_factor < 1.0) {
         return bad("min edge length factor must be in (0, 1)".into());
+    }
+    if !(o.coarsen_max_edge_factor >= 0.0 && o.coarsen_max_edge_factor.is_finite()) {
+        return bad("coarsening edge factor must be non-negative".into());
     }
     if o.max_iterations == 0 {
         return bad("max iterations must be at least 1".into());

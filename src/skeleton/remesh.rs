@@ -367,6 +367,56 @@ impl MesoMesh {
         count
     }
 
+    /// Coarsen before contraction: collapse edges shortest first (to their midpoints, link
+    /// condition checked) until at most `target` vertices are live or the shortest
+    /// collapsible edge is longer than `max_len`. Correspondence is carried along, so every
+    /// original vertex keeps exactly one live vertex. Returns the number of collapses.
+    pub fn coarsen(&mut self, target: usize, max_len: f64) -> usize {
+        let max2 = max_len * max_len;
+        let mut live = self.live_vertices();
+        let mut heap: BinaryHeap<Reverse<(u64, u32, u32)>> = self
+            .edges()
+            .into_iter()
+            .map(|(a, b)| Reverse((self.sq_len(a, b).to_bits(), a, b)))
+            .collect();
+        let mut count = 0;
+        while live > target {
+            let Some(Reverse((lb, a, b))) = heap.pop() else {
+                break;
+            };
+            if !self.v_alive[a as usize] || !self.v_alive[b as usize] {
+                continue;
+            }
+            let l = self.sq_len(a, b);
+            if l.to_bits() != lb {
+                if self.edge_faces(a, b).len() == 2 {
+                    heap.push(Reverse((l.to_bits(), a, b)));
+                }
+                continue;
+            }
+            if l > max2 {
+                break;
+            }
+            if !self.can_collapse(a, b) {
+                continue;
+            }
+            let (pa, pb) = (self.pos[a as usize], self.pos[b as usize]);
+            let mid = [
+                0.5 * (pa[0] + pb[0]),
+                0.5 * (pa[1] + pb[1]),
+                0.5 * (pa[2] + pb[2]),
+            ];
+            self.collapse(a, b, mid);
+            live -= 1;
+            count += 1;
+            for w in self.neighbors(b) {
+                let (x, y) = if b < w { (b, w) } else { (w, b) };
+                heap.push(Reverse((self.sq_len(x, y).to_bits(), x, y)));
+            }
+        }
+        count
+    }
+
     /// Cosine of the angle at the corner opposite edge `k` (`tris[f][k] → tris[f][k + 1]`)
     /// of face `f`; +∞ (never split) when the face has an edge shorter than `zero`.
     fn opposite_cos(&self, f: usize, k: usize, zero: f64) -> f64 {
