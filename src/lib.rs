@@ -17,7 +17,9 @@ pub mod geometry;
 pub mod io;
 pub mod mesh;
 pub mod progress;
+pub mod shapes;
 pub mod skeleton;
+pub mod tetrahedralize;
 pub mod visibility;
 
 pub use error::{Error, Result};
