@@ -63,7 +63,11 @@ fn main() {
     let models: Vec<&str> = ALL
         .iter()
         .copied()
-        .filter(|m| filter.as_ref().is_none_or(|f| f.split(',').any(|x| x == *m)))
+        .filter(|m| {
+            filter
+                .as_ref()
+                .is_none_or(|f| f.split(',').any(|x| x == *m))
+        })
         .collect();
     println!(
         "| model | verts | nodes | edges | cycles | iters | candidates | skeleton s | candidates s | total s | baseline solve s | total / baseline |"

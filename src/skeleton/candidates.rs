@@ -20,10 +20,10 @@
 //! Cost: sampling O(E + S log n) (S samples, one exact point-in-solid query each);
 //! repair: one visibility call on the candidates, then one per round on the proposals.
 
-use super::inside::SolidLocator;
-use super::Skeleton;
+use super::{strictly_inside, Skeleton};
 use crate::error::{Error, Result};
-use crate::geometry::predicates::{orient3d, Sign};
+use crate::geometry::locate::SolidLocator;
+use crate::geometry::locate::{point_in_tet, InTet};
 use crate::mesh::{cross, dot, sub, tet_volume, Csr, Point, Surface, TetMesh, NONE};
 use crate::progress::Progress;
 use crate::visibility::VisibilityMatrix;
@@ -173,7 +173,7 @@ fn add_skeleton(
     let base = out.points.len() as u32;
     for (i, p) in sk.nodes.iter().enumerate() {
         // Nodes are placed strictly inside by `skeletonize`; re-check against this surface.
-        if !locator.strictly_inside(p) {
+        if !strictly_inside(locator, p) {
             return Err(Error::invalid(
                 "skeleton",
                 format!("node {i} at {p:?} is not strictly inside the surface"),
@@ -221,7 +221,7 @@ fn add_skeleton(
                 .map(|j| {
                     let t = j as f64 / (k + 1) as f64;
                     let p = [a[0] + t * d[0], a[1] + t * d[1], a[2] + t * d[2]];
-                    (p, locator.strictly_inside(&p), t)
+                    (p, strictly_inside(locator, &p), t)
                 })
                 .collect();
             bar.inc(1);
@@ -273,7 +273,7 @@ fn add_tet_vertices(
     }
     let inside: Vec<bool> = interior
         .par_iter()
-        .map(|&v| used[v as usize] && locator.strictly_inside(&t.mesh.positions[v as usize]))
+        .map(|&v| used[v as usize] && strictly_inside(locator, &t.mesh.positions[v as usize]))
         .collect();
     let mut cand_of = vec![NONE; t.mesh.positions.len()];
     for (&v, &ok) in interior.iter().zip(&inside) {
@@ -334,13 +334,9 @@ pub struct RepairStats {
     pub rounds: usize,
 }
 
-/// Exactly strictly inside tet `t` (all four face orientations negative).
+/// Exactly strictly inside tet `t` of a positively oriented mesh.
 fn strictly_in_tet(mesh: &TetMesh, t: usize, p: &Point) -> bool {
-    (0..4).all(|i| {
-        let f = mesh.face(t, i);
-        let q = |k: usize| &mesh.positions[f[k] as usize];
-        orient3d(q(0), q(1), q(2), p) == Sign::Negative
-    })
+    point_in_tet(mesh.corners(t), p) == Some(InTet::Interior)
 }
 
 fn normalize(v: Point) -> Option<Point> {
@@ -546,6 +542,27 @@ where
     Ok((VisibilityMatrix::from_candidate_rows(nv, &rows), st))
 }
 
+/// [`repair_coverage`] with the exact visibility engine ([`crate::visibility`]): one
+/// [`crate::visibility::Scene`] of `surface` answers every call.
+pub fn ensure_coverage(
+    surface: &Surface,
+    cands: &mut Candidates,
+    tets: Option<&TetInput>,
+    opts: &RepairOptions,
+    progress: &Progress,
+) -> Result<(VisibilityMatrix, RepairStats)> {
+    let scene = crate::visibility::Scene::new(surface);
+    let vis = crate::visibility::Options::default();
+    repair_coverage(surface, cands, tets, opts, progress, |pts| {
+        Ok(crate::visibility::compute_with_scene(
+            &scene,
+            pts,
+            &vis,
+            &Progress::hidden(),
+        ))
+    })
+}
+
 fn check_matrix(m: &VisibilityMatrix, nv: usize, nc: usize) -> Result<()> {
     if m.n_vertices != nv || m.n_candidates != nc {
         return Err(Error::stage(
@@ -595,7 +612,7 @@ fn propose(
                         (c[0][1] + c[1][1] + c[2][1] + c[3][1]) / 4.0,
                         (c[0][2] + c[1][2] + c[2][2] + c[3][2]) / 4.0,
                     ];
-                    (strictly_in_tet(t.mesh, ti as usize, &g) && locator.strictly_inside(&g))
+                    (strictly_in_tet(t.mesh, ti as usize, &g) && strictly_inside(locator, &g))
                         .then_some(g)
                 })
                 .collect();
@@ -626,7 +643,7 @@ fn propose(
             tries.push([pv[0] + h * d[0], pv[1] + h * d[1], pv[2] + h * d[2]]);
         }
     }
-    tries.into_iter().find(|p| locator.strictly_inside(p))
+    tries.into_iter().find(|p| strictly_inside(locator, p))
 }
 
 #[cfg(test)]

@@ -3,8 +3,9 @@
 //! well).
 //!
 //! [`skeletonize`] computes, for a closed outward surface:
-//! 1. the inner Voronoi poles of its vertices ([`poles`]; Delaunay by TetGen, exact
-//!    point-in-solid filter),
+//! 1. the inner Voronoi poles of its vertices ([`poles`]; Delaunay by TetGen through
+//!    [`crate::tetrahedralize::delaunay`], exact point-in-solid filter by
+//!    [`crate::geometry::locate`]),
 //! 2. per solid component, the mean-curvature-flow contraction with local remeshing and
 //!    degeneracy fixing ([`mcf`], [`remesh`]),
 //! 3. the conversion of the contracted mesh into a graph ([`graph`]), each node carrying the
@@ -30,18 +31,17 @@
 
 pub mod candidates;
 pub mod graph;
-pub mod inside;
 pub mod mcf;
 pub mod poles;
 pub mod remesh;
 
 pub use candidates::{
-    candidates, repair_coverage, CandidateOptions, CandidateSource, Candidates, Provenance,
-    RepairOptions, RepairStats, TetInput,
+    candidates, ensure_coverage, repair_coverage, CandidateOptions, CandidateSource, Candidates,
+    Provenance, RepairOptions, RepairStats, TetInput,
 };
-pub use inside::{Location, SolidLocator};
 
 use crate::error::{Error, Result};
+use crate::geometry::locate::{Location, SolidLocator};
 use crate::mesh::{dot, sub, Csr, Point, Surface};
 use crate::progress::Progress;
 use rayon::prelude::*;
@@ -114,6 +114,8 @@ pub struct SkeletonStats {
     pub skipped_shells: usize,
     /// Surface vertices with an inner Voronoi pole.
     pub vertices_with_pole: usize,
+    /// Why no poles could be computed, if so.
+    pub pole_error: Option<String>,
     pub contraction: Vec<mcf::ContractionStats>,
     pub placed_medial: usize,
     pub placed_contracted: usize,
@@ -280,15 +282,21 @@ pub fn skeletonize(surface: &Surface, opts: &Options, progress: &Progress) -> Re
     check_options(opts)?;
     check_surface(surface)?;
     let locator = SolidLocator::new(surface);
+    let mut stats = SkeletonStats::default();
     let poles = if opts.medially_centered || opts.snap_to_poles {
-        poles::inner_poles(surface, &locator)?
+        match poles::inner_poles(surface, &locator) {
+            Ok(p) => p,
+            Err(e) => {
+                // Without a Delaunay tetrahedralization (e.g. built without TetGen) the
+                // skeleton is still computed, without medial attraction or snapping.
+                stats.pole_error = Some(e.to_string());
+                vec![None; surface.positions.len()]
+            }
+        }
     } else {
         vec![None; surface.positions.len()]
     };
-    let mut stats = SkeletonStats {
-        vertices_with_pole: poles.iter().filter(|p| p.is_some()).count(),
-        ..Default::default()
-    };
+    stats.vertices_with_pole = poles.iter().filter(|p| p.is_some()).count();
     let comps = surface_components(surface);
     // Build one meso mesh per outer shell.
     let mut work: Vec<(u32, remesh::MesoMesh, mcf::McfParams)> = Vec::new();
@@ -389,6 +397,12 @@ fn check_options(o: &Options) -> Result<()> {
     Ok(())
 }
 
+/// Exactly in the open interior of the solid.
+#[inline]
+pub(crate) fn strictly_inside(locator: &SolidLocator, p: &Point) -> bool {
+    locator.locate(p) == Location::Inside
+}
+
 fn lerp(a: &Point, b: &Point, t: f64) -> Point {
     [
         a[0] + t * (b[0] - a[0]),
@@ -442,11 +456,11 @@ fn place_nodes(
                 }
                 let k = cp.len() as f64;
                 let m = [m[0] / k, m[1] / k, m[2] / k];
-                if locator.strictly_inside(&m) {
+                if strictly_inside(locator, &m) {
                     return Some((m, Placement::Medial));
                 }
             }
-            if locator.strictly_inside(&raw[u]) {
+            if strictly_inside(locator, &raw[u]) {
                 return Some((raw[u], Placement::Contracted));
             }
             // Inner poles are strictly inside by construction (checked when computed).
@@ -468,7 +482,7 @@ fn place_nodes(
             if let Some(pw) = pos[w as usize] {
                 for t in [0.25, 0.5, 0.75, 0.9] {
                     let q = lerp(&raw[u], &pw, t);
-                    if locator.strictly_inside(&q) {
+                    if strictly_inside(locator, &q) {
                         pos[u] = Some(q);
                         how[u] = Some(Placement::AlongEdge);
                         break 'outer;

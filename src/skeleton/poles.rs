@@ -4,65 +4,25 @@
 //! strictly inside the solid (exact test). Poles approximate the medial axis; the skeleton
 //! uses them as attractors during contraction and to centre skeleton nodes.
 //!
-//! The Delaunay tetrahedralization comes from TetGen (through `tritet`), which is not
-//! thread-safe: calls are serialized by [`TETGEN_LOCK`].
+//! The Delaunay tetrahedralization comes from TetGen through
+//! [`crate::tetrahedralize::delaunay`] (which serializes calls: TetGen is not thread-safe).
 //!
 //! Guarantee: every returned pole is strictly inside the solid (checked with the exact
-//! [`SolidLocator`]); a vertex with no inner circumcentre (or a duplicated input point)
-//! gets `None`.
+//! [`SolidLocator`] of [`crate::geometry::locate`]); a vertex with no inner circumcentre (or
+//! a duplicated input point) gets `None`.
 //!
 //! Cost: O(n log n) expected for the Delaunay tetrahedralization of n points, plus O(1)
 //! exact point-in-solid queries per vertex (O(log n) each) in the usual case.
 
-use super::inside::SolidLocator;
-use crate::error::{Error, Result};
+use super::strictly_inside;
+use crate::error::Result;
+use crate::geometry::locate::SolidLocator;
 use crate::mesh::{cross, dot, sub, Point, Surface};
-use std::sync::Mutex;
 
-/// Serializes every call into TetGen made by this module.
-pub static TETGEN_LOCK: Mutex<()> = Mutex::new(());
-
-/// Delaunay tetrahedralization of `points` (indices into `points`).
+/// Delaunay tetrahedralization of `points` (TetGen, serialized by
+/// [`crate::tetrahedralize`]).
 pub fn delaunay(points: &[Point]) -> Result<Vec<[u32; 4]>> {
-    if points.len() < 4 {
-        return Ok(Vec::new());
-    }
-    let stage = |m: String| Error::stage("skeleton: Delaunay (TetGen)", m);
-    let _guard = TETGEN_LOCK.lock().unwrap_or_else(|e| e.into_inner());
-    let mut tg =
-        tritet::Tetgen::new(points.len(), None, None, None).map_err(|e| stage(e.into()))?;
-    for (i, p) in points.iter().enumerate() {
-        tg.set_point(i, 0, p[0], p[1], p[2])
-            .map_err(|e| stage(e.into()))?;
-    }
-    tg.generate_delaunay(false).map_err(|e| stage(e.into()))?;
-    if tg.out_npoint() != points.len() {
-        return Err(stage(format!(
-            "TetGen returned {} points for {} input points",
-            tg.out_npoint(),
-            points.len()
-        )));
-    }
-    for (i, p) in points.iter().enumerate() {
-        let q = [tg.out_point(i, 0), tg.out_point(i, 1), tg.out_point(i, 2)];
-        if q != *p {
-            return Err(stage(format!("TetGen renumbered or moved input point {i}")));
-        }
-    }
-    let n = tg.out_ncell();
-    let mut cells = Vec::with_capacity(n);
-    for c in 0..n {
-        let mut t = [0u32; 4];
-        for (m, v) in t.iter_mut().enumerate() {
-            let idx = tg.out_cell_point(c, m);
-            if idx >= points.len() {
-                return Err(stage(format!("tet {c} references point {idx}")));
-            }
-            *v = idx as u32;
-        }
-        cells.push(t);
-    }
-    Ok(cells)
+    crate::tetrahedralize::delaunay(points)
 }
 
 /// Circumcentre of a tet (floating point; `None` for a flat tet). Measurement only.
@@ -148,7 +108,7 @@ pub fn inner_poles(surface: &Surface, locator: &SolidLocator) -> Result<Vec<Opti
             cand.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             cand.into_iter()
                 .filter_map(|(_, c)| centers[c as usize])
-                .find(|o| locator.strictly_inside(o))
+                .find(|o| strictly_inside(locator, o))
         })
         .collect();
     Ok(poles)
