@@ -470,8 +470,8 @@ where
             ));
         }
         st.rounds += 1;
-        // One proposal per unseen vertex.
-        let props: Vec<(u32, Option<Point>)> = unseen
+        // Proposals for every unseen vertex.
+        let props: Vec<(u32, Vec<Point>)> = unseen
             .par_iter()
             .map(|&v| {
                 let k = tries[v as usize];
@@ -493,11 +493,10 @@ where
         for &(v, _) in &props {
             tries[v as usize] += 1;
         }
-        let pts: Vec<Point> = props.iter().filter_map(|p| p.1).collect();
+        let pts: Vec<Point> = props.iter().flat_map(|p| p.1.iter().copied()).collect();
         let owners: Vec<u32> = props
             .iter()
-            .filter(|p| p.1.is_some())
-            .map(|p| p.0)
+            .flat_map(|p| std::iter::repeat_n(p.0, p.1.len()))
             .collect();
         if pts.is_empty() {
             continue;
@@ -576,7 +575,7 @@ fn check_matrix(m: &VisibilityMatrix, nv: usize, nc: usize) -> Result<()> {
     Ok(())
 }
 
-/// The `k`-th proposal for unseen vertex `v` (strictly inside, or `None`).
+/// The proposals of round `k` for unseen vertex `v`, all strictly inside (maybe none).
 #[allow(clippy::too_many_arguments)]
 fn propose(
     v: u32,
@@ -587,7 +586,7 @@ fn propose(
     poles: Option<&[Option<Point>]>,
     tets: Option<&(&TetInput, Csr)>,
     opts: &RepairOptions,
-) -> Option<Point> {
+) -> Vec<Point> {
     let pv = surface.positions[v as usize];
     let mut k = k;
     // 1. Centroids of incident tets, largest first, exactly inside their tet.
@@ -617,12 +616,14 @@ fn propose(
                 })
                 .collect();
             if k < good.len() {
-                return Some(good[k]);
+                // Certified to see v: one is enough.
+                return vec![good[k]];
             }
             k -= good.len();
         }
     }
-    // 2. Offsets toward the pole, along the inward normal, under incident faces; halving.
+    // 2. Offsets toward the pole, along the inward normal, under incident faces and along a
+    //    few fixed directions (turning every round); the offset halves every round.
     let f = &frames[v as usize];
     let scale = 0.5f64.powi(k as i32);
     let mut tries: Vec<Point> = Vec::new();
@@ -642,8 +643,25 @@ fn propose(
         for d in &f.dirs {
             tries.push([pv[0] + h * d[0], pv[1] + h * d[1], pv[2] + h * d[2]]);
         }
+        for j in 0..SPIRAL {
+            let d = spiral(k * SPIRAL + j, 4 * SPIRAL);
+            tries.push([pv[0] + h * d[0], pv[1] + h * d[1], pv[2] + h * d[2]]);
+        }
     }
-    tries.into_iter().find(|p| strictly_inside(locator, p))
+    tries.retain(|p| strictly_inside(locator, p));
+    tries
+}
+
+/// Extra fixed directions tried per vertex and round.
+const SPIRAL: usize = 8;
+
+/// Direction `i` of `n` points spread on the unit sphere (golden-angle spiral; wraps).
+fn spiral(i: usize, n: usize) -> Point {
+    let i = i % n;
+    let z = 1.0 - (2.0 * i as f64 + 1.0) / n as f64;
+    let r = (1.0 - z * z).sqrt();
+    let a = 2.399_963_229_728_653 * i as f64;
+    [r * a.cos(), r * a.sin(), z]
 }
 
 #[cfg(test)]
