@@ -1,14 +1,16 @@
 //! Skeleton + candidates for every shared model: nodes, cycles, candidates, repairs needed
 //! and time per model, with a baseline measured in the same run (one sparse Cholesky
-//! factorization + solve of the normal-equation system of the first contraction step, i.e.
-//! one "plain sparse solve of the same size"), so figures are comparable on a noisy machine.
+//! factorization + solve of the normal-equation system of the first contraction step on the
+//! full-resolution surface, i.e. one "plain sparse solve of the same size"), so figures are
+//! comparable on a noisy machine. Coverage (visibility of all candidates + repair) is timed
+//! separately: its cost is the visibility engine's.
 //!
 //! Run: `cargo bench --bench skeleton` (all models) or
 //! `STARDEC_BENCH_MODELS=armadillo,spot cargo bench --bench skeleton`.
 //! Fails if ../shared/models is missing.
 
 use stardec::progress::Progress;
-use stardec::skeleton::{self, mcf, remesh, CandidateOptions, Options};
+use stardec::skeleton::{self, ensure_coverage, mcf, remesh, CandidateOptions, Options};
 use std::path::Path;
 use std::time::Instant;
 
@@ -66,13 +68,13 @@ fn main() {
         .filter(|m| {
             filter
                 .as_ref()
-                .is_none_or(|f| f.split(',').any(|x| x == *m))
+                .map_or(true, |f| f.split(',').any(|x| x == *m))
         })
         .collect();
     println!(
-        "| model | verts | nodes | edges | cycles | iters | candidates | skeleton s | candidates s | total s | baseline solve s | total / baseline |"
+        "| model | verts | nodes | edges | cycles | iters | candidates | unseen | repairs | skeleton s | candidates s | skel+cand s | baseline solve s | (skel+cand) / baseline | coverage s |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let progress = Progress::hidden();
     for name in models {
         let path = dir.join(format!("{name}.obj"));
@@ -84,7 +86,7 @@ fn main() {
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         let t_sk = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
-        let c = skeleton::candidates(
+        let mut c = skeleton::candidates(
             &surface,
             Some(&sk),
             None,
@@ -93,21 +95,30 @@ fn main() {
         )
         .unwrap_or_else(|e| panic!("{name}: {e}"));
         let t_c = t1.elapsed().as_secs_f64();
+        let n_initial = c.len();
+        let t2 = Instant::now();
+        let (m, rep) = ensure_coverage(&surface, &mut c, None, &Default::default(), &progress)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let t_cov = t2.elapsed().as_secs_f64();
+        assert!(m.unseen_vertices().is_empty());
         let iters: usize = sk.stats.contraction.iter().map(|s| s.iterations).sum();
         let total = t_sk + t_c;
         println!(
-            "| {name} | {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.3} | {:.1} |",
+            "| {name} | {} | {} | {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.3} | {:.1} | {:.2} |",
             surface.positions.len(),
             sk.nodes.len(),
             sk.edges.len(),
             sk.cycle_count(),
             iters,
-            c.len(),
+            n_initial,
+            rep.unseen_initially,
+            rep.added,
             t_sk,
             t_c,
             total,
             base,
-            total / base
+            total / base,
+            t_cov
         );
         if std::env::var("STARDEC_BENCH_VERBOSE").is_ok() {
             for (i, h) in sk.stats.contraction[0].history.iter().enumerate() {

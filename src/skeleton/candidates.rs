@@ -496,7 +496,7 @@ where
         let pts: Vec<Point> = props.iter().flat_map(|p| p.1.iter().copied()).collect();
         let owners: Vec<u32> = props
             .iter()
-            .flat_map(|p| std::iter::repeat_n(p.0, p.1.len()))
+            .flat_map(|p| std::iter::repeat(p.0).take(p.1.len()))
             .collect();
         if pts.is_empty() {
             continue;

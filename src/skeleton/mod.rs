@@ -437,7 +437,7 @@ fn place_nodes(
             nbrs[(base + e[0]) as usize].push(base + e[1]);
             nbrs[(base + e[1]) as usize].push(base + e[0]);
         }
-        comp.extend(std::iter::repeat_n(c as u32, g.nodes.len()));
+        comp.extend(std::iter::repeat(c as u32).take(g.nodes.len()));
         raw.extend(g.nodes);
         corr.extend(g.corr);
     }

@@ -367,9 +367,9 @@ impl MesoMesh {
         count
     }
 
-    /// Coarsen before contraction: collapse edges shortest first (to their midpoints, link
-    /// condition checked) until at most `target` vertices are live or the shortest
-    /// collapsible edge is longer than `max_len`. Correspondence is carried along, so every
+    /// Coarsen before contraction: collapse edges shortest first (to their midpoints; edges
+    /// refused by the link condition are skipped) until at most `target` vertices are live or
+    /// the next edge is longer than `max_len`. Correspondence is carried along, so every
     /// original vertex keeps exactly one live vertex. Returns the number of collapses.
     pub fn coarsen(&mut self, target: usize, max_len: f64) -> usize {
         let max2 = max_len * max_len;
@@ -688,6 +688,67 @@ mod tests {
                 let both = m.opposite_cos(f, k, 1e-7) <= cmax
                     && m.opposite_cos(g as usize, kg, 1e-7) <= cmax;
                 assert!(!both, "edge ({a}, {b}) still flat on both sides");
+            }
+        }
+    }
+
+    /// Octahedron subdivided `n` times (each triangle into 4), projected on the unit sphere.
+    fn sphere(n: usize) -> MesoMesh {
+        let o = octahedron(1.0);
+        let (mut pos, mut tris) = (o.pos, o.tris);
+        for _ in 0..n {
+            let mut mid = std::collections::HashMap::new();
+            let mut next = Vec::new();
+            for t in &tris {
+                let mut m = [0u32; 3];
+                for k in 0..3 {
+                    let (a, b) = (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]));
+                    m[k] = *mid.entry((a, b)).or_insert_with(|| {
+                        let (p, q) = (pos[a as usize], pos[b as usize]);
+                        let c: Point = [p[0] + q[0], p[1] + q[1], p[2] + q[2]];
+                        let l = dot(&c, &c).sqrt();
+                        pos.push([c[0] / l, c[1] / l, c[2] / l]);
+                        pos.len() as u32 - 1
+                    });
+                }
+                next.push([t[0], m[0], m[2]]);
+                next.push([m[0], t[1], m[1]]);
+                next.push([m[2], m[1], t[2]]);
+                next.push([m[0], m[1], m[2]]);
+            }
+            tris = next;
+        }
+        let n = pos.len();
+        let orig: Vec<u32> = (0..n as u32).collect();
+        MesoMesh::new(pos, tris, &orig, vec![None; n])
+    }
+
+    #[test]
+    fn coarsening_keeps_manifold_and_correspondence() {
+        let mut m = sphere(4);
+        let n = m.pos.len();
+        m.check(n).unwrap();
+        let c = m.coarsen(200, 10.0);
+        assert!(c > 0);
+        assert_eq!(m.live_vertices(), 200);
+        m.check(n).unwrap();
+        m.compact();
+        m.check(n).unwrap();
+        // Closed genus-0 surface: V - E + F = 2.
+        let e = m.edges().len() as i64;
+        assert_eq!(m.pos.len() as i64 - e + m.tris.len() as i64, 2);
+        // With a length bound: every edge left shorter than it is refused by the link
+        // condition.
+        let mut m = sphere(4);
+        let bound = 0.15;
+        m.coarsen(0, bound);
+        m.check(n).unwrap();
+        for (a, b) in m.edges() {
+            if m.sq_len(a, b) < bound * bound {
+                assert!(
+                    !m.can_collapse(a, b),
+                    "edge ({a}, {b}) could still collapse"
+                );
             }
         }
     }
