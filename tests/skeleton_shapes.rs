@@ -236,6 +236,7 @@ fn candidate_sampling_and_graph() {
         }
     }
     assert_eq!(components(c.len(), &edges), 1);
+    assert_eq!(edges, c.edges());
     // Edge samples lie on skeleton edges, next to their recorded node.
     for i in sk.nodes.len()..c.len() {
         assert_eq!(c.source[i], Provenance::EdgeSample);

@@ -120,6 +120,20 @@ impl Candidates {
     pub fn is_empty(&self) -> bool {
         self.points.is_empty()
     }
+
+    /// The candidate graph as undirected edges `[a, b]`, `a < b`, sorted (e.g. for
+    /// [`crate::io::polyline::write`]).
+    pub fn edges(&self) -> Vec<[u32; 2]> {
+        let mut e = Vec::new();
+        for r in 0..self.adjacency.rows() {
+            for &w in self.adjacency.row(r) {
+                if (r as u32) < w {
+                    e.push([r as u32, w]);
+                }
+            }
+        }
+        e
+    }
 }
 
 /// Guard candidates for the solid bounded by `surface`, from `skeleton` and/or `tets`

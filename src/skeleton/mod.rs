@@ -6,8 +6,11 @@
 //! 1. the inner Voronoi poles of its vertices ([`poles`]; Delaunay by TetGen through
 //!    [`crate::tetrahedralize::delaunay`], exact point-in-solid filter by
 //!    [`crate::geometry::locate`]),
-//! 2. per solid component, the mean-curvature-flow contraction with local remeshing and
-//!    degeneracy fixing ([`mcf`], [`remesh`]),
+//! 2. per solid component, a coarsening by shortest-edge collapses (down to
+//!    [`Options::coarsen_to_vertices`], correspondence kept; not in CGAL: the contraction
+//!    speed of the cotangent flow grows with the edge length, so this cuts both the
+//!    iteration count and the cost per iteration), then the mean-curvature-flow contraction
+//!    with local remeshing and degeneracy fixing ([`mcf`], [`remesh`]),
 //! 3. the conversion of the contracted mesh into a graph ([`graph`]), each node carrying the
 //!    original surface vertices that contracted into it (correspondence),
 //! 4. the placement of every node at a medial position (average of the inner poles of its
@@ -25,9 +28,11 @@
 //! same input and options give the same skeleton whatever the thread count (linear solves
 //! are sequential; parallel loops are combined in a fixed order).
 //!
-//! Cost: dominated by the contraction, O(iterations × sparse Cholesky); the number of
-//! unknowns falls quickly as edges collapse and vertices become fixed. Poles: one Delaunay
-//! tetrahedralization, O(n log n).
+//! Cost: dominated by the contraction, O(iterations × sparse Cholesky) on at most
+//! `coarsen_to_vertices` unknowns; the number of unknowns falls quickly as edges collapse
+//! and vertices become fixed. Poles: one Delaunay tetrahedralization, O(n log n). Measured
+//! (benches/skeleton.rs): 1.9 s for armadillo (20k vertices) on a loaded 2-core machine, ≈ 5×
+//! one sparse solve of its full-size first contraction system.
 
 pub mod candidates;
 pub mod graph;
@@ -47,8 +52,10 @@ use crate::progress::Progress;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-/// Options of [`skeletonize`]; defaults are CGAL's `Mean_curvature_flow_skeletonization`
-/// defaults.
+/// Options of [`skeletonize`]; the contraction defaults are CGAL's
+/// `Mean_curvature_flow_skeletonization` defaults (max angle 110°, ω_H 0.1, ω_P 0.2, area
+/// variation 1e-4, 500 iterations, min edge length 0.002 × bounding-box diagonal); the
+/// coarsening before it is stardec's (4000 vertices, edges up to 10 min edge lengths).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Options {
     /// Triangles with an angle above this (degrees) get split during remeshing.
@@ -363,7 +370,7 @@ pub fn skeletonize(surface: &Surface, opts: &Options, progress: &Progress) -> Re
         stats.contraction.push(st);
         graphs.push(g);
     }
-    Ok(place_nodes(surface, &locator, &poles, graphs, opts, stats))
+    Ok(place_nodes(&locator, &poles, graphs, opts, stats))
 }
 
 fn check_options(o: &Options) -> Result<()> {
@@ -418,7 +425,6 @@ fn sq_dist(a: &Point, b: &Point) -> f64 {
 
 /// Place every node strictly inside (or drop it), and assemble the skeleton.
 fn place_nodes(
-    surface: &Surface,
     locator: &SolidLocator,
     poles: &[Option<Point>],
     graphs: Vec<graph::Graph>,
@@ -566,7 +572,6 @@ fn place_nodes(
     sk.edges.sort_unstable();
     sk.edges.dedup();
     sk.correspondence = Csr::from_rows(rows);
-    let _ = surface;
     sk.stats = stats;
     sk
 }
