@@ -12,9 +12,10 @@
 //!   (interior) points are appended after them.
 //! - Every tet is positively oriented (exact [`orient3d`]).
 //! - Several disjoint shells are meshed together (one tet mesh with several components).
-//!   Nested shells are meshed as a solid with cavities: TetGen fills every region enclosed by
-//!   the input facets, and the regions that lie on the *outer* side of the input triangles
-//!   around them (cavities, whose bounding shell faces into them) are removed again. The side
+//!   Nested shells are meshed as a solid with cavities: TetGen removes only what it reaches
+//!   from the convex hull, so it may fill regions enclosed by inner shells; every region of
+//!   tets that lies on the *outer* side of the input triangles around it (a cavity, whose
+//!   bounding shell faces into it) is removed again. The side
 //!   of a region is read off combinatorially — the orientation of an input triangle against
 //!   the tet face it coincides with — so no point-in-solid test and no tolerance is involved.
 //!   Steiner points of removed regions are dropped; ids `0..n` are never renumbered.
@@ -26,12 +27,12 @@
 //! [`delaunay`] returns the Delaunay tets of a point set (TetGen without `-p`), positively
 //! oriented; exactly duplicated points appear in no tet.
 //!
-//! Cost: TetGen's Delaunay refinement, O(m log m) in the output size m in practice (≈1–2 s
-//! per 200k tets here); our checks add O(m log m) (one sort of face keys) and O(m) memory.
+//! Cost: TetGen's Delaunay refinement, O(m log m) in the output size m in practice (a few
+//! seconds per 200k tets on the shared development machine, see `benches/validate.rs`); our checks add O(m log m) (one sort of face keys) and O(m) memory.
 //!
 //! Why a binding of our own: the `tritet` crate hard-codes its switches (`pzAf` + `q`) and
 //! cannot preserve the input boundary. stardec ships a small C++ shim (`csrc/tetgen_shim.cpp`,
-//! MIT/Apache-2.0) that fills a `tetgenio`, calls `tetrahedralize("pYzQ…")`, catches every C++
+//! MIT/Apache-2.0) that fills a `tetgenio`, calls `tetrahedralize("pzQJY…")`, catches every C++
 //! exception TetGen throws (it reports errors by `throw int`), and copies the result out. The
 //! shim is compiled by `build.rs` against `tetgen.h` from tritet's sources and linked to the
 //! TetGen objects tritet compiles — a single copy of TetGen in the binary. TetGen keeps
@@ -69,7 +70,9 @@ pub enum MaxVolume {
 pub struct Options {
     /// Keep the input surface exactly (TetGen `-Y`): no Steiner points on the boundary.
     /// Default `true`. With `false`, TetGen may split boundary triangles (the boundary then
-    /// covers the same surface but with more vertices and triangles).
+    /// covers the same surface up to the rounding of the new boundary points, with more
+    /// vertices and triangles); that mode accepts a
+    /// single shell only, because cavities are recognised through the input triangles.
     pub preserve_boundary: bool,
     /// Maximal radius-edge ratio of a tet (TetGen `-q`); `None` disables quality refinement.
     /// Must be ≥ 1.0 (TetGen may not terminate below); default `Some(1.414)`.
@@ -98,9 +101,10 @@ impl Default for Options {
 
 impl Options {
     /// The TetGen switch string for a solid of enclosed volume `volume` (always starts with
-    /// `pzQ`: PLC input, zero-based ids, quiet).
+    /// `pzQJ`: PLC input, zero-based ids, quiet, and no jettisoning of duplicated or unused
+    /// input points, which would renumber the vertices).
     pub fn switches(&self, volume: f64) -> Result<String> {
-        let mut s = String::from("pzQ");
+        let mut s = String::from("pzQJ");
         if self.preserve_boundary {
             s.push('Y');
         }
@@ -179,6 +183,15 @@ pub fn tetrahedralize(surface: &Surface, options: &Options) -> Result<TetMesh> {
             ),
         ));
     }
+    if !options.preserve_boundary
+        && validate::shells(&surface.triangles, surface.positions.len()).1 > 1
+    {
+        return Err(Error::Option(
+            "a surface with several shells needs preserve_boundary (cavities are recognised \
+             through the unsplit input triangles)"
+                .into(),
+        ));
+    }
     let switches = options.switches(volume)?;
     let raw = backend::run(&switches, &surface.positions, &surface.triangles)?;
     finish_plc(surface, raw, options.preserve_boundary)
@@ -197,7 +210,8 @@ pub fn delaunay(points: &[Point]) -> Result<Vec<[u32; 4]>> {
             ),
         ));
     }
-    let raw = backend::run("zQ", points, &[])?;
+    // J: keep duplicated points in the output list (unreferenced) instead of renumbering.
+    let raw = backend::run("zQJ", points, &[])?;
     if raw.positions.len() < points.len() {
         return Err(Error::stage(
             "delaunay",
@@ -285,10 +299,28 @@ fn sorted(t: [u32; 3]) -> [u32; 3] {
 fn finish_plc(surface: &Surface, raw: Raw, preserve_boundary: bool) -> Result<TetMesh> {
     let n = surface.positions.len();
     let stage = "tetrahedralize";
-    if raw.positions.len() < n || raw.positions[..n] != surface.positions[..] {
+    if raw.tets.is_empty() {
         return Err(Error::stage(
             stage,
-            "TetGen did not keep the input vertices in place (were there duplicated vertices?)",
+            "TetGen produced no tets: the surface encloses no volume (is it closed?)",
+        ));
+    }
+    if raw.positions.len() < n {
+        return Err(Error::stage(
+            stage,
+            format!(
+                "TetGen returned {} vertices for {n} input vertices",
+                raw.positions.len()
+            ),
+        ));
+    }
+    if let Some(v) = (0..n).find(|&v| raw.positions[v] != surface.positions[v]) {
+        return Err(Error::stage(
+            stage,
+            format!(
+                "TetGen moved input vertex {v} from {:?} to {:?}",
+                surface.positions[v], raw.positions[v]
+            ),
         ));
     }
     let mut mesh = TetMesh {
@@ -296,9 +328,6 @@ fn finish_plc(surface: &Surface, raw: Raw, preserve_boundary: bool) -> Result<Te
         tets: raw.tets,
         labels: None,
     };
-    if mesh.tets.is_empty() {
-        return Err(Error::stage(stage, "TetGen produced no tets"));
-    }
     orient_positive(&mut mesh, stage)?;
     let adjacency = mesh.adjacency()?;
 
@@ -624,7 +653,7 @@ mod tests {
     fn switches_render() {
         let o = Options::default();
         let s = o.switches(4.0).unwrap();
-        assert_eq!(s, "pzQYq1.414a6.666667e-5");
+        assert_eq!(s, "pzQJYq1.414a6.666667e-5");
         let bad = Options {
             radius_edge_ratio: Some(0.5),
             ..Options::default()
