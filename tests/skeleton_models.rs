@@ -124,3 +124,83 @@ fn homer() {
 fn spot() {
     check("spot", 0);
 }
+
+/// A shared tet mesh (TetGen .node/.ele): skeleton of its boundary, tet-vertex and combined
+/// candidates, and repair of a deliberately poor candidate set through the tet certificate
+/// (the centroid of a tet incident to an unseen vertex sees it): one round, every vertex seen
+/// according to the exact visibility engine.
+#[test]
+fn spot_tet_mesh_sources_and_certified_repair() {
+    let path = Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/tetmeshes/spot.node"
+    ));
+    assert!(
+        path.is_file(),
+        "shared tet mesh {} not found: this test needs /work/shared/tetmeshes",
+        path.display()
+    );
+    let tm = stardec::io::read_tet_mesh(path).unwrap();
+    let adj = tm.adjacency().unwrap();
+    let b = tm.boundary(&adj);
+    let s = &b.surface;
+    let ti = skeleton::TetInput {
+        mesh: &tm,
+        surface_to_mesh: &b.to_mesh,
+    };
+    let sk = skeleton::skeletonize(s, &Options::default(), &Progress::hidden()).unwrap();
+    assert_eq!(sk.cycle_count(), 0);
+    let both = candidates(
+        s,
+        Some(&sk),
+        Some(&ti),
+        &CandidateOptions {
+            source: skeleton::CandidateSource::Both,
+            ..Default::default()
+        },
+        &Progress::hidden(),
+    )
+    .unwrap();
+    let interior = tm.positions.len() - s.positions.len();
+    assert_eq!(
+        both.stats.tet_vertices + both.stats.dropped_tet_vertices,
+        interior
+    );
+    assert_eq!(
+        both.stats.dropped_tet_vertices, 0,
+        "interior tet vertices are inside"
+    );
+    let loc = SolidLocator::new(s);
+    assert!(both
+        .points
+        .iter()
+        .all(|p| loc.locate(p) == Location::Inside));
+    // Ten skeleton nodes only: many vertices unseen; repair with the tet certificate.
+    let mut few = candidates(
+        s,
+        Some(&sk),
+        None,
+        &CandidateOptions {
+            target_count: 0,
+            ..Default::default()
+        },
+        &Progress::hidden(),
+    )
+    .unwrap();
+    few.points.truncate(10);
+    few.source.truncate(10);
+    few.skeleton_node.truncate(10);
+    few.adjacency = stardec::mesh::Csr::from_rows(vec![Vec::<u32>::new(); 10]);
+    let (m, st) = ensure_coverage(
+        s,
+        &mut few,
+        Some(&ti),
+        &Default::default(),
+        &Progress::hidden(),
+    )
+    .unwrap();
+    assert!(st.unseen_initially > 0);
+    assert_eq!(st.rounds, 1, "tet centroids see their vertex");
+    assert!(m.unseen_vertices().is_empty());
+    assert!(few.points.iter().all(|p| loc.locate(p) == Location::Inside));
+}
