@@ -21,6 +21,7 @@ pub mod pipeline;
 pub mod progress;
 pub mod report;
 pub mod shapes;
+pub mod skeleton;
 pub mod tetrahedralize;
 pub mod visibility;
 

@@ -31,6 +31,7 @@ pub mod mtx;
 pub mod obj;
 pub mod off;
 pub mod ply;
+pub mod polyline;
 pub mod stl;
 pub mod tetgen;
 pub(crate) mod text;
