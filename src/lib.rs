@@ -14,6 +14,7 @@
 
 pub mod error;
 pub mod geometry;
+pub mod guard;
 pub mod io;
 pub mod mesh;
 pub mod progress;

@@ -1,0 +1,329 @@
+//! Exact minimum set cover by 0-1 integer programming with HiGHS (paper §3.2), and the LP
+//! relaxation as a lower bound for any method.
+//!
+//! Model for a [`Block`]: minimise Σ x_c subject to Σ_{c sees r} x_c ≥ 1 for every row r,
+//! x_c ∈ {0, 1}. HiGHS runs quietly (no console or file output) with a process-wide thread
+//! count ([`solver_threads`]; HiGHS keeps one scheduler per OS thread and refuses a different
+//! count later, so the count is fixed once per process), a relative gap of 0, an optional time
+//! limit, and a MIP start (the greedy cover) passed through `Highs_setSolution`.
+//!
+//! Guarantees: the returned cover is checked against the block; [`IlpResult::lower_bound`] is
+//! HiGHS's dual bound rounded up to an integer (the optimum itself when HiGHS proves
+//! optimality). [`lp_bound`] does not trust the LP solver: it rescales HiGHS's row duals into
+//! an exactly feasible dual solution `y ≥ 0, Σ_{r seen by c} y_r ≤ 1`, whose sum is a valid
+//! lower bound by weak duality (up to floating-point summation, far below the 1e-6 rounding
+//! slack used when taking the integer ceiling).
+//!
+//! Cost: NP-hard in general; on reduced visibility blocks HiGHS usually closes the gap at the
+//! root or after few nodes. Building the model is O(nnz); the LP is one simplex solve.
+
+use super::block::Block;
+use crate::error::{Error, Result};
+use highs::{ColProblem, HighsModelStatus, HighsSolutionStatus, Model, Sense, SolvedModel};
+use serde::{Deserialize, Serialize};
+use std::num::NonZeroU32;
+use std::sync::OnceLock;
+
+static THREADS: OnceLock<u32> = OnceLock::new();
+
+/// Slack when rounding a floating-point bound up to an integer: `ceil(bound - SLACK)`.
+const SLACK: f64 = 1e-6;
+
+/// Fix the number of threads HiGHS uses in this process (default 1 — the MIP search is
+/// sequential and one thread keeps runs reproducible). Must be called before the first solve;
+/// fails if a different count is already in force.
+pub fn set_solver_threads(threads: NonZeroU32) -> Result<()> {
+    let got = *THREADS.get_or_init(|| threads.get());
+    if got == threads.get() {
+        Ok(())
+    } else {
+        Err(Error::Option(format!(
+            "HiGHS already runs with {got} thread(s) in this process; it cannot switch to {}",
+            threads.get()
+        )))
+    }
+}
+
+/// The number of threads HiGHS uses in this process (fixed at the first call). Any other code
+/// in the process that runs HiGHS must use this same count.
+pub fn solver_threads() -> u32 {
+    *THREADS.get_or_init(|| 1)
+}
+
+/// Outcome of [`solve_ilp`] on one block.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct IlpResult {
+    /// Chosen local columns (sorted), a verified cover of the block.
+    pub chosen: Vec<u32>,
+    /// Proven lower bound on the block's optimum (≤ `chosen.len()`).
+    pub lower_bound: usize,
+    /// HiGHS's dual bound as reported (may be −∞ if the search stopped before the root LP).
+    pub dual_bound: f64,
+    /// HiGHS proved `chosen` optimal.
+    pub proven: bool,
+    /// The time limit stopped the search.
+    pub time_limit_reached: bool,
+    /// The MIP start was accepted by HiGHS.
+    pub warm_started: bool,
+    /// The returned cover is the MIP start (HiGHS found nothing better or returned nothing).
+    pub kept_incumbent: bool,
+    /// HiGHS model status, for diagnostics.
+    pub highs_status: String,
+}
+
+/// LP relaxation bound of a block (see the module doc).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LpBound {
+    /// LP optimum as reported by HiGHS.
+    pub lp_value: f64,
+    /// Σ y of the rescaled, exactly feasible dual solution: a valid lower bound.
+    pub certified: f64,
+    /// `ceil(certified - 1e-6)`: a valid integer lower bound on the cover size.
+    pub integer: usize,
+}
+
+fn highs_error(what: &str, status: impl std::fmt::Debug) -> Error {
+    Error::stage("guard", format!("HiGHS {what} failed: {status:?}"))
+}
+
+fn set(model: &mut Model, name: &str, value: impl highs::HighsOptionValue) -> Result<()> {
+    model
+        .try_set_option(name, value)
+        .map_err(|_| Error::stage("guard", format!("HiGHS rejected option {name}")))
+}
+
+/// Model over the block with quiet, reproducible settings.
+fn build_model(block: &Block, integer: bool, time_limit: Option<f64>) -> Result<Model> {
+    let mut pb = ColProblem::default();
+    let rows: Vec<_> = (0..block.n_rows()).map(|_| pb.add_row(1.0..)).collect();
+    for c in 0..block.n_cols() {
+        let factors = block.cols.row(c).iter().map(|&r| (rows[r as usize], 1.0));
+        if integer {
+            pb.add_integer_column(1.0, 0.0..=1.0, factors);
+        } else {
+            pb.add_column(1.0, 0.0..=1.0, factors);
+        }
+    }
+    let mut model = Model::try_new(pb).map_err(|e| highs_error("model setup", e))?;
+    model.set_sense(Sense::Minimise);
+    set(&mut model, "output_flag", false)?;
+    set(&mut model, "log_to_console", false)?;
+    set(&mut model, "threads", solver_threads() as i32)?;
+    set(&mut model, "random_seed", 0)?;
+    if integer {
+        set(&mut model, "mip_rel_gap", 0.0)?;
+    }
+    if let Some(t) = time_limit {
+        set(&mut model, "time_limit", t.max(1e-3))?;
+    }
+    Ok(model)
+}
+
+fn status_name(s: &SolvedModel) -> String {
+    format!("{:?}", s.status())
+}
+
+/// Solve the 0-1 set-cover ILP of `block` (≥ 1 row, every row seen), starting from the cover
+/// `incumbent` (local columns) when given, within `time_limit` seconds when given.
+pub fn solve_ilp(
+    block: &Block,
+    incumbent: Option<&[u32]>,
+    time_limit: Option<f64>,
+) -> Result<IlpResult> {
+    if let Some(r) = block.first_empty_row() {
+        return Err(super::reduce::unseen_vertex_error(block.vertices[r]));
+    }
+    if block.n_rows() == 0 {
+        return Ok(IlpResult {
+            chosen: Vec::new(),
+            lower_bound: 0,
+            dual_bound: 0.0,
+            proven: true,
+            time_limit_reached: false,
+            warm_started: false,
+            kept_incumbent: false,
+            highs_status: "empty".into(),
+        });
+    }
+    let incumbent = incumbent.filter(|inc| block.covers(inc));
+    let mut model = build_model(block, true, time_limit)?;
+    let mut warm_started = false;
+    if let Some(inc) = incumbent {
+        let mut x = vec![0.0; block.n_cols()];
+        for &c in inc {
+            x[c as usize] = 1.0;
+        }
+        warm_started = model.try_set_solution(Some(&x), None, None, None).is_ok();
+    }
+    let solved = model.try_solve().map_err(|e| highs_error("solve", e))?;
+    let status = solved.status();
+    match status {
+        HighsModelStatus::Infeasible
+        | HighsModelStatus::UnboundedOrInfeasible
+        | HighsModelStatus::Unbounded
+        | HighsModelStatus::LoadError
+        | HighsModelStatus::ModelError
+        | HighsModelStatus::PresolveError
+        | HighsModelStatus::SolveError
+        | HighsModelStatus::PostsolveError => {
+            return Err(highs_error("MIP solve", status));
+        }
+        _ => {}
+    }
+    let time_limit_reached = status == HighsModelStatus::ReachedTimeLimit;
+    let mut found: Option<Vec<u32>> = None;
+    if solved.primal_solution_status() == HighsSolutionStatus::Feasible {
+        let sol = solved.get_solution();
+        let x = sol.columns();
+        let chosen: Vec<u32> = (0..block.n_cols() as u32)
+            .filter(|&c| x[c as usize] > 0.5)
+            .collect();
+        if block.covers(&chosen) {
+            found = Some(chosen);
+        }
+    }
+    let dual_bound = solved
+        .double_info_value(c"mip_dual_bound")
+        .unwrap_or(f64::NEG_INFINITY);
+    let (chosen, kept_incumbent) = match (found, incumbent) {
+        (Some(f), Some(inc)) if inc.len() < f.len() => (sorted(inc), true),
+        (Some(f), _) => (f, false),
+        (None, Some(inc)) => (sorted(inc), true),
+        (None, None) => {
+            return Err(Error::stage(
+                "guard",
+                format!(
+                    "HiGHS returned no cover ({}) and no start cover was given",
+                    status_name(&solved)
+                ),
+            ))
+        }
+    };
+    let proven_by_highs = status == HighsModelStatus::Optimal;
+    let from_dual = if dual_bound.is_finite() {
+        (dual_bound - SLACK).ceil().max(0.0) as usize
+    } else {
+        0
+    };
+    let mut lower_bound = if proven_by_highs {
+        chosen.len()
+    } else {
+        from_dual.max(1)
+    };
+    lower_bound = lower_bound.min(chosen.len());
+    Ok(IlpResult {
+        proven: lower_bound == chosen.len(),
+        lower_bound,
+        chosen,
+        dual_bound,
+        time_limit_reached,
+        warm_started,
+        kept_incumbent,
+        highs_status: status_name(&solved),
+    })
+}
+
+fn sorted(x: &[u32]) -> Vec<u32> {
+    let mut v = x.to_vec();
+    v.sort_unstable();
+    v
+}
+
+/// LP relaxation bound of `block` (every row seen). An empty block has bound 0.
+pub fn lp_bound(block: &Block, time_limit: Option<f64>) -> Result<LpBound> {
+    if let Some(r) = block.first_empty_row() {
+        return Err(super::reduce::unseen_vertex_error(block.vertices[r]));
+    }
+    if block.n_rows() == 0 {
+        return Ok(LpBound {
+            lp_value: 0.0,
+            certified: 0.0,
+            integer: 0,
+        });
+    }
+    let model = build_model(block, false, time_limit)?;
+    let solved = model.try_solve().map_err(|e| highs_error("LP solve", e))?;
+    let status = solved.status();
+    let lp_value = if status == HighsModelStatus::Optimal {
+        solved.objective_value()
+    } else {
+        f64::NAN
+    };
+    // Rescale the row duals into a feasible dual: y ≥ 0 and every column sums to ≤ 1.
+    let sol = solved.get_solution();
+    let y: Vec<f64> = sol
+        .dual_rows()
+        .iter()
+        .map(|&v| if v.is_finite() { v.max(0.0) } else { 0.0 })
+        .collect();
+    let worst = (0..block.n_cols())
+        .map(|c| {
+            block
+                .cols
+                .row(c)
+                .iter()
+                .map(|&r| y[r as usize])
+                .sum::<f64>()
+        })
+        .fold(1.0f64, f64::max);
+    let certified = y.iter().sum::<f64>() / worst;
+    // Every non-empty block needs at least one guard.
+    let integer = ((certified - SLACK).ceil().max(0.0) as usize).max(1);
+    Ok(LpBound {
+        lp_value,
+        certified,
+        integer,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Odd cycle: rows are the edges of a 5-cycle, columns its vertices. LP = 2.5, ILP = 3.
+    fn five_cycle() -> Block {
+        // Column c sees edges c-1 and c (mod 5).
+        let cols: Vec<Vec<u32>> = (0..5u32)
+            .map(|c| {
+                let mut v = vec![(c + 4) % 5, c];
+                v.sort_unstable();
+                v
+            })
+            .collect();
+        Block::from_cols(5, &cols)
+    }
+
+    #[test]
+    fn odd_cycle_ilp_and_lp() {
+        let b = five_cycle();
+        let r = solve_ilp(&b, None, None).unwrap();
+        assert_eq!(r.chosen.len(), 3);
+        assert!(r.proven);
+        assert_eq!(r.lower_bound, 3);
+        assert!(b.covers(&r.chosen));
+        let lp = lp_bound(&b, None).unwrap();
+        assert!((lp.lp_value - 2.5).abs() < 1e-6, "{lp:?}");
+        assert!(
+            lp.certified <= 2.5 + 1e-9 && lp.certified > 2.5 - 1e-6,
+            "{lp:?}"
+        );
+        assert_eq!(lp.integer, 3);
+    }
+
+    #[test]
+    fn warm_start_is_accepted_and_improved() {
+        let b = five_cycle();
+        let all: Vec<u32> = (0..5).collect();
+        let r = solve_ilp(&b, Some(&all), None).unwrap();
+        assert!(r.warm_started);
+        assert!(!r.kept_incumbent);
+        assert_eq!(r.chosen.len(), 3);
+    }
+
+    #[test]
+    fn threads_are_fixed_once() {
+        let n = solver_threads();
+        assert!(set_solver_threads(NonZeroU32::new(n).unwrap()).is_ok());
+        assert!(set_solver_threads(NonZeroU32::new(n + 1).unwrap()).is_err());
+    }
+}
