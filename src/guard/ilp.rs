@@ -19,7 +19,7 @@
 
 use super::block::Block;
 use crate::error::{Error, Result};
-use highs::{ColProblem, HighsModelStatus, HighsSolutionStatus, Model, Sense, SolvedModel};
+use highs::{ColProblem, HighsModelStatus, HighsSolutionStatus, Model, Sense};
 use serde::{Deserialize, Serialize};
 use std::num::NonZeroU32;
 use std::sync::OnceLock;
@@ -119,36 +119,20 @@ fn build_model(block: &Block, integer: bool, time_limit: Option<f64>) -> Result<
     Ok(model)
 }
 
-fn status_name(s: &SolvedModel) -> String {
-    format!("{:?}", s.status())
+/// One HiGHS MIP run: status, the cover it returned (if any, verified), its dual bound and
+/// its reported objective value.
+struct MipRun {
+    status: HighsModelStatus,
+    cover: Option<Vec<u32>>,
+    dual_bound: f64,
+    objective: f64,
+    warm_started: bool,
 }
 
-/// Solve the 0-1 set-cover ILP of `block` (≥ 1 row, every row seen), starting from the cover
-/// `incumbent` (local columns) when given, within `time_limit` seconds when given.
-pub fn solve_ilp(
-    block: &Block,
-    incumbent: Option<&[u32]>,
-    time_limit: Option<f64>,
-) -> Result<IlpResult> {
-    if let Some(r) = block.first_empty_row() {
-        return Err(super::reduce::unseen_vertex_error(block.vertices[r]));
-    }
-    if block.n_rows() == 0 {
-        return Ok(IlpResult {
-            chosen: Vec::new(),
-            lower_bound: 0,
-            dual_bound: 0.0,
-            proven: true,
-            time_limit_reached: false,
-            warm_started: false,
-            kept_incumbent: false,
-            highs_status: "empty".into(),
-        });
-    }
-    let incumbent = incumbent.filter(|inc| block.covers(inc));
+fn run_mip(block: &Block, start: Option<&[u32]>, time_limit: Option<f64>) -> Result<MipRun> {
     let mut model = build_model(block, true, time_limit)?;
     let mut warm_started = false;
-    if let Some(inc) = incumbent {
+    if let Some(inc) = start {
         let mut x = vec![0.0; block.n_cols()];
         for &c in inc {
             x[c as usize] = 1.0;
@@ -170,8 +154,7 @@ pub fn solve_ilp(
         }
         _ => {}
     }
-    let time_limit_reached = status == HighsModelStatus::ReachedTimeLimit;
-    let mut found: Option<Vec<u32>> = None;
+    let mut cover = None;
     if solved.primal_solution_status() == HighsSolutionStatus::Feasible {
         let sol = solved.get_solution();
         let x = sol.columns();
@@ -179,47 +162,99 @@ pub fn solve_ilp(
             .filter(|&c| x[c as usize] > 0.5)
             .collect();
         if block.covers(&chosen) {
-            found = Some(chosen);
+            cover = Some(chosen);
         }
     }
-    let dual_bound = solved
-        .double_info_value(c"mip_dual_bound")
-        .unwrap_or(f64::NEG_INFINITY);
-    let (chosen, kept_incumbent) = match (found, incumbent) {
-        (Some(f), Some(inc)) if inc.len() < f.len() => (sorted(inc), true),
+    Ok(MipRun {
+        status,
+        cover,
+        dual_bound: solved
+            .double_info_value(c"mip_dual_bound")
+            .unwrap_or(f64::NEG_INFINITY),
+        objective: solved.objective_value(),
+        warm_started,
+    })
+}
+
+/// Solve the 0-1 set-cover ILP of `block` (≥ 1 row, every row seen), starting from the cover
+/// `incumbent` (local columns) when given, within `time_limit` seconds when given.
+///
+/// Works around a HiGHS 1.16 defect: with a MIP start, when presolve alone solves the model,
+/// HiGHS reports the optimal objective but hands back the start vector. When the returned
+/// vector is larger than the reported objective, the model is solved again without a start.
+pub fn solve_ilp(
+    block: &Block,
+    incumbent: Option<&[u32]>,
+    time_limit: Option<f64>,
+) -> Result<IlpResult> {
+    if let Some(r) = block.first_empty_row() {
+        return Err(super::reduce::unseen_vertex_error(block.vertices[r]));
+    }
+    if block.n_rows() == 0 {
+        return Ok(IlpResult {
+            chosen: Vec::new(),
+            lower_bound: 0,
+            dual_bound: 0.0,
+            proven: true,
+            time_limit_reached: false,
+            warm_started: false,
+            kept_incumbent: false,
+            highs_status: "empty".into(),
+        });
+    }
+    let t0 = std::time::Instant::now();
+    let incumbent = incumbent.filter(|inc| block.covers(inc));
+    let mut run = run_mip(block, incumbent, time_limit)?;
+    let warm_started = run.warm_started;
+    let stale = |r: &MipRun| {
+        r.cover
+            .as_ref()
+            .is_some_and(|c| r.objective.is_finite() && c.len() as f64 > r.objective + 0.5)
+    };
+    if incumbent.is_some() && stale(&run) {
+        let left = time_limit.map(|t| (t - t0.elapsed().as_secs_f64()).max(1e-3));
+        let again = run_mip(block, None, left)?;
+        let cover = match (run.cover.take(), again.cover) {
+            (Some(a), Some(b)) => Some(if b.len() < a.len() { b } else { a }),
+            (a, b) => a.or(b),
+        };
+        run = MipRun {
+            cover,
+            dual_bound: run.dual_bound.max(again.dual_bound),
+            ..again
+        };
+    }
+    let (chosen, kept_incumbent) = match (run.cover, incumbent) {
+        (Some(f), Some(inc)) if inc.len() <= f.len() => (sorted(inc), true),
         (Some(f), _) => (f, false),
         (None, Some(inc)) => (sorted(inc), true),
         (None, None) => {
             return Err(Error::stage(
                 "guard",
                 format!(
-                    "HiGHS returned no cover ({}) and no start cover was given",
-                    status_name(&solved)
+                    "HiGHS returned no cover ({:?}) and no start cover was given",
+                    run.status
                 ),
             ))
         }
     };
-    let proven_by_highs = status == HighsModelStatus::Optimal;
-    let from_dual = if dual_bound.is_finite() {
-        (dual_bound - SLACK).ceil().max(0.0) as usize
+    // The bound is HiGHS's dual bound (already rounded up for the integral objective), never
+    // the status alone: a cover larger than the bound is reported as unproven.
+    let from_dual = if run.dual_bound.is_finite() {
+        (run.dual_bound - SLACK).ceil().max(0.0) as usize
     } else {
         0
     };
-    let mut lower_bound = if proven_by_highs {
-        chosen.len()
-    } else {
-        from_dual.max(1)
-    };
-    lower_bound = lower_bound.min(chosen.len());
+    let lower_bound = from_dual.max(1).min(chosen.len());
     Ok(IlpResult {
         proven: lower_bound == chosen.len(),
         lower_bound,
         chosen,
-        dual_bound,
-        time_limit_reached,
+        dual_bound: run.dual_bound,
+        time_limit_reached: run.status == HighsModelStatus::ReachedTimeLimit,
         warm_started,
         kept_incumbent,
-        highs_status: status_name(&solved),
+        highs_status: format!("{:?}", run.status),
     })
 }
 
@@ -318,6 +353,38 @@ mod tests {
         assert!(r.warm_started);
         assert!(!r.kept_incumbent);
         assert_eq!(r.chosen.len(), 3);
+    }
+
+    /// HiGHS 1.16 with a MIP start that presolve alone improves returns the start vector
+    /// with the optimal objective; the result must still be the optimum, proven.
+    #[test]
+    fn start_vector_handed_back_by_highs_is_detected() {
+        let cols: Vec<Vec<u32>> = vec![
+            vec![0, 7, 9, 17, 18, 21, 23, 28],
+            vec![0, 2, 11, 23, 25, 28],
+            vec![1, 8, 10, 15, 27],
+            vec![0, 3, 4, 6, 11, 16, 17, 18, 21, 26],
+            vec![0, 5, 13, 16, 22, 23, 25, 29],
+            vec![0, 1, 4, 11, 16, 20, 22, 26],
+            vec![9, 10, 13, 14, 15, 16, 19, 20, 26, 28],
+            vec![0, 2, 3, 4, 6, 8, 11, 19, 21, 28, 29],
+            vec![2, 3, 5, 6, 7, 8, 16, 21, 26, 29],
+            vec![0, 9, 13, 19, 20, 22, 28],
+            vec![2, 6, 8, 12, 16, 19, 29],
+            vec![7, 19, 23, 24, 28],
+            vec![2, 3, 5, 7, 16, 19, 25, 26],
+            vec![0, 3, 9, 10, 14, 17, 18, 19, 25, 27, 29],
+        ];
+        let b = Block::from_cols(30, &cols);
+        let start = [0u32, 2, 4, 6, 7, 10, 11];
+        assert!(b.covers(&start));
+        assert!(b.covers(&[2, 3, 4, 6, 10, 11]));
+        for inc in [None, Some(&start[..])] {
+            let r = solve_ilp(&b, inc, None).unwrap();
+            assert_eq!(r.chosen.len(), 6, "{r:?}");
+            assert!(r.proven && r.lower_bound == 6, "{r:?}");
+            assert!(b.covers(&r.chosen));
+        }
     }
 
     #[test]
