@@ -18,6 +18,8 @@ pub mod guard;
 pub mod io;
 pub mod mesh;
 pub mod progress;
+pub mod shapes;
+pub mod tetrahedralize;
 pub mod visibility;
 
 pub use error::{Error, Result};
