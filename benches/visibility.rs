@@ -13,7 +13,10 @@ use stardec::progress::Progress;
 use stardec::visibility::{self, Options, Scene};
 use std::time::Instant;
 
-const MODEL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/models/armadillo.obj");
+const MODEL: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../shared/models/armadillo.obj"
+);
 
 fn sample_inside(surface: &stardec::Surface, n: usize, seed: u64) -> Vec<Point> {
     let loc = SolidLocator::new(surface);
@@ -71,11 +74,13 @@ fn main() {
     println!("scene build: {:.3} s", t.elapsed().as_secs_f64());
 
     // Exact, 1 thread.
-    let pool1 = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let pool1 = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
     let t = Instant::now();
-    let m1 = pool1.install(|| {
-        visibility::compute_with_scene(&scene, &cands, &opts, &Progress::hidden())
-    });
+    let m1 = pool1
+        .install(|| visibility::compute_with_scene(&scene, &cands, &opts, &Progress::hidden()));
     let t1 = t.elapsed().as_secs_f64();
     let exact_rate = queries / t1;
     println!(
@@ -88,7 +93,10 @@ fn main() {
     );
 
     // Exact, 2 threads: the whole matrix including the scene build.
-    let pool2 = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let pool2 = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
     let t = Instant::now();
     let m2 = pool2.install(|| visibility::compute(&surface, &cands, &opts, &Progress::hidden()));
     let t2 = t.elapsed().as_secs_f64();
@@ -146,7 +154,10 @@ fn main() {
         100.0 * agree as f64 / base_q,
         base_visible
     );
-    println!("ratio exact / parry3d-f64 (queries/s, 1 thread): {:.2}x", exact_rate / base_rate);
+    println!(
+        "ratio exact / parry3d-f64 (queries/s, 1 thread): {:.2}x",
+        exact_rate / base_rate
+    );
 
     let bytes = (m1.by_candidate.indices.len() + m1.by_vertex.indices.len()) * 4
         + (m1.by_candidate.offsets.len() + m1.by_vertex.offsets.len()) * 8;

@@ -58,7 +58,11 @@ pub fn reference_touches(p: &Point, q: &Point, a: &Point, b: &Point, c: &Point) 
         }
         (Q(0, 1), Q(1, 1))
     } else {
-        let t = if beta > 0 { Q(-alpha, beta) } else { Q(alpha, -beta) };
+        let t = if beta > 0 {
+            Q(-alpha, beta)
+        } else {
+            Q(alpha, -beta)
+        };
         if lt(t, Q(0, 1)) || lt(Q(1, 1), t) {
             return Some(false);
         }
@@ -165,7 +169,14 @@ fn grid_tets(n: usize) -> TetMesh {
                 let v0 = c(0, 0, 0);
                 let v7 = c(1, 1, 1);
                 // Paths 0 -> 7 through the axis permutations.
-                for perm in [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]] {
+                for perm in [
+                    [0, 1, 2],
+                    [0, 2, 1],
+                    [1, 0, 2],
+                    [1, 2, 0],
+                    [2, 0, 1],
+                    [2, 1, 0],
+                ] {
                     let mut d = [0usize; 3];
                     d[perm[0]] = 1;
                     let v1 = c(d[0], d[1], d[2]);
@@ -204,8 +215,17 @@ fn det(a: [i64; 3], b: [i64; 3], c: [i64; 3], d: [i64; 3]) -> i64 {
 /// Reference position from exact integer barycentric coordinates (points on the quarter grid,
 /// scaled by 4 to integers).
 fn reference_in_tet(m: &TetMesh, t: usize, p: &Point) -> Option<InTet> {
-    let s = |q: &Point| [(4.0 * q[0]) as i64, (4.0 * q[1]) as i64, (4.0 * q[2]) as i64];
-    let c: Vec<[i64; 3]> = m.tets[t].iter().map(|&v| s(&m.positions[v as usize])).collect();
+    let s = |q: &Point| {
+        [
+            (4.0 * q[0]) as i64,
+            (4.0 * q[1]) as i64,
+            (4.0 * q[2]) as i64,
+        ]
+    };
+    let c: Vec<[i64; 3]> = m.tets[t]
+        .iter()
+        .map(|&v| s(&m.positions[v as usize]))
+        .collect();
     let x = s(p);
     let total = det(c[0], c[1], c[2], c[3]);
     assert!(total > 0);
