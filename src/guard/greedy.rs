@@ -81,6 +81,83 @@ pub fn greedy_irredundant(block: &Block) -> Option<Vec<u32>> {
     Some(chosen)
 }
 
+/// Local search on a cover of `block` (local column ids): while some pair of chosen columns
+/// can be replaced by one column that sees every row only that pair covers, do it (first
+/// pair in ascending order, lowest replacing column). Returns the number of replacements;
+/// `chosen` stays a cover and comes back sorted.
+///
+/// Cost per pass: O(k² · (r + |U| · s · log s)) for k chosen columns of r rows each, U the
+/// rows private to the pair and s the seers of U's rarest row; at most k passes.
+pub fn improve_by_swaps(block: &Block, chosen: &mut Vec<u32>) -> usize {
+    chosen.sort_unstable();
+    let mut count = vec![0u32; block.n_rows()];
+    for &c in chosen.iter() {
+        for &r in block.cols.row(c as usize) {
+            count[r as usize] += 1;
+        }
+    }
+    let in_col = |c: u32, r: u32| block.cols.row(c as usize).binary_search(&r).is_ok();
+    let mut swaps = 0;
+    let mut private: Vec<u32> = Vec::new();
+    'pass: loop {
+        let k = chosen.len();
+        for i in 0..k {
+            for j in i + 1..k {
+                let (a, b) = (chosen[i], chosen[j]);
+                // Rows that only a and/or b cover.
+                private.clear();
+                for &r in block.cols.row(a as usize) {
+                    let own = 1 + in_col(b, r) as u32;
+                    if count[r as usize] == own {
+                        private.push(r);
+                    }
+                }
+                for &r in block.cols.row(b as usize) {
+                    if count[r as usize] == 1 {
+                        private.push(r);
+                    }
+                }
+                let Some(&rare) = private
+                    .iter()
+                    .min_by_key(|&&r| (block.rows.row(r as usize).len(), r))
+                else {
+                    continue;
+                };
+                let replacement = block.rows.row(rare as usize).iter().copied().find(|&c| {
+                    c != a
+                        && c != b
+                        && private
+                            .iter()
+                            .all(|&r| block.rows.row(r as usize).binary_search(&c).is_ok())
+                });
+                if let Some(c) = replacement {
+                    for &r in block.cols.row(a as usize) {
+                        count[r as usize] -= 1;
+                    }
+                    for &r in block.cols.row(b as usize) {
+                        count[r as usize] -= 1;
+                    }
+                    let dup = chosen.contains(&c);
+                    if !dup {
+                        for &r in block.cols.row(c as usize) {
+                            count[r as usize] += 1;
+                        }
+                    }
+                    chosen.retain(|&x| x != a && x != b);
+                    if !dup {
+                        chosen.push(c);
+                    }
+                    chosen.sort_unstable();
+                    swaps += 1;
+                    continue 'pass;
+                }
+            }
+        }
+        break;
+    }
+    swaps
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -120,6 +197,53 @@ mod tests {
         assert_eq!(remove_redundant(&b.cols, b.n_rows(), &mut c), 1);
         assert_eq!(c, vec![0, 1]);
         assert!(b.covers(&c));
+    }
+
+    #[test]
+    fn pair_replaced_by_one_column() {
+        // {0,1} and {2,3} (irredundant) are replaced by column 2, which sees rows 0..4; the
+        // rows only column 3 covers keep it.
+        let b = Block::from_cols(
+            6,
+            &[vec![0u32, 1, 4], vec![2, 3], vec![0, 1, 2, 3], vec![4, 5]],
+        );
+        let mut c = vec![0, 1, 3];
+        assert!(b.covers(&c));
+        assert_eq!(improve_by_swaps(&b, &mut c), 1);
+        assert_eq!(c, vec![2, 3]);
+        assert!(b.covers(&c));
+        assert_eq!(improve_by_swaps(&b, &mut c), 0);
+    }
+
+    #[test]
+    fn swaps_keep_a_cover_on_random_blocks() {
+        let mut seed = 12345u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 33) as u32
+        };
+        for _ in 0..200 {
+            let (nr, nc) = (5 + next() % 40, 3 + next() % 20);
+            let mut cols: Vec<Vec<u32>> = (0..nc)
+                .map(|_| (0..nr).filter(|_| next() % 4 == 0).collect())
+                .collect();
+            for r in 0..nr {
+                let c = (next() % nc) as usize;
+                if !cols[c].contains(&r) {
+                    cols[c].push(r);
+                    cols[c].sort_unstable();
+                }
+            }
+            let b = Block::from_cols(nr as usize, &cols);
+            let mut c = greedy_irredundant(&b).unwrap();
+            let before = c.len();
+            let swaps = improve_by_swaps(&b, &mut c);
+            assert!(b.covers(&c));
+            assert_eq!(c.len(), before - swaps);
+            assert!(c.windows(2).all(|w| w[0] < w[1]));
+        }
     }
 
     #[test]

@@ -263,7 +263,7 @@ pub(crate) fn hilp(
     };
     let n = matrix.n_vertices;
     let mut in_level = vec![false; n];
-    let mut covered = vec![false; n];
+    let mut count = vec![0u32; n];
     let mut guards: Vec<u32> = Vec::new();
     let (mut t_adjust, mut t_solve) = (0.0, 0.0);
     let bar = progress.stage("hilp levels", levels.len() as u64);
@@ -272,18 +272,28 @@ pub(crate) fn hilp(
         for &v in level {
             in_level[v as usize] = true;
         }
-        covered.iter_mut().for_each(|c| *c = false);
+        // count[v]: guards (placed or still to visit) that see level vertex v.
+        count.iter_mut().for_each(|c| *c = 0);
+        for &g in &guards {
+            for &v in matrix.seen_by(g as usize) {
+                count[v as usize] += 1;
+            }
+        }
         let guards_in = guards.len();
         let (mut moved, mut dropped) = (0, 0);
         let mut placed: Vec<u32> = Vec::with_capacity(guards.len());
         let mut order = guards.clone();
         order.sort_unstable();
         for g in order {
+            for &v in matrix.seen_by(g as usize) {
+                count[v as usize] -= 1;
+            }
+            // Level vertices that c would see and no other guard sees.
             let gain = |c: u32| {
                 matrix
                     .seen_by(c as usize)
                     .iter()
-                    .filter(|&&v| in_level[v as usize] && !covered[v as usize])
+                    .filter(|&&v| in_level[v as usize] && count[v as usize] == 0)
                     .count()
             };
             let mut best = (0usize, g);
@@ -301,7 +311,7 @@ pub(crate) fn hilp(
                 moved += 1;
             }
             for &v in matrix.seen_by(best.1 as usize) {
-                covered[v as usize] = true;
+                count[v as usize] += 1;
             }
             placed.push(best.1);
         }
@@ -309,7 +319,7 @@ pub(crate) fn hilp(
         let uncovered: Vec<u32> = level
             .iter()
             .copied()
-            .filter(|&v| !covered[v as usize])
+            .filter(|&v| count[v as usize] == 0)
             .collect();
         let (mut added, mut added_lb) = (0, 0);
         if !uncovered.is_empty() {

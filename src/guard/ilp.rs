@@ -4,18 +4,24 @@
 //! Model for a [`Block`]: minimise Σ x_c subject to Σ_{c sees r} x_c ≥ 1 for every row r,
 //! x_c ∈ {0, 1}. HiGHS runs quietly (no console or file output) with a process-wide thread
 //! count ([`solver_threads`]; HiGHS keeps one scheduler per OS thread and refuses a different
-//! count later, so the count is fixed once per process), a relative gap of 0, an optional time
-//! limit, and a MIP start (the greedy cover) passed through `Highs_setSolution`.
+//! count later, so the count is fixed once per process), a relative gap of 0, its presolve
+//! off (the set-cover reductions of [`super::reduce`] already ran and HiGHS's presolve finds
+//! nothing more on reduced blocks, at a cost of seconds on dense ones), an optional time
+//! limit, and a MIP start passed through `Highs_setSolution`.
 //!
-//! Guarantees: the returned cover is checked against the block; [`IlpResult::lower_bound`] is
-//! HiGHS's dual bound rounded up to an integer (the optimum itself when HiGHS proves
-//! optimality). [`lp_bound`] does not trust the LP solver: it rescales HiGHS's row duals into
-//! an exactly feasible dual solution `y ≥ 0, Σ_{r seen by c} y_r ≤ 1`, whose sum is a valid
-//! lower bound by weak duality (up to floating-point summation, far below the 1e-6 rounding
-//! slack used when taking the integer ceiling).
+//! [`solve_exact`] settles a block in up to three steps, cheapest first: the certified LP
+//! bound (done if the start cover meets it), the ILP on the LP support (a RENS-style
+//! heuristic; done if it meets the bound), then the full ILP warm-started from the best cover.
+//! On the shared models the first two steps close every block.
 //!
-//! Cost: NP-hard in general; on reduced visibility blocks HiGHS usually closes the gap at the
-//! root or after few nodes. Building the model is O(nnz); the LP is one simplex solve.
+//! Guarantees: every returned cover is checked against the block. Lower bounds are
+//! HiGHS's dual bound rounded up (never the status alone), or [`lp_bound`], which does not
+//! trust the LP solver: it rescales HiGHS's row duals into an exactly feasible dual solution
+//! `y ≥ 0, Σ_{r seen by c} y_r ≤ 1`, whose sum is a valid lower bound by weak duality (up to
+//! floating-point summation, far below the 1e-6 slack used when taking the integer ceiling).
+//!
+//! Cost: NP-hard in general; the LP is one simplex solve, O(nnz) to set up; the support ILP
+//! is over a few dozen columns; the full MIP is exponential in the worst case.
 
 use super::block::Block;
 use crate::error::{Error, Result};
@@ -72,7 +78,7 @@ pub struct IlpResult {
 }
 
 /// LP relaxation bound of a block (see the module doc).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LpBound {
     /// LP optimum as reported by HiGHS.
     pub lp_value: f64,
@@ -80,6 +86,8 @@ pub struct LpBound {
     pub certified: f64,
     /// `ceil(certified - 1e-6)`: a valid integer lower bound on the cover size.
     pub integer: usize,
+    /// Columns with a positive LP value (ascending local ids).
+    pub support: Vec<u32>,
 }
 
 fn highs_error(what: &str, status: impl std::fmt::Debug) -> Error {
@@ -112,6 +120,10 @@ fn build_model(block: &Block, integer: bool, time_limit: Option<f64>) -> Result<
     set(&mut model, "random_seed", 0)?;
     if integer {
         set(&mut model, "mip_rel_gap", 0.0)?;
+        // The set-cover reductions already ran (HiGHS's presolve finds nothing more on the
+        // reduced blocks and costs seconds on dense ones); the MIP start makes the
+        // feasibility-jump heuristic redundant.
+        set(&mut model, "presolve", "off")?;
     }
     if let Some(t) = time_limit {
         set(&mut model, "time_limit", t.max(1e-3))?;
@@ -274,6 +286,7 @@ pub fn lp_bound(block: &Block, time_limit: Option<f64>) -> Result<LpBound> {
             lp_value: 0.0,
             certified: 0.0,
             integer: 0,
+            support: Vec::new(),
         });
     }
     let model = build_model(block, false, time_limit)?;
@@ -286,6 +299,9 @@ pub fn lp_bound(block: &Block, time_limit: Option<f64>) -> Result<LpBound> {
     };
     // Rescale the row duals into a feasible dual: y ≥ 0 and every column sums to ≤ 1.
     let sol = solved.get_solution();
+    let support = (0..block.n_cols() as u32)
+        .filter(|&c| sol.columns()[c as usize] > 1e-9)
+        .collect();
     let y: Vec<f64> = sol
         .dual_rows()
         .iter()
@@ -308,7 +324,131 @@ pub fn lp_bound(block: &Block, time_limit: Option<f64>) -> Result<LpBound> {
         lp_value,
         certified,
         integer,
+        support,
     })
+}
+
+/// How [`solve_exact`] settled a block.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ExactResult {
+    /// Chosen local columns (sorted), a verified cover of the block.
+    pub chosen: Vec<u32>,
+    /// Proven lower bound (≤ `chosen.len()`).
+    pub lower_bound: usize,
+    /// The LP bound computed first.
+    pub lp_value: f64,
+    /// Columns in the LP support.
+    pub support: usize,
+    /// `chosen.len() == lower_bound`.
+    pub proven: bool,
+    pub time_limit_reached: bool,
+    /// The full MIP ran.
+    pub mip_ran: bool,
+    /// The full MIP ran and accepted the start cover.
+    pub warm_started: bool,
+    /// What closed the block: `"start = LP bound"`, `"support ILP = LP bound"`, or the
+    /// HiGHS status of the full MIP.
+    pub how: String,
+}
+
+/// Exact cover of `block` from a start cover (local columns, e.g. greedy + swaps):
+/// 1. the certified LP bound — if the start already meets it, done;
+/// 2. the ILP restricted to the LP support (columns with positive LP value, usually a few
+///    dozen: a RENS-style heuristic that often finds the optimum) — if it meets the bound,
+///    done;
+/// 3. the full ILP, warm-started from the best cover so far (when `warm_start`).
+///
+/// The bound reported is the best of the LP bound and HiGHS's dual bound.
+pub fn solve_exact(
+    block: &Block,
+    start: &[u32],
+    time_limit: Option<f64>,
+    warm_start: bool,
+) -> Result<ExactResult> {
+    let t0 = std::time::Instant::now();
+    let left = |t0: std::time::Instant| time_limit.map(|t| t - t0.elapsed().as_secs_f64());
+    if !block.covers(start) {
+        return Err(Error::stage(
+            "guard",
+            "the start cover does not cover its block",
+        ));
+    }
+    let mut best = sorted(start);
+    let mut out = ExactResult {
+        chosen: Vec::new(),
+        lower_bound: 1.min(block.n_rows()),
+        lp_value: f64::NAN,
+        support: 0,
+        proven: false,
+        time_limit_reached: false,
+        mip_ran: false,
+        warm_started: false,
+        how: String::new(),
+    };
+    let finish = |mut out: ExactResult, best: Vec<u32>, how: &str| {
+        out.lower_bound = out.lower_bound.min(best.len());
+        out.proven = out.lower_bound == best.len();
+        out.chosen = best;
+        if out.how.is_empty() {
+            out.how = how.to_string();
+        }
+        Ok(out)
+    };
+    if best.len() <= out.lower_bound {
+        return finish(out, best, "start = trivial bound");
+    }
+    if left(t0).is_some_and(|l| l <= 0.0) {
+        out.time_limit_reached = true;
+        return finish(out, best, "time limit before LP");
+    }
+    let lp = lp_bound(block, left(t0))?;
+    out.lp_value = lp.lp_value;
+    out.support = lp.support.len();
+    out.lower_bound = out.lower_bound.max(lp.integer);
+    if best.len() <= out.lower_bound {
+        return finish(out, best, "start = LP bound");
+    }
+    if lp.support.len() < block.n_cols() && !lp.support.is_empty() {
+        let mut keep = vec![false; block.n_cols()];
+        for &c in &lp.support {
+            keep[c as usize] = true;
+        }
+        let sub = block.restrict(&vec![true; block.n_rows()], &keep);
+        // The LP solution is feasible on its support, so every row keeps a column.
+        if sub.first_empty_row().is_none() {
+            if left(t0).is_some_and(|l| l <= 0.0) {
+                out.time_limit_reached = true;
+                return finish(out, best, "time limit before support ILP");
+            }
+            let sub_start = super::greedy::greedy_irredundant(&sub);
+            let r = solve_ilp(&sub, sub_start.as_deref(), left(t0))?;
+            out.time_limit_reached |= r.time_limit_reached;
+            if r.chosen.len() < best.len() {
+                let mut c: Vec<u32> = r.chosen.iter().map(|&c| lp.support[c as usize]).collect();
+                c.sort_unstable();
+                if block.covers(&c) {
+                    best = c;
+                }
+            }
+            if best.len() <= out.lower_bound {
+                return finish(out, best, "support ILP = LP bound");
+            }
+        }
+    }
+    if left(t0).is_some_and(|l| l <= 0.0) {
+        out.time_limit_reached = true;
+        return finish(out, best, "time limit before full ILP");
+    }
+    let r = solve_ilp(block, warm_start.then_some(&best[..]), left(t0))?;
+    out.time_limit_reached |= r.time_limit_reached;
+    out.mip_ran = true;
+    out.warm_started = r.warm_started;
+    out.lower_bound = out.lower_bound.max(r.lower_bound);
+    if r.chosen.len() < best.len() {
+        best = r.chosen;
+    }
+    out.how = r.highs_status;
+    finish(out, best, "")
 }
 
 #[cfg(test)]

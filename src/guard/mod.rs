@@ -6,7 +6,9 @@
 //! - **Greedy** — lazy-queue greedy with lowest-id tie-break and redundancy elimination
 //!   ([`greedy`]), on the reduced blocks.
 //! - **ILP** — the paper's four reductions to a fixpoint ([`reduce`]), then each independent
-//!   block solved exactly by HiGHS warm-started from its greedy cover ([`ilp`]).
+//!   block solved exactly ([`ilp::solve_exact`]): greedy improved by pair swaps as start,
+//!   the certified LP bound, the ILP on the LP support, and only if those do not meet, the
+//!   full HiGHS MIP warm-started from the best cover.
 //! - **HILP** — the paper's hierarchy ([`hilp`]): ILP on a coarse level of the boundary, then
 //!   per finer level move guards locally, and cover what is left by ILP.
 //!
@@ -132,6 +134,8 @@ pub struct BlockReport {
     pub lower_bound: usize,
     /// Size of the greedy cover of this block.
     pub greedy: usize,
+    /// Size of the MIP start (greedy improved by pair swaps; ILP only, else = `greedy`).
+    pub start: usize,
     /// HiGHS model status (`"none"` when HiGHS did not run).
     pub solver_status: String,
     pub seconds: f64,
@@ -154,7 +158,8 @@ pub struct GuardSet {
     pub gap: f64,
     /// Size of the greedy cover computed on the way (the ILP's warm start).
     pub greedy_objective: Option<usize>,
-    /// Every HiGHS run accepted the greedy cover as MIP start.
+    /// Every full-block MIP that ran accepted the start cover as MIP start (true when none
+    /// had to run).
     pub warm_started: bool,
     /// The time limit cut some solver run short.
     pub time_limit_reached: bool,
@@ -339,12 +344,17 @@ pub(crate) fn solve_cover(
     let bar = progress.stage("guard blocks", reduced.blocks.len() as u64);
     for b in &reduced.blocks {
         let tb = Instant::now();
-        let greedy = if options.remove_redundant || mode == Mode::Exact {
+        let mut greedy = if options.remove_redundant || mode == Mode::Exact {
             greedy::greedy_irredundant(b)
         } else {
             greedy::greedy_cover(&b.cols, b.n_rows())
         }
         .ok_or_else(|| Error::stage("guard", "greedy failed on a feasible block"))?;
+        let greedy_len = greedy.len();
+        if mode == Mode::Exact {
+            // A better MIP start: often the optimum itself, which the root LP then proves.
+            greedy::improve_by_swaps(b, &mut greedy);
+        }
         t_greedy += tb.elapsed().as_secs_f64();
         let mut report = BlockReport {
             size: Size {
@@ -354,7 +364,8 @@ pub(crate) fn solve_cover(
             },
             objective: greedy.len(),
             lower_bound: 1,
-            greedy: greedy.len(),
+            greedy: greedy_len,
+            start: greedy.len(),
             solver_status: "none".into(),
             seconds: 0.0,
         };
@@ -381,20 +392,19 @@ pub(crate) fn solve_cover(
                 out.time_limit_reached = true;
                 out.warm_started = false;
             } else {
-                let start = options.warm_start.then_some(&greedy[..]);
-                let r = ilp::solve_ilp(b, start, remaining(deadline))?;
+                let r = ilp::solve_exact(b, &greedy, remaining(deadline), options.warm_start)?;
                 out.time_limit_reached |= r.time_limit_reached;
-                out.warm_started &= r.warm_started;
+                out.warm_started &= !r.mip_ran || r.warm_started;
                 out.highs_unproven |= !r.proven && !r.time_limit_reached;
                 report.lower_bound = r.lower_bound;
-                report.solver_status = r.highs_status;
+                report.solver_status = r.how;
                 chosen = r.chosen;
             }
             t_ilp += ti.elapsed().as_secs_f64();
         }
         report.objective = chosen.len();
         report.seconds = tb.elapsed().as_secs_f64();
-        out.greedy_objective += greedy.len();
+        out.greedy_objective += greedy_len;
         out.lower_bound += report.lower_bound;
         out.guards.extend(b.global_candidates(&chosen));
         out.blocks.push(report);
