@@ -193,3 +193,40 @@ fn hilp_levels_are_nested_and_end_with_every_vertex() {
     // Bad input is an error, not a panic.
     assert!(guard::hilp::levels(&s, n + 1, &o).is_err());
 }
+
+#[test]
+fn hilp_input_mismatches_are_errors() {
+    let s = shapes::cube(1);
+    let n = s.positions.len();
+    let all: Vec<u32> = (0..n as u32).collect();
+    let m = VisibilityMatrix::from_candidate_rows(n, &[all.clone(), all]);
+    let cands = [[0.5, 0.5, 0.5], [0.4, 0.5, 0.5]];
+    let o = Options {
+        method: Method::Hilp,
+        ..Default::default()
+    };
+    let run = |surface: &Surface, candidates: &[Point], graph: Option<&Csr>| {
+        let g = GuardGeometry {
+            surface,
+            candidates,
+            candidate_graph: graph,
+        };
+        guard::guard_with_geometry(&m, &g, &o, &Progress::hidden())
+    };
+    let ok = run(&s, &cands, None).unwrap();
+    assert_eq!(ok.objective, 1);
+    let e = run(&s, &cands[..1], None).unwrap_err().to_string();
+    assert!(e.contains("1 candidate positions for 2 candidates"), "{e}");
+    let bad_rows = Csr::from_rows([vec![1u32]]);
+    let e = run(&s, &cands, Some(&bad_rows)).unwrap_err().to_string();
+    assert!(e.contains("graph has 1 rows"), "{e}");
+    let bad_ids = Csr::from_rows([vec![1u32], vec![7]]);
+    let e = run(&s, &cands, Some(&bad_ids)).unwrap_err().to_string();
+    assert!(e.contains("neighbour 7"), "{e}");
+    let mut small = s.clone();
+    small.positions.pop();
+    let e = run(&small, &cands, None).unwrap_err().to_string();
+    assert!(e.contains("vertices but the visibility matrix has"), "{e}");
+    assert!("HILP".parse::<Method>().unwrap() == Method::Hilp);
+    assert!("simplex".parse::<Method>().is_err());
+}

@@ -1,0 +1,278 @@
+//! Table 1 of the paper on the shared models: #Tet, #B-Vert, candidates, guards by ILP,
+//! greedy and HILP, the proven lower bound, and the time of each method (visibility time
+//! separate), as Markdown on standard output and JSON in `target/bench-guard.json`.
+//!
+//! Pipeline per model: TetGen (boundary kept) → candidates → exact visibility
+//! (`visibility::compute`) → guarding. Candidates: the tet mesh's interior (Steiner)
+//! vertices, every k-th so that about `STARDEC_BENCH_CANDIDATES` (default 1000) remain, plus
+//! one point inside an incident tet of each boundary vertex no candidate sees (such a point
+//! sees that vertex: the open segment lies in the open tet). The paper's candidates are
+//! skeleton nodes; this benchmark uses tet vertices until the skeleton stage is on `main`.
+//!
+//! Times are also printed as ratios to a baseline measured in the same run on the same data:
+//! one O(nnz) pass that builds the visibility matrix from its rows (`from_candidate_rows`,
+//! i.e. a CSR transpose), so figures stay comparable on a noisy shared machine.
+//!
+//! Targets checked (printed as PASS/FAIL): ILP proven optimal (gap 0) within 60 s; greedy and
+//! HILP within 5 s; guard counts at most the paper's where the paper gives one.
+//!
+//! Run: `cargo bench --bench guard`, or `STARDEC_BENCH_MODELS=spot,bunny cargo bench --bench
+//! guard`. Fails with a clear message if ../shared/models is missing.
+
+use serde::Serialize;
+use stardec::guard::{self, GuardGeometry, GuardSet, Method, Options, Status};
+use stardec::mesh::{Point, Surface, TetMesh};
+use stardec::progress::Progress;
+use stardec::tetrahedralize;
+use stardec::visibility::{self, VisibilityMatrix};
+use std::path::Path;
+use std::time::Instant;
+
+const MODELS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/models");
+const ALL: [&str; 8] = [
+    "armadillo",
+    "bunny",
+    "horse",
+    "rocker-arm",
+    "cheburashka",
+    "fandisk",
+    "homer",
+    "spot",
+];
+
+/// Paper Table 1: (model, #Tet, #B-Vert, ILP, greedy, HILP).
+const PAPER: [(
+    &str,
+    usize,
+    usize,
+    Option<usize>,
+    Option<usize>,
+    Option<usize>,
+); 4] = [
+    ("armadillo", 192_142, 20_002, None, Some(38), Some(33)),
+    ("bunny", 194_111, 10_002, None, Some(5), Some(5)),
+    ("horse", 227_781, 19_850, None, None, Some(19)),
+    ("rocker-arm", 130_069, 11_350, None, Some(7), Some(5)),
+];
+
+#[derive(Serialize)]
+struct MethodRow {
+    guards: usize,
+    lower_bound: usize,
+    status: Status,
+    seconds: f64,
+    per_baseline: f64,
+}
+
+#[derive(Serialize)]
+struct Row {
+    model: String,
+    tets: usize,
+    boundary_vertices: usize,
+    candidates: usize,
+    repair_candidates: usize,
+    nnz: usize,
+    tetrahedralize_seconds: f64,
+    visibility_seconds: f64,
+    baseline_seconds: f64,
+    reduced: guard::Size,
+    forced: usize,
+    ilp: MethodRow,
+    greedy: MethodRow,
+    hilp: MethodRow,
+    paper_greedy: Option<usize>,
+    paper_hilp: Option<usize>,
+    targets_met: bool,
+}
+
+/// Interior (Steiner) tet vertices, every k-th, about `target` of them.
+fn tet_candidates(mesh: &TetMesh, n_boundary: usize, target: usize) -> Vec<Point> {
+    let interior = &mesh.positions[n_boundary..];
+    let step = (interior.len() / target.max(1)).max(1);
+    interior.iter().step_by(step).copied().collect()
+}
+
+/// Add a point inside an incident tet for every vertex no candidate sees; return the matrix
+/// of all candidates and the number added.
+fn repair(
+    surface: &Surface,
+    mesh: &TetMesh,
+    cands: &mut Vec<Point>,
+    m: VisibilityMatrix,
+) -> (VisibilityMatrix, usize) {
+    let unseen = m.unseen_vertices();
+    if unseen.is_empty() {
+        return (m, 0);
+    }
+    let vt = mesh.vertex_tets();
+    let mut extra = Vec::new();
+    for &v in &unseen {
+        if let Some(&t) = vt.row(v as usize).first() {
+            let c = mesh.corners(t as usize);
+            extra.push([0, 1, 2].map(|k| (c[0][k] + c[1][k] + c[2][k] + c[3][k]) / 4.0));
+        }
+    }
+    let mx = visibility::compute(
+        surface,
+        &extra,
+        &visibility::Options::default(),
+        &Progress::hidden(),
+    );
+    let mut rows: Vec<Vec<u32>> = (0..m.n_candidates).map(|c| m.seen_by(c).to_vec()).collect();
+    rows.extend((0..mx.n_candidates).map(|c| mx.seen_by(c).to_vec()));
+    cands.extend(extra.iter().copied());
+    let n = extra.len();
+    (
+        VisibilityMatrix::from_candidate_rows(m.n_vertices, &rows),
+        n,
+    )
+}
+
+fn run(
+    m: &VisibilityMatrix,
+    geometry: &GuardGeometry,
+    method: Method,
+    baseline: f64,
+) -> (GuardSet, MethodRow) {
+    let opts = Options {
+        method,
+        time_limit: Some(60.0),
+        ..Default::default()
+    };
+    let t = Instant::now();
+    let g = guard::guard_with_geometry(m, geometry, &opts, &Progress::hidden())
+        .unwrap_or_else(|e| panic!("{method:?} failed: {e}"));
+    let s = t.elapsed().as_secs_f64();
+    assert!(m.covers(&g.guards));
+    let row = MethodRow {
+        guards: g.objective,
+        lower_bound: g.lower_bound,
+        status: g.status,
+        seconds: s,
+        per_baseline: s / baseline,
+    };
+    (g, row)
+}
+
+fn main() {
+    let dir = Path::new(MODELS);
+    assert!(
+        dir.is_dir(),
+        "shared models not found at {MODELS}: the benchmark needs /work/shared/models"
+    );
+    let filter = std::env::var("STARDEC_BENCH_MODELS").ok();
+    let target: usize = std::env::var("STARDEC_BENCH_CANDIDATES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1000);
+    let models: Vec<&str> = ALL
+        .iter()
+        .copied()
+        .filter(|m| {
+            filter
+                .as_ref()
+                .is_none_or(|f| f.split(',').any(|x| x == *m))
+        })
+        .collect();
+    println!(
+        "| model | #Tet | #B-Vert | cand. | nnz | reduced rows×cols (forced) | G ILP | G Greedy | G HILP | bound | t vis s | t ILP s | t Greedy s | t HILP s | ILP / base | Greedy / base | HILP / base | paper Greedy/HILP | targets |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let mut rows = Vec::new();
+    for name in models {
+        let path = dir.join(format!("{name}.obj"));
+        let surface = stardec::io::read_surface(&path)
+            .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+        let t = Instant::now();
+        let mesh = tetrahedralize::tetrahedralize(&surface, &tetrahedralize::Options::default())
+            .unwrap_or_else(|e| panic!("{name}: tetrahedralization failed: {e}"));
+        let t_tet = t.elapsed().as_secs_f64();
+        let nb = surface.positions.len();
+        let mut cands = tet_candidates(&mesh, nb, target);
+        let t = Instant::now();
+        let m = visibility::compute(
+            &surface,
+            &cands,
+            &visibility::Options::default(),
+            &Progress::hidden(),
+        );
+        let (m, repaired) = repair(&surface, &mesh, &mut cands, m);
+        let t_vis = t.elapsed().as_secs_f64();
+        // Baseline: one O(nnz) pass over the same matrix (build from rows = transpose).
+        let rows_c: Vec<&[u32]> = (0..m.n_candidates).map(|c| m.seen_by(c)).collect();
+        let t = Instant::now();
+        let again = VisibilityMatrix::from_candidate_rows(m.n_vertices, &rows_c);
+        let baseline = t.elapsed().as_secs_f64().max(1e-6);
+        assert_eq!(again.nnz(), m.nnz());
+        let geometry = GuardGeometry {
+            surface: &surface,
+            candidates: &cands,
+            candidate_graph: None,
+        };
+        let (ilp_set, ilp) = run(&m, &geometry, Method::Ilp, baseline);
+        let (_, greedy) = run(&m, &geometry, Method::Greedy, baseline);
+        let (_, hilp) = run(&m, &geometry, Method::Hilp, baseline);
+        let red = ilp_set.reduction.clone().unwrap_or_default();
+        let paper = PAPER.iter().find(|p| p.0 == name);
+        let (pg, ph) = paper.map_or((None, None), |p| (p.4, p.5));
+        let paper_best = [pg, ph].into_iter().flatten().min();
+        let counts_ok = paper_best.is_none_or(|p| ilp.guards <= p);
+        let targets_met = ilp.status == Status::Optimal
+            && ilp.seconds <= 60.0
+            && greedy.seconds <= 5.0
+            && hilp.seconds <= 5.0
+            && counts_ok;
+        let fmt = |x: Option<usize>| x.map_or("—".to_string(), |v| v.to_string());
+        println!(
+            "| {name} | {} | {nb} | {}{} | {} | {}×{} ({}) | {}{} | {} | {} | {} | {t_vis:.1} | {:.2} | {:.2} | {:.2} | {:.0} | {:.0} | {:.0} | {}/{} | {} |",
+            mesh.tets.len(),
+            cands.len(),
+            if repaired > 0 { format!(" (+{repaired} repair)") } else { String::new() },
+            m.nnz(),
+            red.after.rows,
+            red.after.cols,
+            red.forced,
+            ilp.guards,
+            if ilp.status == Status::Optimal { "" } else { " (unproven)" },
+            greedy.guards,
+            hilp.guards,
+            ilp.lower_bound,
+            ilp.seconds,
+            greedy.seconds,
+            hilp.seconds,
+            ilp.per_baseline,
+            greedy.per_baseline,
+            hilp.per_baseline,
+            fmt(pg),
+            fmt(ph),
+            if targets_met { "PASS" } else { "FAIL" },
+        );
+        rows.push(Row {
+            model: name.to_string(),
+            tets: mesh.tets.len(),
+            boundary_vertices: nb,
+            candidates: cands.len(),
+            repair_candidates: repaired,
+            nnz: m.nnz(),
+            tetrahedralize_seconds: t_tet,
+            visibility_seconds: t_vis,
+            baseline_seconds: baseline,
+            reduced: red.after,
+            forced: red.forced,
+            ilp,
+            greedy,
+            hilp,
+            paper_greedy: pg,
+            paper_hilp: ph,
+            targets_met,
+        });
+    }
+    let out = Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/target/bench-guard.json"
+    ));
+    let json = serde_json::to_vec_pretty(&rows).expect("rows serialize");
+    stardec::io::atomic::write_bytes(out, &json)
+        .unwrap_or_else(|e| panic!("cannot write {}: {e}", out.display()));
+    println!("\nJSON: {}", out.display());
+}
