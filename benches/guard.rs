@@ -40,19 +40,35 @@ const ALL: [&str; 8] = [
     "spot",
 ];
 
-/// Paper Table 1: (model, #Tet, #B-Vert, ILP, greedy, HILP).
-const PAPER: [(
-    &str,
-    usize,
-    usize,
-    Option<usize>,
-    Option<usize>,
-    Option<usize>,
-); 4] = [
-    ("armadillo", 192_142, 20_002, None, Some(38), Some(33)),
-    ("bunny", 194_111, 10_002, None, Some(5), Some(5)),
-    ("horse", 227_781, 19_850, None, None, Some(19)),
-    ("rocker-arm", 130_069, 11_350, None, Some(7), Some(5)),
+/// A row of the paper's Table 1 (only the models we share with the paper).
+struct Paper {
+    model: &'static str,
+    greedy: Option<usize>,
+    hilp: Option<usize>,
+}
+
+/// Paper Table 1 guard counts (its ILP did not run on these models).
+const PAPER: [Paper; 4] = [
+    Paper {
+        model: "armadillo",
+        greedy: Some(38),
+        hilp: Some(33),
+    },
+    Paper {
+        model: "bunny",
+        greedy: Some(5),
+        hilp: Some(5),
+    },
+    Paper {
+        model: "horse",
+        greedy: None,
+        hilp: Some(19),
+    },
+    Paper {
+        model: "rocker-arm",
+        greedy: Some(7),
+        hilp: Some(5),
+    },
 ];
 
 #[derive(Serialize)]
@@ -171,7 +187,7 @@ fn main() {
         .filter(|m| {
             filter
                 .as_ref()
-                .is_none_or(|f| f.split(',').any(|x| x == *m))
+                .map_or(true, |f| f.split(',').any(|x| x == *m))
         })
         .collect();
     println!(
@@ -213,10 +229,10 @@ fn main() {
         let (_, greedy) = run(&m, &geometry, Method::Greedy, baseline);
         let (_, hilp) = run(&m, &geometry, Method::Hilp, baseline);
         let red = ilp_set.reduction.clone().unwrap_or_default();
-        let paper = PAPER.iter().find(|p| p.0 == name);
-        let (pg, ph) = paper.map_or((None, None), |p| (p.4, p.5));
+        let paper = PAPER.iter().find(|p| p.model == name);
+        let (pg, ph) = paper.map_or((None, None), |p| (p.greedy, p.hilp));
         let paper_best = [pg, ph].into_iter().flatten().min();
-        let counts_ok = paper_best.is_none_or(|p| ilp.guards <= p);
+        let counts_ok = paper_best.map_or(true, |p| ilp.guards <= p);
         let targets_met = ilp.status == Status::Optimal
             && ilp.seconds <= 60.0
             && greedy.seconds <= 5.0
