@@ -1,0 +1,536 @@
+//! Exact minimum set cover by 0-1 integer programming with HiGHS (paper §3.2), and the LP
+//! relaxation as a lower bound for any method.
+//!
+//! Model for a [`Block`]: minimise Σ x_c subject to Σ_{c sees r} x_c ≥ 1 for every row r,
+//! x_c ∈ {0, 1}. HiGHS runs quietly (no console or file output) with a process-wide thread
+//! count ([`solver_threads`]; HiGHS keeps one scheduler per OS thread and refuses a different
+//! count later, so the count is fixed once per process), a relative gap of 0, its presolve
+//! off (the set-cover reductions of [`super::reduce`] already ran and HiGHS's presolve finds
+//! nothing more on reduced blocks, at a cost of seconds on dense ones), an optional time
+//! limit, and a MIP start passed through `Highs_setSolution`.
+//!
+//! [`solve_exact`] settles a block in up to three steps, cheapest first: the certified LP
+//! bound (done if the start cover meets it), the ILP on the LP support (a RENS-style
+//! heuristic; done if it meets the bound), then the full ILP warm-started from the best cover.
+//! On the shared models the first two steps close every block.
+//!
+//! Guarantees: every returned cover is checked against the block. Lower bounds are
+//! HiGHS's dual bound rounded up (never the status alone), or [`lp_bound`], which does not
+//! trust the LP solver: it rescales HiGHS's row duals into an exactly feasible dual solution
+//! `y ≥ 0, Σ_{r seen by c} y_r ≤ 1`, whose sum is a valid lower bound by weak duality (up to
+//! floating-point summation, far below the 1e-6 slack used when taking the integer ceiling).
+//!
+//! Cost: NP-hard in general; the LP is one simplex solve, O(nnz) to set up; the support ILP
+//! is over a few dozen columns; the full MIP is exponential in the worst case.
+
+use super::block::Block;
+use crate::error::{Error, Result};
+use highs::{ColProblem, HighsModelStatus, HighsSolutionStatus, Model, Sense};
+use serde::{Deserialize, Serialize};
+use std::num::NonZeroU32;
+use std::sync::OnceLock;
+
+static THREADS: OnceLock<u32> = OnceLock::new();
+
+/// Slack when rounding a floating-point bound up to an integer: `ceil(bound - SLACK)`.
+const SLACK: f64 = 1e-6;
+
+/// Fix the number of threads HiGHS uses in this process (default 1 — the MIP search is
+/// sequential and one thread keeps runs reproducible). Must be called before the first solve;
+/// fails if a different count is already in force.
+pub fn set_solver_threads(threads: NonZeroU32) -> Result<()> {
+    let got = *THREADS.get_or_init(|| threads.get());
+    if got == threads.get() {
+        Ok(())
+    } else {
+        Err(Error::Option(format!(
+            "HiGHS already runs with {got} thread(s) in this process; it cannot switch to {}",
+            threads.get()
+        )))
+    }
+}
+
+/// The number of threads HiGHS uses in this process (fixed at the first call). Any other code
+/// in the process that runs HiGHS must use this same count.
+pub fn solver_threads() -> u32 {
+    *THREADS.get_or_init(|| 1)
+}
+
+/// Outcome of [`solve_ilp`] on one block.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct IlpResult {
+    /// Chosen local columns (sorted), a verified cover of the block.
+    pub chosen: Vec<u32>,
+    /// Proven lower bound on the block's optimum (≤ `chosen.len()`).
+    pub lower_bound: usize,
+    /// HiGHS's dual bound as reported (may be −∞ if the search stopped before the root LP).
+    pub dual_bound: f64,
+    /// HiGHS proved `chosen` optimal.
+    pub proven: bool,
+    /// The time limit stopped the search.
+    pub time_limit_reached: bool,
+    /// The MIP start was accepted by HiGHS.
+    pub warm_started: bool,
+    /// The returned cover is the MIP start (HiGHS found nothing better or returned nothing).
+    pub kept_incumbent: bool,
+    /// HiGHS model status, for diagnostics.
+    pub highs_status: String,
+}
+
+/// LP relaxation bound of a block (see the module doc).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LpBound {
+    /// LP optimum as reported by HiGHS.
+    pub lp_value: f64,
+    /// Σ y of the rescaled, exactly feasible dual solution: a valid lower bound.
+    pub certified: f64,
+    /// `ceil(certified - 1e-6)`: a valid integer lower bound on the cover size.
+    pub integer: usize,
+    /// Columns with a positive LP value (ascending local ids).
+    pub support: Vec<u32>,
+}
+
+fn highs_error(what: &str, status: impl std::fmt::Debug) -> Error {
+    Error::stage("guard", format!("HiGHS {what} failed: {status:?}"))
+}
+
+fn set(model: &mut Model, name: &str, value: impl highs::HighsOptionValue) -> Result<()> {
+    model
+        .try_set_option(name, value)
+        .map_err(|_| Error::stage("guard", format!("HiGHS rejected option {name}")))
+}
+
+/// Model over the block with quiet, reproducible settings.
+fn build_model(block: &Block, integer: bool, time_limit: Option<f64>) -> Result<Model> {
+    let mut pb = ColProblem::default();
+    let rows: Vec<_> = (0..block.n_rows()).map(|_| pb.add_row(1.0..)).collect();
+    for c in 0..block.n_cols() {
+        let factors = block.cols.row(c).iter().map(|&r| (rows[r as usize], 1.0));
+        if integer {
+            pb.add_integer_column(1.0, 0.0..=1.0, factors);
+        } else {
+            pb.add_column(1.0, 0.0..=1.0, factors);
+        }
+    }
+    let mut model = Model::try_new(pb).map_err(|e| highs_error("model setup", e))?;
+    model.set_sense(Sense::Minimise);
+    set(&mut model, "output_flag", false)?;
+    set(&mut model, "log_to_console", false)?;
+    set(&mut model, "threads", solver_threads() as i32)?;
+    set(&mut model, "random_seed", 0)?;
+    if integer {
+        set(&mut model, "mip_rel_gap", 0.0)?;
+        // The set-cover reductions already ran (HiGHS's presolve finds nothing more on the
+        // reduced blocks and costs seconds on dense ones); the MIP start makes the
+        // feasibility-jump heuristic redundant.
+        set(&mut model, "presolve", "off")?;
+    }
+    if let Some(t) = time_limit {
+        set(&mut model, "time_limit", t.max(1e-3))?;
+    }
+    Ok(model)
+}
+
+/// One HiGHS MIP run: status, the cover it returned (if any, verified), its dual bound and
+/// its reported objective value.
+struct MipRun {
+    status: HighsModelStatus,
+    cover: Option<Vec<u32>>,
+    dual_bound: f64,
+    objective: f64,
+    warm_started: bool,
+}
+
+fn run_mip(block: &Block, start: Option<&[u32]>, time_limit: Option<f64>) -> Result<MipRun> {
+    let mut model = build_model(block, true, time_limit)?;
+    let mut warm_started = false;
+    if let Some(inc) = start {
+        let mut x = vec![0.0; block.n_cols()];
+        for &c in inc {
+            x[c as usize] = 1.0;
+        }
+        warm_started = model.try_set_solution(Some(&x), None, None, None).is_ok();
+    }
+    let solved = model.try_solve().map_err(|e| highs_error("solve", e))?;
+    let status = solved.status();
+    match status {
+        HighsModelStatus::Infeasible
+        | HighsModelStatus::UnboundedOrInfeasible
+        | HighsModelStatus::Unbounded
+        | HighsModelStatus::LoadError
+        | HighsModelStatus::ModelError
+        | HighsModelStatus::PresolveError
+        | HighsModelStatus::SolveError
+        | HighsModelStatus::PostsolveError => {
+            return Err(highs_error("MIP solve", status));
+        }
+        _ => {}
+    }
+    let mut cover = None;
+    if solved.primal_solution_status() == HighsSolutionStatus::Feasible {
+        let sol = solved.get_solution();
+        let x = sol.columns();
+        let chosen: Vec<u32> = (0..block.n_cols() as u32)
+            .filter(|&c| x[c as usize] > 0.5)
+            .collect();
+        if block.covers(&chosen) {
+            cover = Some(chosen);
+        }
+    }
+    Ok(MipRun {
+        status,
+        cover,
+        dual_bound: solved
+            .double_info_value(c"mip_dual_bound")
+            .unwrap_or(f64::NEG_INFINITY),
+        objective: solved.objective_value(),
+        warm_started,
+    })
+}
+
+/// Solve the 0-1 set-cover ILP of `block` (≥ 1 row, every row seen), starting from the cover
+/// `incumbent` (local columns) when given, within `time_limit` seconds when given.
+///
+/// Works around a HiGHS 1.16 defect: with a MIP start, when presolve alone solves the model,
+/// HiGHS reports the optimal objective but hands back the start vector. When the returned
+/// vector is larger than the reported objective, the model is solved again without a start.
+pub fn solve_ilp(
+    block: &Block,
+    incumbent: Option<&[u32]>,
+    time_limit: Option<f64>,
+) -> Result<IlpResult> {
+    if let Some(r) = block.first_empty_row() {
+        return Err(super::reduce::unseen_vertex_error(block.vertices[r]));
+    }
+    if block.n_rows() == 0 {
+        return Ok(IlpResult {
+            chosen: Vec::new(),
+            lower_bound: 0,
+            dual_bound: 0.0,
+            proven: true,
+            time_limit_reached: false,
+            warm_started: false,
+            kept_incumbent: false,
+            highs_status: "empty".into(),
+        });
+    }
+    let t0 = std::time::Instant::now();
+    let incumbent = incumbent.filter(|inc| block.covers(inc));
+    let mut run = run_mip(block, incumbent, time_limit)?;
+    let warm_started = run.warm_started;
+    let stale = |r: &MipRun| {
+        r.cover
+            .as_ref()
+            .is_some_and(|c| r.objective.is_finite() && c.len() as f64 > r.objective + 0.5)
+    };
+    if incumbent.is_some() && stale(&run) {
+        let left = time_limit.map(|t| (t - t0.elapsed().as_secs_f64()).max(1e-3));
+        let again = run_mip(block, None, left)?;
+        let cover = match (run.cover.take(), again.cover) {
+            (Some(a), Some(b)) => Some(if b.len() < a.len() { b } else { a }),
+            (a, b) => a.or(b),
+        };
+        run = MipRun {
+            cover,
+            dual_bound: run.dual_bound.max(again.dual_bound),
+            ..again
+        };
+    }
+    let (chosen, kept_incumbent) = match (run.cover, incumbent) {
+        (Some(f), Some(inc)) if inc.len() <= f.len() => (sorted(inc), true),
+        (Some(f), _) => (f, false),
+        (None, Some(inc)) => (sorted(inc), true),
+        (None, None) => {
+            return Err(Error::stage(
+                "guard",
+                format!(
+                    "HiGHS returned no cover ({:?}) and no start cover was given",
+                    run.status
+                ),
+            ))
+        }
+    };
+    // The bound is HiGHS's dual bound (already rounded up for the integral objective), never
+    // the status alone: a cover larger than the bound is reported as unproven.
+    let from_dual = if run.dual_bound.is_finite() {
+        (run.dual_bound - SLACK).ceil().max(0.0) as usize
+    } else {
+        0
+    };
+    let lower_bound = from_dual.max(1).min(chosen.len());
+    Ok(IlpResult {
+        proven: lower_bound == chosen.len(),
+        lower_bound,
+        chosen,
+        dual_bound: run.dual_bound,
+        time_limit_reached: run.status == HighsModelStatus::ReachedTimeLimit,
+        warm_started,
+        kept_incumbent,
+        highs_status: format!("{:?}", run.status),
+    })
+}
+
+fn sorted(x: &[u32]) -> Vec<u32> {
+    let mut v = x.to_vec();
+    v.sort_unstable();
+    v
+}
+
+/// LP relaxation bound of `block` (every row seen). An empty block has bound 0.
+pub fn lp_bound(block: &Block, time_limit: Option<f64>) -> Result<LpBound> {
+    if let Some(r) = block.first_empty_row() {
+        return Err(super::reduce::unseen_vertex_error(block.vertices[r]));
+    }
+    if block.n_rows() == 0 {
+        return Ok(LpBound {
+            lp_value: 0.0,
+            certified: 0.0,
+            integer: 0,
+            support: Vec::new(),
+        });
+    }
+    let model = build_model(block, false, time_limit)?;
+    let solved = model.try_solve().map_err(|e| highs_error("LP solve", e))?;
+    let status = solved.status();
+    let lp_value = if status == HighsModelStatus::Optimal {
+        solved.objective_value()
+    } else {
+        f64::NAN
+    };
+    // Rescale the row duals into a feasible dual: y ≥ 0 and every column sums to ≤ 1.
+    let sol = solved.get_solution();
+    let support = (0..block.n_cols() as u32)
+        .filter(|&c| sol.columns()[c as usize] > 1e-9)
+        .collect();
+    let y: Vec<f64> = sol
+        .dual_rows()
+        .iter()
+        .map(|&v| if v.is_finite() { v.max(0.0) } else { 0.0 })
+        .collect();
+    let worst = (0..block.n_cols())
+        .map(|c| {
+            block
+                .cols
+                .row(c)
+                .iter()
+                .map(|&r| y[r as usize])
+                .sum::<f64>()
+        })
+        .fold(1.0f64, f64::max);
+    let certified = y.iter().sum::<f64>() / worst;
+    // Every non-empty block needs at least one guard.
+    let integer = ((certified - SLACK).ceil().max(0.0) as usize).max(1);
+    Ok(LpBound {
+        lp_value,
+        certified,
+        integer,
+        support,
+    })
+}
+
+/// How [`solve_exact`] settled a block.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ExactResult {
+    /// Chosen local columns (sorted), a verified cover of the block.
+    pub chosen: Vec<u32>,
+    /// Proven lower bound (≤ `chosen.len()`).
+    pub lower_bound: usize,
+    /// The LP bound computed first.
+    pub lp_value: f64,
+    /// Columns in the LP support.
+    pub support: usize,
+    /// `chosen.len() == lower_bound`.
+    pub proven: bool,
+    pub time_limit_reached: bool,
+    /// The full MIP ran.
+    pub mip_ran: bool,
+    /// The full MIP ran and accepted the start cover.
+    pub warm_started: bool,
+    /// What closed the block: `"start = LP bound"`, `"support ILP = LP bound"`, or the
+    /// HiGHS status of the full MIP.
+    pub how: String,
+}
+
+/// Exact cover of `block` from a start cover (local columns, e.g. greedy + swaps):
+/// 1. the certified LP bound — if the start already meets it, done;
+/// 2. the ILP restricted to the LP support (columns with positive LP value, usually a few
+///    dozen: a RENS-style heuristic that often finds the optimum) — if it meets the bound,
+///    done;
+/// 3. the full ILP, warm-started from the best cover so far (when `warm_start`).
+///
+/// The bound reported is the best of the LP bound and HiGHS's dual bound.
+pub fn solve_exact(
+    block: &Block,
+    start: &[u32],
+    time_limit: Option<f64>,
+    warm_start: bool,
+) -> Result<ExactResult> {
+    let t0 = std::time::Instant::now();
+    let left = |t0: std::time::Instant| time_limit.map(|t| t - t0.elapsed().as_secs_f64());
+    if !block.covers(start) {
+        return Err(Error::stage(
+            "guard",
+            "the start cover does not cover its block",
+        ));
+    }
+    let mut best = sorted(start);
+    let mut out = ExactResult {
+        chosen: Vec::new(),
+        lower_bound: 1.min(block.n_rows()),
+        lp_value: f64::NAN,
+        support: 0,
+        proven: false,
+        time_limit_reached: false,
+        mip_ran: false,
+        warm_started: false,
+        how: String::new(),
+    };
+    let finish = |mut out: ExactResult, best: Vec<u32>, how: &str| {
+        out.lower_bound = out.lower_bound.min(best.len());
+        out.proven = out.lower_bound == best.len();
+        out.chosen = best;
+        if out.how.is_empty() {
+            out.how = how.to_string();
+        }
+        Ok(out)
+    };
+    if best.len() <= out.lower_bound {
+        return finish(out, best, "start = trivial bound");
+    }
+    if left(t0).is_some_and(|l| l <= 0.0) {
+        out.time_limit_reached = true;
+        return finish(out, best, "time limit before LP");
+    }
+    let lp = lp_bound(block, left(t0))?;
+    out.lp_value = lp.lp_value;
+    out.support = lp.support.len();
+    out.lower_bound = out.lower_bound.max(lp.integer);
+    if best.len() <= out.lower_bound {
+        return finish(out, best, "start = LP bound");
+    }
+    if lp.support.len() < block.n_cols() && !lp.support.is_empty() {
+        let mut keep = vec![false; block.n_cols()];
+        for &c in &lp.support {
+            keep[c as usize] = true;
+        }
+        let sub = block.restrict(&vec![true; block.n_rows()], &keep);
+        // The LP solution is feasible on its support, so every row keeps a column.
+        if sub.first_empty_row().is_none() {
+            if left(t0).is_some_and(|l| l <= 0.0) {
+                out.time_limit_reached = true;
+                return finish(out, best, "time limit before support ILP");
+            }
+            let sub_start = super::greedy::greedy_irredundant(&sub);
+            let r = solve_ilp(&sub, sub_start.as_deref(), left(t0))?;
+            out.time_limit_reached |= r.time_limit_reached;
+            if r.chosen.len() < best.len() {
+                let mut c: Vec<u32> = r.chosen.iter().map(|&c| lp.support[c as usize]).collect();
+                c.sort_unstable();
+                if block.covers(&c) {
+                    best = c;
+                }
+            }
+            if best.len() <= out.lower_bound {
+                return finish(out, best, "support ILP = LP bound");
+            }
+        }
+    }
+    if left(t0).is_some_and(|l| l <= 0.0) {
+        out.time_limit_reached = true;
+        return finish(out, best, "time limit before full ILP");
+    }
+    let r = solve_ilp(block, warm_start.then_some(&best[..]), left(t0))?;
+    out.time_limit_reached |= r.time_limit_reached;
+    out.mip_ran = true;
+    out.warm_started = r.warm_started;
+    out.lower_bound = out.lower_bound.max(r.lower_bound);
+    if r.chosen.len() < best.len() {
+        best = r.chosen;
+    }
+    out.how = r.highs_status;
+    finish(out, best, "")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Odd cycle: rows are the edges of a 5-cycle, columns its vertices. LP = 2.5, ILP = 3.
+    fn five_cycle() -> Block {
+        // Column c sees edges c-1 and c (mod 5).
+        let cols: Vec<Vec<u32>> = (0..5u32)
+            .map(|c| {
+                let mut v = vec![(c + 4) % 5, c];
+                v.sort_unstable();
+                v
+            })
+            .collect();
+        Block::from_cols(5, &cols)
+    }
+
+    #[test]
+    fn odd_cycle_ilp_and_lp() {
+        let b = five_cycle();
+        let r = solve_ilp(&b, None, None).unwrap();
+        assert_eq!(r.chosen.len(), 3);
+        assert!(r.proven);
+        assert_eq!(r.lower_bound, 3);
+        assert!(b.covers(&r.chosen));
+        let lp = lp_bound(&b, None).unwrap();
+        assert!((lp.lp_value - 2.5).abs() < 1e-6, "{lp:?}");
+        assert!(
+            lp.certified <= 2.5 + 1e-9 && lp.certified > 2.5 - 1e-6,
+            "{lp:?}"
+        );
+        assert_eq!(lp.integer, 3);
+    }
+
+    #[test]
+    fn warm_start_is_accepted_and_improved() {
+        let b = five_cycle();
+        let all: Vec<u32> = (0..5).collect();
+        let r = solve_ilp(&b, Some(&all), None).unwrap();
+        assert!(r.warm_started);
+        assert!(!r.kept_incumbent);
+        assert_eq!(r.chosen.len(), 3);
+    }
+
+    /// HiGHS 1.16 with a MIP start that presolve alone improves returns the start vector
+    /// with the optimal objective; the result must still be the optimum, proven.
+    #[test]
+    fn start_vector_handed_back_by_highs_is_detected() {
+        let cols: Vec<Vec<u32>> = vec![
+            vec![0, 7, 9, 17, 18, 21, 23, 28],
+            vec![0, 2, 11, 23, 25, 28],
+            vec![1, 8, 10, 15, 27],
+            vec![0, 3, 4, 6, 11, 16, 17, 18, 21, 26],
+            vec![0, 5, 13, 16, 22, 23, 25, 29],
+            vec![0, 1, 4, 11, 16, 20, 22, 26],
+            vec![9, 10, 13, 14, 15, 16, 19, 20, 26, 28],
+            vec![0, 2, 3, 4, 6, 8, 11, 19, 21, 28, 29],
+            vec![2, 3, 5, 6, 7, 8, 16, 21, 26, 29],
+            vec![0, 9, 13, 19, 20, 22, 28],
+            vec![2, 6, 8, 12, 16, 19, 29],
+            vec![7, 19, 23, 24, 28],
+            vec![2, 3, 5, 7, 16, 19, 25, 26],
+            vec![0, 3, 9, 10, 14, 17, 18, 19, 25, 27, 29],
+        ];
+        let b = Block::from_cols(30, &cols);
+        let start = [0u32, 2, 4, 6, 7, 10, 11];
+        assert!(b.covers(&start));
+        assert!(b.covers(&[2, 3, 4, 6, 10, 11]));
+        for inc in [None, Some(&start[..])] {
+            let r = solve_ilp(&b, inc, None).unwrap();
+            assert_eq!(r.chosen.len(), 6, "{r:?}");
+            assert!(r.proven && r.lower_bound == 6, "{r:?}");
+            assert!(b.covers(&r.chosen));
+        }
+    }
+
+    #[test]
+    fn threads_are_fixed_once() {
+        let n = solver_threads();
+        assert!(set_solver_threads(NonZeroU32::new(n).unwrap()).is_ok());
+        assert!(set_solver_threads(NonZeroU32::new(n + 1).unwrap()).is_err());
+    }
+}
