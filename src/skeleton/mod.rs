@@ -31,8 +31,8 @@
 //! Cost: dominated by the contraction, O(iterations × sparse Cholesky) on at most
 //! `coarsen_to_vertices` unknowns; the number of unknowns falls quickly as edges collapse
 //! and vertices become fixed. Poles: one Delaunay tetrahedralization, O(n log n). Measured
-//! (benches/skeleton.rs): 1.9 s for armadillo (20k vertices) on a loaded 2-core machine, ≈ 5×
-//! one sparse solve of its full-size first contraction system.
+//! (benches/skeleton.rs, shared 2-core machine): armadillo (20k vertices) 0.8–1.9 s
+//! depending on load, ≈ 5× one sparse solve of its full-size first contraction system.
 
 pub mod candidates;
 pub mod graph;
