@@ -18,6 +18,7 @@ pub mod geometry;
 pub mod guard;
 pub mod io;
 pub mod mesh;
+pub mod output;
 pub mod param;
 pub mod pipeline;
 pub mod progress;

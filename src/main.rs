@@ -4,7 +4,11 @@
 use clap::{Args, Parser, Subcommand};
 use stardec::io::{self, Input};
 use stardec::mesh::validate;
-use stardec::{pipeline, tetrahedralize, Error, Result};
+use stardec::output::{self, OutputOptions};
+use stardec::pipeline::{self, GuardMethod, RunOptions, Stage};
+use stardec::progress::Progress;
+use stardec::report::UpAxis;
+use stardec::{decompose, param, shapes, skeleton, tetrahedralize, Error, Result};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -18,6 +22,9 @@ struct Cli {
     /// Do not draw progress bars (they are drawn only on a terminal anyway).
     #[arg(long, global = true)]
     quiet: bool,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, global = true)]
+    threads: Option<usize>,
     #[command(subcommand)]
     command: Command,
 }
@@ -42,6 +49,106 @@ enum Command {
         #[command(flatten)]
         tet: TetArgs,
     },
+    /// Run every stage on a solid and write a result directory (result.json, parts.mesh,
+    /// parts.vtu, param/, report.html, preview.png). IN is a mesh file or `builtin:NAME`
+    /// (e.g. builtin:torus-cone, builtin:comb-4, builtin:cube).
+    Run {
+        input: String,
+        #[arg(short, long)]
+        output: PathBuf,
+        #[command(flatten)]
+        pipe: PipelineArgs,
+        /// Stop after this stage (validate, tetrahedralize, skeleton, candidates, visibility,
+        /// guard, decompose, param).
+        #[arg(long)]
+        until: Option<String>,
+    },
+    /// Run the whole pipeline on the built-in torus-cone and write the results to DIR.
+    Demo {
+        #[arg(short, long, default_value = "stardec-demo")]
+        output: PathBuf,
+        /// Grid resolution of the built-in torus-cone.
+        #[arg(long, default_value_t = 40)]
+        resolution: u32,
+        #[command(flatten)]
+        pipe: PipelineArgs,
+    },
+    /// Guard a solid: skeleton, candidates, exact visibility, guards (result.json).
+    Guard {
+        input: String,
+        #[arg(short, long)]
+        output: PathBuf,
+        /// greedy, ilp, hilp (or auto: ILP with a time limit, HILP if not proven).
+        #[arg(long, default_value = "auto")]
+        method: String,
+        #[command(flatten)]
+        pipe: PipelineArgs,
+    },
+    /// Guard and star-decompose a solid (result.json, parts.mesh, parts.vtu).
+    Decompose {
+        input: String,
+        #[arg(short, long)]
+        output: PathBuf,
+        #[command(flatten)]
+        pipe: PipelineArgs,
+    },
+    /// Map every part of a result directory (from `decompose`) onto the unit ball.
+    Param {
+        /// A result directory holding parts.mesh and result.json.
+        dir: PathBuf,
+    },
+    /// Re-verify a result directory from its files alone: every part's star certificate
+    /// and every ball map.
+    Check {
+        dir: PathBuf,
+        /// Print the verdicts as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Write the curve skeleton of a solid as OBJ polylines.
+    Skeleton {
+        input: String,
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Also write the guard candidates' graph to this OBJ file.
+        #[arg(long)]
+        candidates: Option<PathBuf>,
+    },
+}
+
+/// Options of the pipeline stages shared by run, demo, guard and decompose.
+#[derive(Args, Clone, Debug)]
+struct PipelineArgs {
+    #[command(flatten)]
+    tet: TetArgs,
+    /// Guard method: auto (exact ILP within the time limit, HILP as fallback), greedy, ilp,
+    /// hilp.
+    #[arg(long, default_value = "auto")]
+    guard_method: String,
+    /// Time limit for the exact guard solver, in seconds.
+    #[arg(long, default_value_t = 60.0)]
+    time_limit: f64,
+    /// Guard candidates: skeleton, tet-vertices or both.
+    #[arg(long, default_value = "skeleton")]
+    candidates: String,
+    /// Wanted number of skeleton candidates.
+    #[arg(long, default_value_t = 1000)]
+    candidate_count: usize,
+    /// Write OUT/visibility.mtx (rows: tet-mesh vertices, columns: candidates).
+    #[arg(long)]
+    export_visibility: bool,
+    /// Do not write report.html.
+    #[arg(long)]
+    no_html: bool,
+    /// Do not write preview.png.
+    #[arg(long)]
+    no_png: bool,
+    /// Up axis of the report camera: y or z.
+    #[arg(long, default_value = "y")]
+    up: String,
+    /// Print a machine-readable summary (JSON) on standard output.
+    #[arg(long)]
+    json: bool,
 }
 
 /// Tetrahedralization options shared by the commands that mesh surfaces.
@@ -79,10 +186,71 @@ impl TetArgs {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Some(n) = cli.threads {
+        if n == 0 {
+            eprintln!("error: --threads must be at least 1");
+            return ExitCode::FAILURE;
+        }
+        if let Err(e) = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+        {
+            eprintln!("error: cannot set up {n} threads: {e}");
+            return ExitCode::FAILURE;
+        }
+    }
+    let progress = Progress::for_terminal(cli.quiet);
     let result = match cli.command {
         Command::Info { file, json } => info(&file, json),
         Command::Convert { input, output } => convert(&input, &output),
         Command::Tetrahedralize { input, output, tet } => tetrahedralize_cmd(&input, &output, &tet),
+        Command::Run {
+            input,
+            output,
+            pipe,
+            until,
+        } => until
+            .as_deref()
+            .map(parse_stage)
+            .transpose()
+            .and_then(|u| run_cmd(&input, &output, &pipe, u, None, &progress)),
+        Command::Demo {
+            output,
+            resolution,
+            pipe,
+        } => demo(&output, resolution, &pipe, &progress),
+        Command::Guard {
+            input,
+            output,
+            method,
+            pipe,
+        } => run_cmd(
+            &input,
+            &output,
+            &pipe,
+            Some(Stage::Guard),
+            Some(&method),
+            &progress,
+        ),
+        Command::Decompose {
+            input,
+            output,
+            pipe,
+        } => run_cmd(
+            &input,
+            &output,
+            &pipe,
+            Some(Stage::Decompose),
+            None,
+            &progress,
+        ),
+        Command::Param { dir } => param_cmd(&dir, &progress),
+        Command::Check { dir, json } => check_cmd(&dir, json),
+        Command::Skeleton {
+            input,
+            output,
+            candidates,
+        } => skeleton_cmd(&input, &output, candidates.as_deref(), &progress),
     };
     match result {
         Ok(code) => code,
@@ -241,5 +409,487 @@ fn tetrahedralize_cmd(input: &Path, output: &Path, tet: &TetArgs) -> Result<Exit
         p.tet_report.volume,
         p.seconds_tetrahedralize
     );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn parse_stage(s: &str) -> Result<Stage> {
+    Stage::ALL
+        .iter()
+        .copied()
+        .find(|st| st.name() == s)
+        .ok_or_else(|| {
+            Error::Option(format!(
+                "unknown stage {s:?} (expected one of: {})",
+                Stage::ALL.map(|s| s.name()).join(", ")
+            ))
+        })
+}
+
+/// A mesh file, or `builtin:NAME[@RESOLUTION]`. Returns the input and its display name.
+fn load_input(spec: &str) -> Result<(Input, String)> {
+    if let Some(rest) = spec.strip_prefix("builtin:") {
+        let (name, res) = match rest.split_once('@') {
+            Some((n, r)) => (
+                n,
+                r.parse::<u32>()
+                    .map_err(|_| Error::Option(format!("bad resolution in {spec:?}")))?,
+            ),
+            None => (rest, default_resolution(rest)),
+        };
+        let shape = shapes::by_name(name, res)?;
+        return Ok((
+            Input::Surface(shape.surface),
+            format!("builtin:{name}@{res}"),
+        ));
+    }
+    let path = Path::new(spec);
+    let input = io::read(path)?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| spec.to_string());
+    Ok((input, name))
+}
+
+fn default_resolution(name: &str) -> u32 {
+    if name == "torus-cone" {
+        40
+    } else {
+        4
+    }
+}
+
+fn run_options(pipe: &PipelineArgs, method: Option<&str>) -> Result<(RunOptions, OutputOptions)> {
+    let mut o = RunOptions {
+        tetrahedralize: pipe.tet.options(),
+        guard_method: method
+            .unwrap_or(&pipe.guard_method)
+            .parse::<GuardMethod>()?,
+        ..Default::default()
+    };
+    if !(pipe.time_limit.is_finite() && pipe.time_limit > 0.0) {
+        return Err(Error::Option(format!(
+            "--time-limit must be a positive number of seconds, got {}",
+            pipe.time_limit
+        )));
+    }
+    o.guard.time_limit = Some(pipe.time_limit);
+    o.candidates.source = match pipe.candidates.as_str() {
+        "skeleton" => skeleton::CandidateSource::Skeleton,
+        "tet-vertices" => skeleton::CandidateSource::TetVertices,
+        "both" => skeleton::CandidateSource::Both,
+        other => {
+            return Err(Error::Option(format!(
+                "--candidates must be skeleton, tet-vertices or both, got {other:?}"
+            )))
+        }
+    };
+    o.candidates.target_count = pipe.candidate_count;
+    let up = match pipe.up.as_str() {
+        "y" | "Y" => UpAxis::Y,
+        "z" | "Z" => UpAxis::Z,
+        other => return Err(Error::Option(format!("--up must be y or z, got {other:?}"))),
+    };
+    let out = OutputOptions {
+        export_visibility: pipe.export_visibility,
+        html: !pipe.no_html,
+        png: !pipe.no_png,
+        up,
+        ..Default::default()
+    };
+    Ok((o, out))
+}
+
+fn run_cmd(
+    input: &str,
+    output: &Path,
+    pipe: &PipelineArgs,
+    until: Option<Stage>,
+    method: Option<&str>,
+    progress: &Progress,
+) -> Result<ExitCode> {
+    let (mut opts, mut out_opts) = run_options(pipe, method)?;
+    opts.until = until;
+    let (data, name) = load_input(input)?;
+    out_opts.input_name = name;
+    let run = pipeline::run(data, &opts, progress).map_err(|e| e.with_path(input))?;
+    warn_all(&run.prepared.warnings);
+    let files = output::write_run(output, &run, &out_opts)?;
+    print_summary(&run, output, &files, pipe.json, &out_opts);
+    Ok(verdict_code(&run))
+}
+
+/// Non-zero when something that ran did not verify (an uncertified part, a ball map with
+/// an inverted tet): the files are written so the user can look, but scripts see failure.
+fn verdict_code(run: &pipeline::Run) -> ExitCode {
+    let parts_ok = run
+        .decomposition
+        .as_ref()
+        .is_none_or(|d| d.parts.iter().all(|p| p.certificate.certified));
+    let maps_ok = run
+        .ball_maps
+        .as_ref()
+        .is_none_or(|m| m.iter().all(|p| p.map.success));
+    if parts_ok && maps_ok {
+        ExitCode::SUCCESS
+    } else {
+        eprintln!("error: verification failed (see result.json)");
+        ExitCode::FAILURE
+    }
+}
+
+fn print_summary(
+    run: &pipeline::Run,
+    dir: &Path,
+    files: &[PathBuf],
+    json: bool,
+    out_opts: &OutputOptions,
+) {
+    if json {
+        let mut v = output::result_json(run, out_opts);
+        // The summary on stdout is for scripts: drop the bulky arrays.
+        if let Some(m) = v.as_object_mut() {
+            for k in ["candidates", "candidate_provenance", "skeleton"] {
+                m.remove(k);
+            }
+            m.insert("output".into(), dir.display().to_string().into());
+            m.insert("timings".into(), output::timings_json(run));
+        }
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&v).unwrap_or_else(|_| "{}".into())
+        );
+        return;
+    }
+    let rows = output::summary_rows(run);
+    let w = rows.iter().map(|(k, _)| k.len()).max().unwrap_or(0);
+    eprintln!();
+    for (k, v) in rows {
+        eprintln!("  {k:>w$}  {v}");
+    }
+    eprintln!();
+    eprintln!("  wrote {} files to {}/", files.len(), dir.display());
+    for f in files {
+        if matches!(
+            f.to_str(),
+            Some("report.html" | "preview.png" | "result.json" | "parts.vtu")
+        ) {
+            eprintln!("    {}", dir.join(f).display());
+        }
+    }
+}
+
+fn demo(
+    output: &Path,
+    resolution: u32,
+    pipe: &PipelineArgs,
+    progress: &Progress,
+) -> Result<ExitCode> {
+    let (opts, mut out_opts) = run_options(pipe, None)?;
+    let shape = shapes::by_name("torus-cone", resolution)?;
+    out_opts.input_name = format!("builtin:torus-cone@{resolution}");
+    out_opts.up = UpAxis::Z;
+    eprintln!(
+        "stardec demo: the built-in torus-cone ({} triangles), every stage",
+        shape.surface.triangles.len()
+    );
+    let run = pipeline::run(Input::Surface(shape.surface), &opts, progress)?;
+    warn_all(&run.prepared.warnings);
+    let files = output::write_run(output, &run, &out_opts)?;
+    print_summary(&run, output, &files, pipe.json, &out_opts);
+    if !pipe.json {
+        eprintln!(
+            "  open {} in a browser, or look at {}",
+            output.join("report.html").display(),
+            output.join("preview.png").display()
+        );
+    }
+    Ok(verdict_code(&run))
+}
+
+fn read_result(dir: &Path) -> Result<serde_json::Value> {
+    let path = dir.join("result.json");
+    let bytes = io::read_bytes(&path)?;
+    serde_json::from_slice(&bytes).map_err(|e| {
+        Error::parse(
+            &path,
+            format!("line {}", e.line()),
+            format!("not a stardec result: {e}"),
+        )
+    })
+}
+
+fn json_point(v: &serde_json::Value) -> Option<stardec::Point> {
+    let a = v.as_array()?;
+    if a.len() != 3 {
+        return None;
+    }
+    Some([a[0].as_f64()?, a[1].as_f64()?, a[2].as_f64()?])
+}
+
+/// The decomposition stored in a result directory: mesh, part of every tet, and per part
+/// its guard vertex, guard position and centre.
+struct StoredParts {
+    mesh: stardec::TetMesh,
+    part_of_tet: Vec<u32>,
+    guard_vertex: Vec<u32>,
+    guard_position: Vec<stardec::Point>,
+    centre: Vec<stardec::Point>,
+}
+
+fn read_parts(dir: &Path, result: &serde_json::Value) -> Result<StoredParts> {
+    let mesh_path = dir.join("parts.mesh");
+    let mesh = io::read_tet_mesh(&mesh_path)?;
+    let rpath = dir.join("result.json");
+    let bad = |m: String| Error::parse(&rpath, "parts", m);
+    let parts = result
+        .get("parts")
+        .and_then(|p| p.as_array())
+        .ok_or_else(|| bad("no \"parts\" array (was the decomposition run?)".into()))?;
+    let labels = mesh
+        .labels
+        .clone()
+        .ok_or_else(|| Error::parse(&mesh_path, "Tetrahedra", "tets carry no part labels"))?;
+    let n = parts.len();
+    let mut part_of_tet = Vec::with_capacity(labels.len());
+    for (t, &l) in labels.iter().enumerate() {
+        if l < 1 || l as usize > n {
+            return Err(Error::parse(
+                &mesh_path,
+                format!("tet {t}"),
+                format!("part label {l} is not in 1..={n}"),
+            ));
+        }
+        part_of_tet.push(l as u32 - 1);
+    }
+    let mut guard_vertex = Vec::new();
+    let mut guard_position = Vec::new();
+    let mut centre = Vec::new();
+    for (k, p) in parts.iter().enumerate() {
+        let g = p
+            .get("guard")
+            .and_then(|g| g.as_u64())
+            .filter(|&g| (g as usize) < mesh.positions.len())
+            .ok_or_else(|| bad(format!("part {k}: no valid \"guard\" vertex id")))?;
+        guard_vertex.push(g as u32);
+        guard_position.push(
+            p.get("guard_position")
+                .and_then(json_point)
+                .ok_or_else(|| bad(format!("part {k}: no \"guard_position\"")))?,
+        );
+        centre.push(
+            p.get("centre")
+                .and_then(json_point)
+                .ok_or_else(|| bad(format!("part {k}: no \"centre\"")))?,
+        );
+    }
+    Ok(StoredParts {
+        mesh,
+        part_of_tet,
+        guard_vertex,
+        guard_position,
+        centre,
+    })
+}
+
+fn param_cmd(dir: &Path, progress: &Progress) -> Result<ExitCode> {
+    let mut result = read_result(dir)?;
+    let stored = read_parts(dir, &result)?;
+    let t = std::time::Instant::now();
+    let maps = pipeline::ball_maps(
+        &stored.mesh,
+        &stored.part_of_tet,
+        &stored.guard_vertex,
+        &param::Options::default(),
+        progress,
+    )?;
+    let seconds = t.elapsed().as_secs_f64();
+    let pdir = dir.join("param");
+    std::fs::create_dir_all(&pdir).map_err(|e| Error::io(&pdir, e))?;
+    for m in &maps {
+        let orig = stardec::TetMesh {
+            positions: output::refined_positions(m),
+            tets: m.map.tets.clone(),
+            labels: None,
+        };
+        io::write_tet_mesh(&pdir.join(format!("part-{}.mesh", m.part)), &orig)?;
+        let ball = stardec::TetMesh {
+            positions: m.map.positions.clone(),
+            tets: m.map.tets.clone(),
+            labels: None,
+        };
+        io::write_tet_mesh(&pdir.join(format!("part-{}.ball.mesh", m.part)), &ball)?;
+    }
+    let entries = output::param_json(&maps);
+    if let Some(obj) = result.as_object_mut() {
+        obj.insert("param".into(), entries);
+    }
+    let mut bytes =
+        serde_json::to_vec_pretty(&result).map_err(|e| Error::stage("param", e.to_string()))?;
+    bytes.push(b'\n');
+    io::atomic::write_bytes(&dir.join("result.json"), &bytes)?;
+    let ok = maps.iter().filter(|m| m.map.success).count();
+    eprintln!(
+        "param: {ok} of {} parts mapped bijectively onto the ball in {seconds:.2} s; wrote {}/",
+        maps.len(),
+        pdir.display()
+    );
+    Ok(if ok == maps.len() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
+}
+
+fn check_cmd(dir: &Path, json: bool) -> Result<ExitCode> {
+    let result = read_result(dir)?;
+    let stored = read_parts(dir, &result)?;
+    let certs = decompose::certify_with_centres(
+        &stored.mesh,
+        &stored.part_of_tet,
+        &stored.guard_position,
+        &stored.centre,
+    )?;
+    let mut all_ok = true;
+    let mut out = Vec::new();
+    for (k, c) in certs.iter().enumerate() {
+        all_ok &= c.certified;
+        out.push(serde_json::json!({
+            "part": k,
+            "tets": c.tets,
+            "faces_checked": c.faces_checked,
+            "certified": c.certified,
+            "strict": c.strict,
+            "centre_strict": c.centre_strict,
+        }));
+        if !json {
+            println!(
+                "part {k:>3}: {:>7} tets, {:>6} boundary faces checked: {}{}",
+                c.tets,
+                c.faces_checked,
+                if c.certified {
+                    if c.strict {
+                        "star-shaped, guard strictly inside the kernel"
+                    } else {
+                        "star-shaped (guard on a face plane)"
+                    }
+                } else {
+                    "NOT star-shaped w.r.t. its guard"
+                },
+                match c.centre_strict {
+                    Some(true) => "; centre strictly inside",
+                    Some(false) => "; centre NOT strictly inside",
+                    None => "",
+                }
+            );
+        }
+    }
+    let mut maps = Vec::new();
+    if let Some(params) = result.get("param").and_then(|p| p.as_array()) {
+        for p in params {
+            let k = p.get("part").and_then(|x| x.as_u64()).unwrap_or(u64::MAX);
+            let g = p.get("guard_vertex").and_then(|x| x.as_u64());
+            let (Some(g), true) = (g, (k as usize) < certs.len()) else {
+                return Err(Error::parse(
+                    dir.join("result.json"),
+                    "param",
+                    "entry without a valid part and guard_vertex",
+                ));
+            };
+            let part = io::read_tet_mesh(&dir.join(format!("param/part-{k}.mesh")))?;
+            let ball = io::read_tet_mesh(&dir.join(format!("param/part-{k}.ball.mesh")))?;
+            if ball.tets != part.tets {
+                return Err(Error::invalid(
+                    "ball map",
+                    format!("param/part-{k}.ball.mesh does not have the connectivity of param/part-{k}.mesh"),
+                ));
+            }
+            let rep = param::verify_meshes(&part, &ball.positions, g as u32);
+            all_ok &= rep.ok;
+            if !json {
+                println!(
+                    "ball {k:>3}: {:>7} tets: {}; inverted {}, flat {}, sphere error {:.1e}, max radius {:.12}{}",
+                    rep.tets,
+                    if rep.ok { "bijective (verified)" } else { "FAILED" },
+                    rep.inverted,
+                    rep.flat,
+                    rep.sphere_error,
+                    rep.max_radius,
+                    if rep.problems.is_empty() {
+                        String::new()
+                    } else {
+                        format!("; {}", rep.problems.join("; "))
+                    }
+                );
+            }
+            maps.push(serde_json::json!({"part": k, "report": serde_json::to_value(&rep).unwrap_or_default()}));
+        }
+    }
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(
+                &serde_json::json!({"ok": all_ok, "parts": out, "ball_maps": maps})
+            )
+            .unwrap_or_default()
+        );
+    } else {
+        println!(
+            "{}: {}",
+            dir.display(),
+            if all_ok {
+                "every check passed"
+            } else {
+                "CHECK FAILED"
+            }
+        );
+    }
+    Ok(if all_ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
+}
+
+fn skeleton_cmd(
+    input: &str,
+    output: &Path,
+    candidates: Option<&Path>,
+    progress: &Progress,
+) -> Result<ExitCode> {
+    let (data, _) = load_input(input)?;
+    let surface = match data {
+        Input::Surface(mut s) => {
+            let r = validate::surface(&mut s).map_err(|e| e.with_path(input))?;
+            warn_all(&r.warnings);
+            s
+        }
+        Input::Tets(mut m) => {
+            let r = validate::tet_mesh(&mut m).map_err(|e| e.with_path(input))?;
+            warn_all(&r.warnings);
+            let adj = m.adjacency()?;
+            m.boundary(&adj).surface
+        }
+    };
+    let sk = skeleton::skeletonize(&surface, &skeleton::Options::default(), progress)?;
+    io::polyline::write_skeleton(output, &sk)?;
+    eprintln!(
+        "{}: {} nodes, {} edges, {} cycles",
+        output.display(),
+        sk.nodes.len(),
+        sk.edges.len(),
+        sk.cycle_count()
+    );
+    if let Some(cpath) = candidates {
+        let c = skeleton::candidates(
+            &surface,
+            Some(&sk),
+            None,
+            &skeleton::CandidateOptions::default(),
+            progress,
+        )?;
+        io::polyline::write(cpath, &c.points, &c.edges())?;
+        eprintln!("{}: {} candidates", cpath.display(), c.points.len());
+    }
     Ok(ExitCode::SUCCESS)
 }

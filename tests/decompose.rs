@@ -68,13 +68,23 @@ fn guards_outside_or_on_the_boundary_are_refused() {
         ([2.0, 2.0, 2.0], "boundary"),
         ([0.0, 0.5, 0.7], "boundary"),
     ] {
-        let e = decompose::decompose(&m, &[[1.0, 1.0, 1.0], g], &Options::default(), &Progress::hidden())
-            .expect_err("bad guard accepted");
+        let e = decompose::decompose(
+            &m,
+            &[[1.0, 1.0, 1.0], g],
+            &Options::default(),
+            &Progress::hidden(),
+        )
+        .expect_err("bad guard accepted");
         let msg = e.to_string();
         assert!(msg.contains("guard 1") && msg.contains(word), "{msg}");
     }
-    let e = decompose::decompose(&m, &[[f64::NAN, 1.0, 1.0]], &Options::default(), &Progress::hidden())
-        .expect_err("NaN guard accepted");
+    let e = decompose::decompose(
+        &m,
+        &[[f64::NAN, 1.0, 1.0]],
+        &Options::default(),
+        &Progress::hidden(),
+    )
+    .expect_err("NaN guard accepted");
     assert!(e.to_string().contains("guard 0"));
 }
 
@@ -130,7 +140,12 @@ fn comb_with_k_teeth_gives_k_parts() {
         let guards = comb_guards(k, w, dd, h);
         for opts in [no_merge(), Options::default()] {
             let d = run(&m, &guards, &opts);
-            assert_eq!(d.parts.len(), k as usize, "comb with {k} teeth, merge {}", opts.merge);
+            assert_eq!(
+                d.parts.len(),
+                k as usize,
+                "comb with {k} teeth, merge {}",
+                opts.merge
+            );
             assert_eq!(d.leftover_rounds, 0);
             let gp: Vec<Option<u32>> = (0..k as u32).map(Some).collect();
             assert_eq!(d.guard_part, gp);
@@ -147,7 +162,12 @@ fn square_frame_needs_several_parts() {
     assert!(d.parts.len() >= 2, "a frame is not star-shaped");
     check_decomposition(&m, &d, 60);
     // Four guards at the corners.
-    let g = [[1.02, 1.03, 0.51], [4.97, 1.04, 0.52], [4.96, 4.98, 0.49], [1.01, 4.99, 0.48]];
+    let g = [
+        [1.02, 1.03, 0.51],
+        [4.97, 1.04, 0.52],
+        [4.96, 4.98, 0.49],
+        [1.01, 4.99, 0.48],
+    ];
     let d = run(&m, &g, &no_merge());
     assert!(d.parts.len() >= 4);
     check_decomposition(&m, &d, 60);
@@ -210,7 +230,11 @@ fn fig2_two_guards_three_parts() {
     assert_eq!(d.guard_part, vec![Some(0), Some(1)]);
     check_decomposition(&m, &d, 80);
     let dm = run(&m, &[p, q], &Options::default());
-    assert_eq!(dm.parts.len(), 1, "the plus is star-shaped w.r.t. its centre square");
+    assert_eq!(
+        dm.parts.len(),
+        1,
+        "the plus is star-shaped w.r.t. its centre square"
+    );
     assert_eq!(dm.guard_part, vec![Some(0), Some(0)]);
     check_decomposition(&m, &dm, 80);
 }
@@ -229,7 +253,10 @@ fn all_rules_give_certified_parts() {
             };
             let d = run(&m, &guards, &opts);
             if rule != Rule::Vertex {
-                assert_eq!(d.stats.repaired_parts, 0, "{rule:?} is certified by construction");
+                assert_eq!(
+                    d.stats.repaired_parts, 0,
+                    "{rule:?} is certified by construction"
+                );
             }
             check_decomposition(&m, &d, 60);
         }
@@ -273,9 +300,13 @@ fn certify_detects_a_non_star_part() {
 fn certify_rechecks_a_decomposition_from_its_data_alone() {
     let m = voxel_mesh(&comb_cells(2, 2, 2, 2, 4), 1.0);
     let d = run(&m, &comb_guards(2, 2, 2, 2), &Options::default());
-    let again =
-        decompose::certify_with_centres(&d.mesh, &d.part_of_tet, &d.guard_positions(), &d.centres())
-            .unwrap();
+    let again = decompose::certify_with_centres(
+        &d.mesh,
+        &d.part_of_tet,
+        &d.guard_positions(),
+        &d.centres(),
+    )
+    .unwrap();
     let stored: Vec<_> = d.parts.iter().map(|p| p.certificate.clone()).collect();
     assert_eq!(again, stored);
     // Tamper: move the tet of part 1 farthest from part 0 into part 0; part 0 is then not

@@ -74,11 +74,7 @@ pub fn certify_with_centres(
     if centres.len() != guards.len() {
         return Err(Error::invalid(
             "decomposition",
-            format!(
-                "{} centres given for {} parts",
-                centres.len(),
-                guards.len()
-            ),
+            format!("{} centres given for {} parts", centres.len(), guards.len()),
         ));
     }
     certify_inner(mesh, part_of_tet, guards, Some(centres))
@@ -159,7 +155,11 @@ fn in_box(mesh: &TetMesh, t: usize, p: &Point) -> bool {
 }
 
 /// Whether `p` lies in a closed tet among `tets`.
-pub(crate) fn point_in_tets(mesh: &TetMesh, tets: impl IntoIterator<Item = u32>, p: &Point) -> bool {
+pub(crate) fn point_in_tets(
+    mesh: &TetMesh,
+    tets: impl IntoIterator<Item = u32>,
+    p: &Point,
+) -> bool {
     tets.into_iter()
         .any(|t| in_box(mesh, t as usize, p) && closed_tet_mask(mesh, t as usize, p).is_some())
 }

@@ -251,7 +251,17 @@ pub(crate) fn build(
             for l in lo..hi {
                 let allowed = region.allowed.is_none_or(|a| a[l]);
                 let ok = allowed
-                    && predecessors(ctx, region, own, l, g, rule, strict, &mut scratch, &mut deps);
+                    && predecessors(
+                        ctx,
+                        region,
+                        own,
+                        l,
+                        g,
+                        rule,
+                        strict,
+                        &mut scratch,
+                        &mut deps,
+                    );
                 if ok {
                     counts.push(deps.len() as u32);
                     flat.extend_from_slice(&deps);
@@ -331,7 +341,11 @@ pub(crate) fn build(
             continue;
         }
         let me = node_of_comp[c];
-        let mut m: Vec<u32> = comps.row(c).iter().map(|&l| region.tets[l as usize]).collect();
+        let mut m: Vec<u32> = comps
+            .row(c)
+            .iter()
+            .map(|&l| region.tets[l as usize])
+            .collect();
         m.sort_unstable();
         alive_tets += m.len();
         member_rows.push(m);

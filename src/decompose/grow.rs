@@ -302,7 +302,11 @@ impl<'a> State<'a> {
                 (
                     c as i64 - best_other as i64,
                     stake,
-                    if stake || consistent { -(k as i64) } else { near },
+                    if stake || consistent {
+                        -(k as i64)
+                    } else {
+                        near
+                    },
                 )
             }
         };
@@ -402,7 +406,12 @@ impl<'a> State<'a> {
 /// the roots of every DAG (the guards' one-rings) are merged first, guards in order;
 /// without (regrowth of existing parts, whose roots are the tets along their border), roots
 /// compete in the queue like every other node.
-pub(crate) fn grow(region: &Region, graphs: &[Graph], priority: Priority, premerge: bool) -> Vec<u32> {
+pub(crate) fn grow(
+    region: &Region,
+    graphs: &[Graph],
+    priority: Priority,
+    premerge: bool,
+) -> Vec<u32> {
     let mut st = State::new(region, graphs, priority);
     // 1. One-rings: the roots of each guard's DAG, guards in order.
     for (k, g) in graphs.iter().enumerate() {

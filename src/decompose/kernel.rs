@@ -22,7 +22,11 @@ pub(crate) fn chebyshev_centre(mesh: &TetMesh, faces: &[[u32; 3]]) -> Option<(Po
     if faces.len() < 4 {
         return None;
     }
-    let bbox = Aabb::of_points(faces.iter().flat_map(|f| f.iter().map(|&v| &mesh.positions[v as usize])));
+    let bbox = Aabb::of_points(
+        faces
+            .iter()
+            .flat_map(|f| f.iter().map(|&v| &mesh.positions[v as usize])),
+    );
     let o = bbox.center();
     let s = 0.5 * bbox.diagonal();
     if !(s > 0.0 && s.is_finite()) {

@@ -396,9 +396,8 @@ fn certify_and_repair(
         if ok && !c.strict {
             // The guard is on some boundary planes: the part needs a verified interior point.
             let col: &[u32] = colour;
-            let faces = certify::boundary_faces(&ed.mesh, &ed.neighbors, &tets, |t| {
-                col[t as usize] == p
-            });
+            let faces =
+                certify::boundary_faces(&ed.mesh, &ed.neighbors, &tets, |t| col[t as usize] == p);
             let found = if opts.chebyshev {
                 kernel::chebyshev_centre(&ed.mesh, &faces).filter(|(x, _)| {
                     certify::strictly_inside_faces(&ed.mesh, &faces, x)
@@ -586,7 +585,11 @@ pub fn decompose(
             break;
         }
         let t = Instant::now();
-        let min_tets = if metas.is_empty() { 1 } else { opts.global_min_tets.max(1) };
+        let min_tets = if metas.is_empty() {
+            1
+        } else {
+            opts.global_min_tets.max(1)
+        };
         let choices = choose_leftover_guards(&ed, &colour, opts, min_tets, 1);
         timings.leftovers += t.elapsed().as_secs_f64();
         if choices.is_empty() {
@@ -626,7 +629,9 @@ pub fn decompose(
     }
     timings.insert += t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let ids: Vec<u32> = (0..metas.len() as u32).filter(|&k| has_part[k as usize]).collect();
+    let ids: Vec<u32> = (0..metas.len() as u32)
+        .filter(|&k| has_part[k as usize])
+        .collect();
     let (rp, rt) = certify_and_repair(&ed, &mut colour, &mut metas, &ids, opts);
     stats.repaired_parts += rp;
     stats.repaired_tets += rt;
@@ -672,7 +677,9 @@ pub fn decompose(
         if metas.len() == first_new {
             return Err(Error::stage(
                 "decompose",
-                format!("no leftover guard could be placed for {left} tets in round {local_rounds}"),
+                format!(
+                    "no leftover guard could be placed for {left} tets in round {local_rounds}"
+                ),
             ));
         }
         // Regions after the splits, and the guards of each.
@@ -692,11 +699,16 @@ pub fn decompose(
                 .map(|&tt| comp_of[tt as usize])
                 .find(|&c| c != NONE)
                 .ok_or_else(|| {
-                    Error::stage("decompose", "internal: a leftover guard lies in no leftover")
+                    Error::stage(
+                        "decompose",
+                        "internal: a leftover guard lies in no leftover",
+                    )
                 })?;
             guards_of[ci as usize].push(k as u32);
         }
-        let keep: Vec<usize> = (0..comps.len()).filter(|&i| !guards_of[i].is_empty()).collect();
+        let keep: Vec<usize> = (0..comps.len())
+            .filter(|&i| !guards_of[i].is_empty())
+            .collect();
         let regions: Vec<Vec<u32>> = keep.iter().map(|&i| comps[i].clone()).collect();
         let gsets: Vec<Vec<u32>> = keep.iter().map(|&i| guards_of[i].clone()).collect();
         timings.leftovers += t.elapsed().as_secs_f64();
@@ -713,7 +725,17 @@ pub fn decompose(
     }
     bar.finish();
     stats.local_rounds = local_rounds;
-    finish(ed, colour, metas, input_meta, round + local_rounds, stats, timings, t_start, opts)
+    finish(
+        ed,
+        colour,
+        metas,
+        input_meta,
+        round + local_rounds,
+        stats,
+        timings,
+        t_start,
+        opts,
+    )
 }
 
 /// Merging, compaction, centres, final audit and the result.
@@ -810,7 +832,13 @@ fn finish(
             }
         }
     }
-    let certs = certify::audit(&ed.mesh, &ed.neighbors, &part_of_tet, &positions, Some(&centres));
+    let certs = certify::audit(
+        &ed.mesh,
+        &ed.neighbors,
+        &part_of_tet,
+        &positions,
+        Some(&centres),
+    );
     timings.centres = t.elapsed().as_secs_f64();
     if let Some(c) = certs
         .iter()
@@ -832,7 +860,8 @@ fn finish(
                     tet_volume(c[0], c[1], c[2], c[3])
                 })
                 .collect();
-            let (centre, source, radius) = centre_list[p].unwrap_or((positions[p], CentreSource::Guard, 0.0));
+            let (centre, source, radius) =
+                centre_list[p].unwrap_or((positions[p], CentreSource::Guard, 0.0));
             Part {
                 id: p as u32,
                 guard_vertex: metas[k].vertex,

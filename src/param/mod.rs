@@ -40,7 +40,7 @@ mod repair;
 pub mod verify;
 
 pub use mfs::{MfsField, Residuals};
-pub use verify::{verify, VerifyReport};
+pub use verify::{verify, verify_meshes, VerifyReport};
 
 use crate::error::{Error, Result};
 use crate::geometry::predicates::{orient3d, Sign};

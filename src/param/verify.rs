@@ -23,7 +23,7 @@
 use super::repair::Refiner;
 use super::{classify, prepare, BallMap, SPHERE_TOLERANCE};
 use crate::geometry::predicates::{orient3d, Sign};
-use crate::mesh::{TetMesh, TET_FACES};
+use crate::mesh::{Point, TetMesh, TET_FACES};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -192,4 +192,44 @@ pub fn verify(part: &TetMesh, map: &BallMap) -> VerifyReport {
         && rep.sphere_error <= SPHERE_TOLERANCE
         && rep.guard_at_origin;
     rep
+}
+
+/// Re-verify a ball map given only as files: the part's (already refined) mesh in original
+/// coordinates, the ball coordinates of its vertices (same order), and the guard's vertex
+/// id. Nothing computed earlier is trusted: this is [`verify`] on a map with no recorded
+/// refinement, so every check is made from the two meshes alone.
+pub fn verify_meshes(part: &TetMesh, ball: &[Point], guard_vertex: u32) -> VerifyReport {
+    let guard_position = part
+        .positions
+        .get(guard_vertex as usize)
+        .copied()
+        .unwrap_or([f64::NAN; 3]);
+    let map = BallMap {
+        method: super::Method::Mfs,
+        guard_vertex,
+        guard_position,
+        positions: ball.to_vec(),
+        splits: Vec::new(),
+        tets: part.tets.clone(),
+        parent: (0..part.tets.len() as u32).collect(),
+        residuals: None,
+        initial_inverted: 0,
+        initial_flat: 0,
+        inverted: 0,
+        flat: 0,
+        bad_tets: Vec::new(),
+        w_out_of_range: 0,
+        nonmonotone_vertices: 0,
+        sphere_error: 0.0,
+        max_radius: 0.0,
+        volume_ratio: Default::default(),
+        scaled_jacobian: Default::default(),
+        sources: 0,
+        offset: 0.0,
+        fixes: Vec::new(),
+        seconds: 0.0,
+        field: None,
+        success: false,
+    };
+    verify(part, &map)
 }

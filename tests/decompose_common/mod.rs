@@ -28,7 +28,13 @@ pub fn voxel_mesh(cells: &[[i32; 3]], scale: f64) -> TetMesh {
     }
     let positions: Vec<Point> = keys
         .iter()
-        .map(|k| [k[0] as f64 * scale, k[1] as f64 * scale, k[2] as f64 * scale])
+        .map(|k| {
+            [
+                k[0] as f64 * scale,
+                k[1] as f64 * scale,
+                k[2] as f64 * scale,
+            ]
+        })
         .collect();
     let perms = [
         [0, 1, 2],
@@ -178,7 +184,9 @@ pub fn component_count(mesh: &TetMesh, tets: &[u32]) -> usize {
             }
         }
     }
-    (0..tets.len()).filter(|&i| find(&mut parent, i) == i).count()
+    (0..tets.len())
+        .filter(|&i| find(&mut parent, i) == i)
+        .count()
 }
 
 /// Whether the closed segment `[p, q]` touches the closed triangle `tri` (exact; a coplanar
@@ -294,7 +302,11 @@ pub fn check_decomposition(input: &TetMesh, d: &Decomposition, samples_per_part:
             m.positions[part.guard_vertex as usize], part.guard_position,
             "guard vertex of part {p}"
         );
-        assert_eq!(component_count(m, &tets_of[p]), 1, "part {p} not face-connected");
+        assert_eq!(
+            component_count(m, &tets_of[p]),
+            1,
+            "part {p} not face-connected"
+        );
         let bnd = boundary_of(m, &tets_of[p]);
         assert_eq!(bnd.len(), part.certificate.faces_checked);
         let tri = |f: &[u32; 3]| {
@@ -364,7 +376,11 @@ pub fn greedy_guards(mesh: &TetMesh, max_candidates: usize) -> (Vec<Point>, usiz
     while left > 0 {
         let (best, gain) = (0..vis.n_candidates)
             .map(|c| {
-                let g = vis.seen_by(c).iter().filter(|&&v| !covered[v as usize]).count();
+                let g = vis
+                    .seen_by(c)
+                    .iter()
+                    .filter(|&&v| !covered[v as usize])
+                    .count();
                 (c, g)
             })
             .max_by(|a, b| a.1.cmp(&b.1).then(b.0.cmp(&a.0)))
