@@ -525,11 +525,11 @@ fn verdict_code(run: &pipeline::Run) -> ExitCode {
     let parts_ok = run
         .decomposition
         .as_ref()
-        .is_none_or(|d| d.parts.iter().all(|p| p.certificate.certified));
+        .map_or(true, |d| d.parts.iter().all(|p| p.certificate.certified));
     let maps_ok = run
         .ball_maps
         .as_ref()
-        .is_none_or(|m| m.iter().all(|p| p.map.success));
+        .map_or(true, |m| m.iter().all(|p| p.map.success));
     if parts_ok && maps_ok {
         ExitCode::SUCCESS
     } else {
