@@ -12,6 +12,7 @@
 
 #![allow(clippy::needless_range_loop)]
 
+pub mod batch;
 pub mod decompose;
 pub mod error;
 pub mod geometry;

@@ -105,6 +105,23 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Run the pipeline over many models (a directory or a list file), one result
+    /// directory and one JSON line each; resumable, shardable, failures isolated. Exit
+    /// status 0 when every model succeeded, 2 when some failed, 1 on a batch-level error.
+    Batch {
+        /// A directory of mesh files, or a text file listing one path per line.
+        source: PathBuf,
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Models processed at the same time.
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
+        /// Process only shard I of N (0 <= I < N): models whose index is I modulo N.
+        #[arg(long, default_value = "0/1")]
+        shard: String,
+        #[command(flatten)]
+        pipe: PipelineArgs,
+    },
     /// Write the curve skeleton of a solid as OBJ polylines.
     Skeleton {
         input: String,
@@ -251,6 +268,13 @@ fn main() -> ExitCode {
             output,
             candidates,
         } => skeleton_cmd(&input, &output, candidates.as_deref(), &progress),
+        Command::Batch {
+            source,
+            output,
+            jobs,
+            shard,
+            pipe,
+        } => batch_cmd(&source, &output, jobs, &shard, &pipe),
     };
     match result {
         Ok(code) => code,
@@ -892,4 +916,45 @@ fn skeleton_cmd(
         eprintln!("{}: {} candidates", cpath.display(), c.points.len());
     }
     Ok(ExitCode::SUCCESS)
+}
+
+fn batch_cmd(
+    source: &Path,
+    output: &Path,
+    jobs: usize,
+    shard: &str,
+    pipe: &PipelineArgs,
+) -> Result<ExitCode> {
+    let (run, out) = run_options(pipe, None)?;
+    let opts = stardec::batch::BatchOptions {
+        run,
+        output: out,
+        shard: shard.parse()?,
+        jobs: jobs.max(1),
+    };
+    let models = stardec::batch::list_models(source)?;
+    if models.is_empty() {
+        return Err(Error::Option(format!(
+            "{}: no mesh files to process",
+            source.display()
+        )));
+    }
+    let records = stardec::batch::run_batch(&models, output, &opts, |r| {
+        if let Ok(line) = serde_json::to_string(r) {
+            println!("{line}");
+        }
+    })?;
+    let ok = records.iter().filter(|r| r.status == "ok").count();
+    eprintln!(
+        "batch: {} models in this shard: {ok} ok, {} failed; records in {}",
+        records.len(),
+        records.len() - ok,
+        output.display()
+    );
+    // 0: every model ok; 2: the batch ran but some models failed (see their records).
+    Ok(if ok == records.len() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(2)
+    })
 }
