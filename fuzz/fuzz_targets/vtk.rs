@@ -1,0 +1,12 @@
+//! Fuzz `stardec::io::vtk::parse`: any bytes give a mesh or an `Err`, never a panic, an
+//! abort or an allocation sized by a lying header; an accepted mesh has indices in range.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use std::path::Path;
+
+fuzz_target!(|data: &[u8]| {
+    if let Ok(m) = stardec::io::vtk::parse(Path::new("fuzz.vtk"), data) {
+        stardec_fuzz::check_tets(&m);
+    }
+});
