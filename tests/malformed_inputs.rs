@@ -41,6 +41,17 @@ fn bits(p: &[[f64; 3]]) -> Vec<[u64; 3]> {
     p.iter().map(|q| q.map(f64::to_bits)).collect()
 }
 
+/// A valid `k × k × k` grid of unit cubes, 6 positive tets each (Kuhn), labels per cube
+/// (the `io_common` mesh has awkward coordinates that make some tets flat).
+fn kuhn_tets(k: usize) -> TetMesh {
+    let mut m = cube_tets(k);
+    let n = k + 1;
+    for (q, p) in m.positions.iter_mut().enumerate() {
+        *p = [(q % n) as f64, ((q / n) % n) as f64, (q / (n * n)) as f64];
+    }
+    m
+}
+
 /// Read `path` and, if it parsed, validate it; the error text of whichever failed.
 fn read_and_validate(path: &Path) -> Result<(), String> {
     match io::read(path).map_err(|e| e.to_string())? {
@@ -98,7 +109,7 @@ fn valid_files(dir: &Path) -> Vec<PathBuf> {
         a += &format!("3 {} {} {}\n", t[0], t[1], t[2]);
     }
     out.push(put(dir, "a.ply", a.as_bytes()));
-    let m = cube_tets(2);
+    let m = kuhn_tets(2);
     for ext in ["mesh", "msh", "vtk", "vtu"] {
         let p = dir.join(format!("v.{ext}"));
         io::write_tet_mesh(&p, &m).unwrap();
@@ -320,7 +331,8 @@ fn indices_out_of_range_or_negative() {
                 (p.clone(), p)
             };
             let e = expect_err(io::read(&file), &p);
-            assert!(e.contains("line "), "{ext} {i}: {e}");
+            // Text formats name the line; VTK/VTU name the cell.
+            assert!(e.contains("line ") || e.contains("cell 0"), "{ext} {i}: {e}");
         }
     }
     // Binary formats: PLY (little-endian int list) and binary Gmsh 2.2/4.1.
@@ -717,11 +729,18 @@ fn huge_header_counts_with_short_bodies() {
 fn directories_and_dev_null_behind_every_extension() {
     let d = tempfile::tempdir().unwrap();
     for ext in ["obj", "off", "stl", "ply", "mesh", "msh", "vtk", "vtu", "node", "ele"] {
-        let dir = d.path().join(format!("folder.{ext}"));
+        let dir = d.path().join(format!("folder-{ext}.{ext}"));
         std::fs::create_dir(&dir).unwrap();
+        if ext == "ele" {
+            // A valid .node beside the .ele directory: the error is about the .ele.
+            for stem in ["folder-ele", "null-ele"] {
+                let node = b"4 3 0 0\n0 0 0 0\n1 1 0 0\n2 0 1 0\n3 0 0 1\n";
+                put(d.path(), &format!("{stem}.node"), node);
+            }
+        }
         let e = expect_err(io::read(&dir), &dir);
         assert!(e.contains("directory"), "{ext}: {e}");
-        let null = d.path().join(format!("null.{ext}"));
+        let null = d.path().join(format!("null-{ext}.{ext}"));
         std::os::unix::fs::symlink("/dev/null", &null).unwrap();
         let e = expect_err(io::read(&null), &null);
         assert!(e.contains("regular file"), "{ext}: {e}");

@@ -364,7 +364,9 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<TetMesh> {
                     }
                 } else {
                     let list = r.ints(Scalar::I32, b, "cell list")?;
-                    let mut offsets = Vec::with_capacity(a + 1);
+                    // Each cell takes at least one list entry: the list length caps the
+                    // cell count before anything is sized from the header.
+                    let mut offsets = Vec::with_capacity(a.min(list.len()) + 1);
                     let mut conn = Vec::with_capacity(b.saturating_sub(a));
                     offsets.push(0i64);
                     let mut k = 0usize;
