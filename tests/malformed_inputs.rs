@@ -714,6 +714,30 @@ fn huge_header_counts_with_short_bodies() {
     let k = b.windows(faces.len()).position(|w| w == faces.as_bytes()).unwrap();
     b.splice(k..k + faces.len(), "element face 2147483647".bytes());
     cases.push(("ply", b));
+    // A PLY element without properties takes no bytes whatever its count: a valid file,
+    // read without looping over the 10^15 empty records.
+    for fmt in ["ascii", "binary_little_endian"] {
+        let mut b = format!(
+            "ply\nformat {fmt} 1.0\nelement nothing {N}\nelement vertex 3\nproperty float x\n\
+             property float y\nproperty float z\nelement face 1\n\
+             property list uchar int vertex_indices\nend_header\n"
+        )
+        .into_bytes();
+        if fmt == "ascii" {
+            b.extend_from_slice(b"0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+        } else {
+            for v in [0f32, 0., 0., 1., 0., 0., 0., 1., 0.] {
+                b.extend_from_slice(&v.to_le_bytes());
+            }
+            b.push(3);
+            for i in [0i32, 1, 2] {
+                b.extend_from_slice(&i.to_le_bytes());
+            }
+        }
+        let p = put(d.path(), &format!("empty-records-{fmt}.ply"), &b);
+        let s = io::read_surface(&p).unwrap();
+        assert_eq!((s.positions.len(), s.triangles), (3, vec![[0, 1, 2]]), "{fmt}");
+    }
     for (k, (ext, b)) in cases.iter().enumerate() {
         let p = put(d.path(), &format!("huge{k}.{ext}"), b);
         let file = if *ext == "ele" {

@@ -273,6 +273,11 @@ fn read_ascii(
     let mut poly: Vec<u32> = Vec::new();
     for (ei, el) in h.elements.iter().enumerate() {
         let what = |i: usize| format!("{} {i} of {}", el.name, el.count);
+        if el.props.is_empty() {
+            // Records without properties take no bytes: nothing to read, whatever the count
+            // (looping over a header count of 10^15 would never end).
+            continue;
+        }
         if ei == vi {
             s.positions
                 .reserve(reserve_cap(el.count, lx.remaining(), 6));
