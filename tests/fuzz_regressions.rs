@@ -20,7 +20,12 @@ fn bits(p: &[[f64; 3]]) -> Vec<[u64; 3]> {
 
 fn tetra_surface() -> Surface {
     Surface {
-        positions: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        positions: vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ],
         triangles: vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
     }
 }
@@ -195,11 +200,19 @@ fn seeds_of_every_target_read_back() {
     // Tet meshes.
     let cube_tets = {
         // The 5-tet split of the unit cube's corners (corner k = (k&1, k>>1&1, k>>2&1)).
-        let mut m = TetMesh::default();
-        m.positions = (0..8)
-            .map(|k| [(k & 1) as f64, ((k >> 1) & 1) as f64, ((k >> 2) & 1) as f64])
-            .collect();
-        m.tets = vec![[0, 1, 2, 4], [1, 3, 2, 7], [1, 4, 5, 7], [2, 7, 6, 4], [1, 2, 4, 7]];
+        let mut m = TetMesh {
+            positions: (0..8)
+                .map(|k| [(k & 1) as f64, ((k >> 1) & 1) as f64, ((k >> 2) & 1) as f64])
+                .collect(),
+            tets: vec![
+                [0, 1, 2, 4],
+                [1, 3, 2, 7],
+                [1, 4, 5, 7],
+                [2, 7, 6, 4],
+                [1, 2, 4, 7],
+            ],
+            labels: None,
+        };
         for t in &mut m.tets {
             let [a, b, c, d] = t.map(|v| m.positions[v as usize]);
             if orient3d(&a, &b, &c, &d) == Sign::Negative {

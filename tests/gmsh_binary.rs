@@ -24,7 +24,11 @@ fn bits(p: &[[f64; 3]]) -> Vec<[u64; 3]> {
 }
 
 fn assert_same(got: &TetMesh, want: &TetMesh, what: &str) {
-    assert_eq!(bits(&got.positions), bits(&want.positions), "{what}: positions");
+    assert_eq!(
+        bits(&got.positions),
+        bits(&want.positions),
+        "{what}: positions"
+    );
     assert_eq!(got.tets, want.tets, "{what}: tets");
     assert_eq!(got.labels, want.labels, "{what}: labels");
 }
@@ -170,8 +174,7 @@ fn meshio_binary_files_read_identically() {
     );
     eprint!("{}", String::from_utf8_lossy(&o.stdout));
     let refs: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(d.path().join("ref.json")).unwrap())
-            .unwrap();
+        serde_json::from_str(&std::fs::read_to_string(d.path().join("ref.json")).unwrap()).unwrap();
     for name in ["m22.msh", "m41.msh"] {
         let r = &refs[name];
         let got = io::read_tet_mesh(&d.path().join(name))
@@ -181,14 +184,21 @@ fn meshio_binary_files_read_identically() {
         let labels: Vec<i32> = serde_json::from_value(r["labels"].clone()).unwrap();
         assert_eq!(bits(&got.positions), want_bits, "{name}: as meshio reads");
         assert_eq!(got.tets, tets, "{name}: as meshio reads");
-        assert_eq!(got.labels.as_ref(), Some(&labels), "{name}: as meshio reads");
+        assert_eq!(
+            got.labels.as_ref(),
+            Some(&labels),
+            "{name}: as meshio reads"
+        );
         // Binary doubles: the original mesh, bit for bit.
         assert_eq!(bits(&got.positions), bits(&m.positions), "{name}");
         assert_eq!(got.tets, m.tets, "{name}");
         if name == "m22.msh" {
             assert_eq!(got.labels, m.labels, "{name}");
         }
-        eprintln!("stardec reads meshio's binary {name}: {} tets", got.tets.len());
+        eprintln!(
+            "stardec reads meshio's binary {name}: {} tets",
+            got.tets.len()
+        );
     }
 }
 

@@ -228,7 +228,10 @@ fn nan_and_inf_coordinates() {
         for (ext, b) in surface_files(&s) {
             let p = put(d.path(), &format!("nan.{ext}"), &b);
             let e = expect_err(io::read(&p), &p);
-            assert!(e.contains("non-finite") || e.contains("number"), "{ext}: {e}");
+            assert!(
+                e.contains("non-finite") || e.contains("number"),
+                "{ext}: {e}"
+            );
         }
         // Every tet format, including binary Gmsh.
         let mut m = cube_tets(1);
@@ -311,7 +314,11 @@ fn indices_out_of_range_or_negative() {
     ];
     let one_based = ["obj", "mesh", "msh", "msh41"];
     for (ext, t) in &cases {
-        let n = if ["obj", "off", "ply"].contains(ext) { 3 } else { 4 };
+        let n = if ["obj", "off", "ply"].contains(ext) {
+            3
+        } else {
+            4
+        };
         let bad: Vec<i64> = if one_based.contains(ext) {
             vec![n + 1, 0, -1, -(n + 1), 1 << 40]
         } else {
@@ -323,8 +330,15 @@ fn indices_out_of_range_or_negative() {
             }
             let body = t.replace("{I}", &i.to_string());
             let (file, p) = if *ext == "ele" {
-                put(d.path(), "idx.node", b"4 3 0 0\n0 0 0 0\n1 1 0 0\n2 0 1 0\n3 0 0 1\n");
-                (d.path().join("idx.node"), put(d.path(), "idx.ele", body.as_bytes()))
+                put(
+                    d.path(),
+                    "idx.node",
+                    b"4 3 0 0\n0 0 0 0\n1 1 0 0\n2 0 1 0\n3 0 0 1\n",
+                );
+                (
+                    d.path().join("idx.node"),
+                    put(d.path(), "idx.ele", body.as_bytes()),
+                )
             } else {
                 let e = if *ext == "msh41" { "msh" } else { ext };
                 let p = put(d.path(), &format!("idx.{e}"), body.as_bytes());
@@ -332,7 +346,10 @@ fn indices_out_of_range_or_negative() {
             };
             let e = expect_err(io::read(&file), &p);
             // Text formats name the line; VTK/VTU name the cell.
-            assert!(e.contains("line ") || e.contains("cell 0"), "{ext} {i}: {e}");
+            assert!(
+                e.contains("line ") || e.contains("cell 0"),
+                "{ext} {i}: {e}"
+            );
         }
     }
     // Binary formats: PLY (little-endian int list) and binary Gmsh 2.2/4.1.
@@ -365,7 +382,12 @@ fn indices_out_of_range_or_negative() {
 /// A closed tetrahedron surface, 0..=3 ids, outward.
 fn tetra() -> Surface {
     Surface {
-        positions: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        positions: vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ],
         triangles: vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
     }
 }
@@ -391,7 +413,11 @@ fn union(a: &Surface, b: &Surface) -> Surface {
 }
 
 /// Write `s` as OBJ, read it back, validate: the validation result with the file named.
-fn via_file(dir: &Path, name: &str, s: &Surface) -> (Surface, stardec::Result<validate::SurfaceReport>) {
+fn via_file(
+    dir: &Path,
+    name: &str,
+    s: &Surface,
+) -> (Surface, stardec::Result<validate::SurfaceReport>) {
     let p = dir.join(name);
     io::write_surface(&p, s).unwrap();
     let mut back = io::read_surface(&p).unwrap();
@@ -408,7 +434,11 @@ fn duplicate_vertices() {
     let (_, r) = via_file(d.path(), "dup-unused.obj", &s);
     let r = r.unwrap();
     assert_eq!(r.unused_vertices, 1);
-    assert!(r.warnings.iter().any(|w| w.contains("vertex 4")), "{:?}", r.warnings);
+    assert!(
+        r.warnings.iter().any(|w| w.contains("vertex 4")),
+        "{:?}",
+        r.warnings
+    );
     // A used duplicate that splits a vertex's fan: two triangles use the copy, so the
     // edges between the halves lose their twins — the surface is open.
     let mut s = tetra();
@@ -416,12 +446,18 @@ fn duplicate_vertices() {
     s.triangles[0][0] = 4;
     let (_, r) = via_file(d.path(), "dup-split.off", &s);
     let e = r.unwrap_err().to_string();
-    assert!(e.contains("dup-split.off") && e.contains("not closed") && e.contains("triangle"), "{e}");
+    assert!(
+        e.contains("dup-split.off") && e.contains("not closed") && e.contains("triangle"),
+        "{e}"
+    );
     // Fully duplicated coincident solids (same positions, separate ids): the copies cross.
     let s = union(&tetra(), &tetra());
     let (_, r) = via_file(d.path(), "dup-solid.ply", &s);
     let e = r.unwrap_err().to_string();
-    assert!(e.contains("intersects itself") && e.contains("triangles"), "{e}");
+    assert!(
+        e.contains("intersects itself") && e.contains("triangles"),
+        "{e}"
+    );
     // STL is a triangle soup: coincident corners are welded, so the tetrahedron is closed.
     let p = d.path().join("weld.stl");
     io::write_surface(&p, &tetra()).unwrap();
@@ -454,22 +490,40 @@ fn zero_area_and_zero_volume_elements() {
     s.triangles.push([1, 1, 2]);
     let (_, r) = via_file(d.path(), "rep.obj", &s);
     let e = r.unwrap_err().to_string();
-    assert!(e.contains("rep.obj") && e.contains("triangle 4") && e.contains("repeats"), "{e}");
+    assert!(
+        e.contains("rep.obj") && e.contains("triangle 4") && e.contains("repeats"),
+        "{e}"
+    );
     // Collinear corners: a flat "tetrahedron" whose apex lies on an edge's line. Build a
     // closed octahedron-like surface with one triangle degenerate: split edge (1,2) of the
     // tetrahedron at its midpoint m and keep the old triangle (1, m, 2) as a sliver.
     let mut s = tetra();
     s.positions.push([0.5, 0.5, 0.0]); // 4 = midpoint of 1-2
-    s.triangles = vec![[0, 2, 4], [0, 4, 1], [0, 1, 3], [0, 3, 2], [1, 4, 3], [4, 2, 3]];
+    s.triangles = vec![
+        [0, 2, 4],
+        [0, 4, 1],
+        [0, 1, 3],
+        [0, 3, 2],
+        [1, 4, 3],
+        [4, 2, 3],
+    ];
     validate::surface(&mut s.clone()).unwrap();
     // Flatten: move 4 onto the line through 0 and 1 — triangle (0, 4, 1) becomes degenerate.
     s.positions[4] = [0.5, 0.0, 0.0];
     let (_, r) = via_file(d.path(), "flat.off", &s);
     let e = r.unwrap_err().to_string();
-    assert!(e.contains("flat.off") && e.contains("degenerate") && e.contains("triangle 1"), "{e}");
+    assert!(
+        e.contains("flat.off") && e.contains("degenerate") && e.contains("triangle 1"),
+        "{e}"
+    );
     // Zero-volume tets: four coplanar corners, and a repeated vertex; read from a file.
     let m = TetMesh {
-        positions: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]],
+        positions: vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [1.0, 1.0, 0.0],
+        ],
         tets: vec![[0, 1, 2, 3]],
         labels: None,
     };
@@ -477,7 +531,10 @@ fn zero_area_and_zero_volume_elements() {
         let p = d.path().join(format!("flat.{ext}"));
         io::write_tet_mesh(&p, &m).unwrap();
         let mut back = io::read_tet_mesh(&p).unwrap();
-        let e = validate::tet_mesh(&mut back).unwrap_err().with_path(&p).to_string();
+        let e = validate::tet_mesh(&mut back)
+            .unwrap_err()
+            .with_path(&p)
+            .to_string();
         assert!(e.contains("tet 0") && e.contains("coplanar"), "{ext}: {e}");
     }
     let mut m = cube_tets(1);
@@ -528,7 +585,10 @@ fn non_manifold_edges_and_vertices() {
     }
     let (_, r) = via_file(d.path(), "vertex.ply", &s);
     let e = r.unwrap_err().to_string();
-    assert!(e.contains("vertex.ply") && e.contains("vertex 0 is not manifold"), "{e}");
+    assert!(
+        e.contains("vertex.ply") && e.contains("vertex 0 is not manifold"),
+        "{e}"
+    );
     // Tet meshes: two tets sharing only an edge; two tets sharing only a vertex.
     let edge_pair = TetMesh {
         positions: vec![
@@ -556,7 +616,10 @@ fn non_manifold_edges_and_vertices() {
         let p = d.path().join(name);
         io::write_tet_mesh(&p, &m).unwrap();
         let mut back = io::read_tet_mesh(&p).unwrap();
-        let e = validate::tet_mesh(&mut back).unwrap_err().with_path(&p).to_string();
+        let e = validate::tet_mesh(&mut back)
+            .unwrap_err()
+            .with_path(&p)
+            .to_string();
         assert!(e.contains(name) && e.contains("manifold"), "{name}: {e}");
     }
 }
@@ -564,7 +627,10 @@ fn non_manifold_edges_and_vertices() {
 #[test]
 fn several_disjoint_solids_in_one_file() {
     let d = tempfile::tempdir().unwrap();
-    let s = union(&shapes::cube(1), &translated(&tetra(), [3.0, 0.0, 0.0], 1.0));
+    let s = union(
+        &shapes::cube(1),
+        &translated(&tetra(), [3.0, 0.0, 0.0], 1.0),
+    );
     for ext in ["obj", "off", "stl", "ply"] {
         let (_, r) = via_file(d.path(), &format!("two.{ext}"), &s);
         let r = r.unwrap_or_else(|e| panic!("{ext}: {e}"));
@@ -620,7 +686,9 @@ fn nested_shells() {
     let (_, r) = via_file(d.path(), "badcavity.ply", &bad);
     let e = r.unwrap_err().to_string();
     assert!(
-        e.contains("badcavity.ply") && e.contains("cavity") && e.contains("shell containing triangle 12"),
+        e.contains("badcavity.ply")
+            && e.contains("cavity")
+            && e.contains("shell containing triangle 12"),
         "{e}"
     );
     // Everything inside-out: flipped with a warning.
@@ -643,7 +711,10 @@ fn huge_header_counts_with_short_bodies() {
     let d = tempfile::tempdir().unwrap();
     const N: &str = "1000000000000000";
     let mut cases: Vec<(&str, Vec<u8>)> = vec![
-        ("off", format!("OFF\n3 {N} 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n").into_bytes()),
+        (
+            "off",
+            format!("OFF\n3 {N} 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n").into_bytes(),
+        ),
         (
             "mesh",
             format!(
@@ -711,7 +782,10 @@ fn huge_header_counts_with_short_bodies() {
     let faces = format!("element face {}", s.triangles.len());
     assert!(ply.contains(&faces));
     let mut b = std::fs::read(&p).unwrap();
-    let k = b.windows(faces.len()).position(|w| w == faces.as_bytes()).unwrap();
+    let k = b
+        .windows(faces.len())
+        .position(|w| w == faces.as_bytes())
+        .unwrap();
     b.splice(k..k + faces.len(), "element face 2147483647".bytes());
     cases.push(("ply", b));
     // A PLY element without properties takes no bytes whatever its count: a valid file,
@@ -736,12 +810,20 @@ fn huge_header_counts_with_short_bodies() {
         }
         let p = put(d.path(), &format!("empty-records-{fmt}.ply"), &b);
         let s = io::read_surface(&p).unwrap();
-        assert_eq!((s.positions.len(), s.triangles), (3, vec![[0, 1, 2]]), "{fmt}");
+        assert_eq!(
+            (s.positions.len(), s.triangles),
+            (3, vec![[0, 1, 2]]),
+            "{fmt}"
+        );
     }
     for (k, (ext, b)) in cases.iter().enumerate() {
         let p = put(d.path(), &format!("huge{k}.{ext}"), b);
         let file = if *ext == "ele" {
-            put(d.path(), &format!("huge{k}.node"), b"4 3 0 0\n0 0 0 0\n1 1 0 0\n2 0 1 0\n3 0 0 1\n")
+            put(
+                d.path(),
+                &format!("huge{k}.node"),
+                b"4 3 0 0\n0 0 0 0\n1 1 0 0\n2 0 1 0\n3 0 0 1\n",
+            )
         } else {
             p.clone()
         };
@@ -752,7 +834,9 @@ fn huge_header_counts_with_short_bodies() {
 #[test]
 fn directories_and_dev_null_behind_every_extension() {
     let d = tempfile::tempdir().unwrap();
-    for ext in ["obj", "off", "stl", "ply", "mesh", "msh", "vtk", "vtu", "node", "ele"] {
+    for ext in [
+        "obj", "off", "stl", "ply", "mesh", "msh", "vtk", "vtu", "node", "ele",
+    ] {
         let dir = d.path().join(format!("folder-{ext}.{ext}"));
         std::fs::create_dir(&dir).unwrap();
         if ext == "ele" {
@@ -774,7 +858,10 @@ fn directories_and_dev_null_behind_every_extension() {
             io::read_surface(&dir).map(|_| ()),
         ] {
             let e = r.unwrap_err().to_string();
-            assert!(e.contains(".") && (e.contains("regular file") || e.contains("directory")), "{e}");
+            assert!(
+                e.contains(".") && (e.contains("regular file") || e.contains("directory")),
+                "{e}"
+            );
         }
     }
     // /dev/null itself (no mesh extension) is refused by extension, naming it.

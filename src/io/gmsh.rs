@@ -104,11 +104,7 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<TetMesh> {
     match ftype {
         0 => {}
         1 => return bin::parse(path, bytes, lx.pos(), v4, dsize),
-        _ => {
-            return Err(lx.err(format!(
-                "file type {ftype} (0 = ASCII, 1 = binary)"
-            )))
-        }
+        _ => return Err(lx.err(format!("file type {ftype} (0 = ASCII, 1 = binary)"))),
     }
     check_utf8(path, bytes)?;
     lx.expect("$EndMeshFormat")?;
@@ -741,7 +737,9 @@ mod bin {
             end.extend_from_slice(&name[1..]);
             let b = self.cur.b;
             let from = self.cur.pos;
-            let found = b[from..].windows(end.len()).position(|w| w == end.as_slice());
+            let found = b[from..]
+                .windows(end.len())
+                .position(|w| w == end.as_slice());
             match found {
                 Some(k) => {
                     self.cur.pos = from + k + end.len();

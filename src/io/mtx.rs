@@ -86,11 +86,19 @@ pub fn read_pattern(path: &Path) -> Result<Pattern> {
         .split_ascii_whitespace()
         .map(|t| t.to_ascii_lowercase())
         .collect();
-    if h != ["%%matrixmarket", "matrix", "coordinate", "pattern", "general"] {
+    if h != [
+        "%%matrixmarket",
+        "matrix",
+        "coordinate",
+        "pattern",
+        "general",
+    ] {
         return Err(Error::parse(
             path,
             "line 1",
-            format!("expected \"%%MatrixMarket matrix coordinate pattern general\", found {header:?}"),
+            format!(
+                "expected \"%%MatrixMarket matrix coordinate pattern general\", found {header:?}"
+            ),
         ));
     }
     let mut size: Option<(usize, usize, usize)> = None;

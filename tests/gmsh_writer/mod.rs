@@ -285,7 +285,11 @@ fn write_v41(w: &mut W, m: &TetMesh, o: &Opts, runs: &[(i32, usize, usize)]) {
     }
     for &(label, first, count) in runs {
         w.int(3);
-        w.int(if m.labels.is_some() { vol_tag(label) } else { 1 });
+        w.int(if m.labels.is_some() {
+            vol_tag(label)
+        } else {
+            1
+        });
         w.int(4);
         w.size(count as u64);
         for t in &m.tets[first..first + count] {
