@@ -866,7 +866,7 @@ mod bin {
             }
         }
         if !have_elements || m.tets.is_empty() {
-            return Err(b.err("no tetrahedra (element type 4) in the file"));
+            return Err(b.err("no tetrahedra (element type 4) in the binary file"));
         }
         m.labels = any_label.then_some(labels);
         Ok(m)

@@ -16,7 +16,7 @@
 //! | `.stl` | surface | ✓ ASCII + binary | ✓ binary | [`stl`] |
 //! | `.ply` | surface | ✓ ASCII + binary LE/BE | ✓ binary LE | [`ply`] |
 //! | `.mesh` | tets | ✓ Medit ASCII | ✓ | [`medit`] |
-//! | `.msh` | tets | ✓ Gmsh 2.2 / 4.1 ASCII | ✓ 2.2 | [`gmsh`] |
+//! | `.msh` | tets | ✓ Gmsh 2.2 / 4.1, ASCII + binary LE/BE | ✓ 2.2 ASCII | [`gmsh`] |
 //! | `.vtk` | tets | ✓ legacy ≤4.2 / 5.1, ASCII + BINARY | ✓ 4.2 ASCII | [`vtk`] |
 //! | `.vtu` | tets | ✓ ascii / base64 / appended raw, zlib | ✓ ascii / base64 (+zlib) | [`vtu`] |
 //! | `.node` + `.ele` | tets | ✓ TetGen | ✓ | [`tetgen`] |
