@@ -45,7 +45,9 @@ struct NodeIds {
 
 impl NodeIds {
     fn insert(&mut self, tag: u64, id: u32) -> bool {
-        if tag < (1 << 26) || (tag as usize) < 4 * (id as usize + 1024) {
+        // Dense while the table stays within a few times the node count (a lone node tagged
+        // 2^26 must not allocate 256 MB); sparse tags go to the hash map.
+        if tag < (1 << 16) || (tag as usize) < 4 * (id as usize + 1024) {
             let t = tag as usize;
             if self.dense.len() <= t {
                 self.dense.resize(t + 1, u32::MAX);
