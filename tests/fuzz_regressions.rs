@@ -291,3 +291,37 @@ fn seeds_of_every_target_read_back() {
     seeds.put("validate_tets", "cube", &b);
     assert!(seeds.count >= 40, "{} seeds", seeds.count);
 }
+
+/// A VTU inline-binary array whose UInt64 header claims 2^64 − 3 bytes, encoded jointly
+/// with its data: `header + size` wrapped around and sliced backwards (a panic in release
+/// builds, an overflow in the fuzz build). Now: an error naming the file and the array.
+#[test]
+fn vtu_base64_header_near_u64_max() {
+    use base64::Engine as _;
+    let e = base64::engine::general_purpose::STANDARD;
+    let mut raw = (u64::MAX - 2).to_le_bytes().to_vec();
+    raw.extend_from_slice(&[1, 2, 3, 4]);
+    let joint = e.encode(&raw);
+    let separate = format!(
+        "{}{}",
+        e.encode((u64::MAX - 2).to_le_bytes()),
+        e.encode([1u8; 4])
+    );
+    for (zlib, data) in [(false, &joint), (false, &separate), (true, &joint)] {
+        let comp = if zlib {
+            " compressor=\"vtkZLibDataCompressor\""
+        } else {
+            ""
+        };
+        let xml = format!(
+            "<VTKFile type=\"UnstructuredGrid\" header_type=\"UInt64\"{comp}><UnstructuredGrid>\
+             <Piece NumberOfPoints=\"4\" NumberOfCells=\"1\"><Points><DataArray type=\"Float64\" \
+             NumberOfComponents=\"3\" format=\"binary\">{data}</DataArray></Points>\
+             </Piece></UnstructuredGrid></VTKFile>"
+        );
+        let r = io::vtu::parse(Path::new("wrap.vtu"), xml.as_bytes());
+        let msg = r.expect_err("a lying header is refused").to_string();
+        assert!(msg.starts_with("wrap.vtu: "), "{msg}");
+        assert!(msg.contains("header") || msg.contains("base64"), "{msg}");
+    }
+}

@@ -503,6 +503,14 @@ fn decode_base64_array(s: &[u8], info: &FileInfo) -> std::result::Result<(Vec<u8
     let v0 = header_value(&first, info);
     // Separate encoding iff the header's own base64 ends in padding (h is 4 or 8, never a
     // multiple of 3).
+    // Every data byte takes more than one base64 character: a header value beyond the
+    // characters present is a lie, refused before any size arithmetic can overflow.
+    if v0 > s.len() as u64 {
+        return Err(format!(
+            "header announces {v0} (bytes or blocks) but only {} base64 characters follow",
+            s.len()
+        ));
+    }
     if !info.zlib {
         let n = v0;
         if s[hc - 1] == b'=' {
@@ -537,6 +545,13 @@ fn decode_base64_array(s: &[u8], info: &FileInfo) -> std::result::Result<(Vec<u8
             .map(|c| header_value(c, info))
             .collect();
         let csum: u64 = vals[3..].iter().fold(0u64, |a, &b| a.saturating_add(b));
+        if csum > s.len() as u64 {
+            return Err(format!(
+                "compressed block sizes add up to {csum} bytes but only {} base64 characters \
+                 follow",
+                s.len()
+            ));
+        }
         let (payload, used) = if sep {
             let dc = b64_chars(csum);
             (b64(slice(hbc, hbc + dc)?)?, hbc + dc)
