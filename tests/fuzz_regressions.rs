@@ -325,3 +325,24 @@ fn vtu_base64_header_near_u64_max() {
         assert!(msg.contains("header") || msg.contains("base64"), "{msg}");
     }
 }
+
+const FUZZ_DATA: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/fuzz");
+
+/// The input with which `fuzz/fuzz_targets/vtu.rs` found the overflow above (a zlib VTU
+/// whose connectivity block-size header the fuzzer mutated): the base64 size arithmetic
+/// overflowed (`b64_chars`, "attempt to multiply with overflow"). Now a clean error.
+#[test]
+fn fuzz_vtu_b64_size_overflow() {
+    let p = Path::new(FUZZ_DATA).join("vtu-b64-size-overflow.vtu");
+    let b = std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    let e = io::vtu::parse(&p, &b).expect_err("refused").to_string();
+    assert!(e.contains("vtu-b64-size-overflow.vtu: "), "{e}");
+    // (In release builds the old arithmetic wrapped silently; the error must come from the
+    // size check, before any arithmetic on the lying sizes.)
+    assert!(
+        e.contains("line 11") && e.contains("compressed block sizes add up to"),
+        "{e}"
+    );
+    let e2 = io::read(&p).expect_err("refused").to_string();
+    assert_eq!(e, e2);
+}
