@@ -32,8 +32,13 @@ use std::sync::OnceLock;
 
 static THREADS: OnceLock<u32> = OnceLock::new();
 
-/// Slack when rounding a floating-point bound up to an integer: `ceil(bound - SLACK)`.
+/// Slack when rounding the certified LP bound up to an integer: `ceil(bound - SLACK)` (its
+/// floating-point error is that of a sum of a few thousand doubles, ~1e-12).
 const SLACK: f64 = 1e-6;
+
+/// Slack for HiGHS's MIP dual bound, which is not certified (node LPs are solved to
+/// tolerances of ~1e-7 per row): `ceil(bound - MIP_SLACK)`.
+const MIP_SLACK: f64 = 1e-3;
 
 /// Fix the number of threads HiGHS uses in this process (default 1 — the MIP search is
 /// sequential and one thread keeps runs reproducible). Must be called before the first solve;
@@ -88,6 +93,8 @@ pub struct LpBound {
     pub integer: usize,
     /// Columns with a positive LP value (ascending local ids).
     pub support: Vec<u32>,
+    /// Rows of the LP that was solved last (all rows, or those row generation kept).
+    pub rows: Vec<u32>,
 }
 
 fn highs_error(what: &str, status: impl std::fmt::Debug) -> Error {
@@ -150,6 +157,11 @@ fn run_mip(block: &Block, start: Option<&[u32]>, time_limit: Option<f64>) -> Res
             x[c as usize] = 1.0;
         }
         warm_started = model.try_set_solution(Some(&x), None, None, None).is_ok();
+        if warm_started {
+            // The start is a good incumbent already; this heuristic costs seconds on dense
+            // blocks.
+            set(&mut model, "mip_heuristic_run_feasibility_jump", false)?;
+        }
     }
     let solved = model.try_solve().map_err(|e| highs_error("solve", e))?;
     let status = solved.status();
@@ -253,7 +265,7 @@ pub fn solve_ilp(
     // The bound is HiGHS's dual bound (already rounded up for the integral objective), never
     // the status alone: a cover larger than the bound is reported as unproven.
     let from_dual = if run.dual_bound.is_finite() {
-        (run.dual_bound - SLACK).ceil().max(0.0) as usize
+        (run.dual_bound - MIP_SLACK).ceil().max(0.0) as usize
     } else {
         0
     };
@@ -276,7 +288,16 @@ fn sorted(x: &[u32]) -> Vec<u32> {
     v
 }
 
+/// Blocks with more rows than this solve their LP by row generation.
+const ROW_GENERATION_ABOVE: usize = 400;
+
 /// LP relaxation bound of `block` (every row seen). An empty block has bound 0.
+///
+/// Large blocks (visibility blocks are dense and their constraints very redundant) are solved
+/// by row generation: the LP over a subset of rows — at first a greedy packing of pairwise
+/// disjoint rows and the rows with fewest seers — then the rows its solution leaves short of
+/// 1 are added, until none is. Every restricted LP is a relaxation, so its certified dual is a
+/// valid bound at every stage; at the end it is the full LP optimum.
 pub fn lp_bound(block: &Block, time_limit: Option<f64>) -> Result<LpBound> {
     if let Some(r) = block.first_empty_row() {
         return Err(super::reduce::unseen_vertex_error(block.vertices[r]));
@@ -287,23 +308,104 @@ pub fn lp_bound(block: &Block, time_limit: Option<f64>) -> Result<LpBound> {
             certified: 0.0,
             integer: 0,
             support: Vec::new(),
+            rows: Vec::new(),
         });
     }
+    if block.n_rows() <= ROW_GENERATION_ABOVE {
+        let (x, y, lp_value) = solve_lp(block, time_limit)?;
+        let all: Vec<u32> = (0..block.n_rows() as u32).collect();
+        return Ok(certify(block, &x, &y, lp_value, None, all));
+    }
+    let t0 = std::time::Instant::now();
+    let nr = block.n_rows();
+    let mut keep = vec![false; nr];
+    let mut by_seers: Vec<u32> = (0..nr as u32).collect();
+    by_seers.sort_by_key(|&r| (block.rows.row(r as usize).len(), r));
+    let mut used = vec![false; block.n_cols()];
+    for &r in &by_seers {
+        let seers = block.rows.row(r as usize);
+        if seers.iter().all(|&c| !used[c as usize]) {
+            keep[r as usize] = true;
+            for &c in seers {
+                used[c as usize] = true;
+            }
+        }
+    }
+    for &r in by_seers.iter().take(100) {
+        keep[r as usize] = true;
+    }
+    let all_cols = vec![true; block.n_cols()];
+    loop {
+        let sub = block.restrict(&keep, &all_cols);
+        let left = time_limit.map(|t| t - t0.elapsed().as_secs_f64());
+        let (x, y_sub, lp_value) = solve_lp(&sub, left)?;
+        // Row duals back to block rows (0 for rows not in the restricted LP).
+        let mut y = vec![0.0; nr];
+        let mut k = 0;
+        for r in 0..nr {
+            if keep[r] {
+                y[r] = y_sub[k];
+                k += 1;
+            }
+        }
+        let mut short: Vec<(f64, u32)> = (0..nr as u32)
+            .filter(|&r| !keep[r as usize])
+            .filter_map(|r| {
+                let s: f64 = block
+                    .rows
+                    .row(r as usize)
+                    .iter()
+                    .map(|&c| x[c as usize])
+                    .sum();
+                (s < 1.0 - 1e-7).then_some((s, r))
+            })
+            .collect();
+        let out_of_time = left.is_some_and(|l| l <= 0.0);
+        if short.is_empty() || out_of_time {
+            let rows = (0..nr as u32).filter(|&r| keep[r as usize]).collect();
+            return Ok(certify(
+                block,
+                &x,
+                &y,
+                lp_value,
+                Some(!short.is_empty()),
+                rows,
+            ));
+        }
+        short.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let added = (sub.n_rows() / 2).max(100);
+        for &(_, r) in short.iter().take(added) {
+            keep[r as usize] = true;
+        }
+    }
+}
+
+/// Solve the LP relaxation of `block`: column values, row duals, objective (NaN unless
+/// optimal).
+fn solve_lp(block: &Block, time_limit: Option<f64>) -> Result<(Vec<f64>, Vec<f64>, f64)> {
     let model = build_model(block, false, time_limit)?;
     let solved = model.try_solve().map_err(|e| highs_error("LP solve", e))?;
-    let status = solved.status();
-    let lp_value = if status == HighsModelStatus::Optimal {
+    let lp_value = if solved.status() == HighsModelStatus::Optimal {
         solved.objective_value()
     } else {
         f64::NAN
     };
-    // Rescale the row duals into a feasible dual: y ≥ 0 and every column sums to ≤ 1.
     let sol = solved.get_solution();
-    let support = (0..block.n_cols() as u32)
-        .filter(|&c| sol.columns()[c as usize] > 1e-9)
-        .collect();
-    let y: Vec<f64> = sol
-        .dual_rows()
+    Ok((sol.columns().to_vec(), sol.dual_rows().to_vec(), lp_value))
+}
+
+/// Rescale row duals `y` into a feasible dual of the whole block (y ≥ 0, every column sums
+/// to ≤ 1) and take its value as the certified bound. `partial = Some(true)` marks an LP
+/// stopped before every row was satisfied (its value is then not the full LP optimum).
+fn certify(
+    block: &Block,
+    x: &[f64],
+    y: &[f64],
+    lp_value: f64,
+    partial: Option<bool>,
+    rows: Vec<u32>,
+) -> LpBound {
+    let y: Vec<f64> = y
         .iter()
         .map(|&v| if v.is_finite() { v.max(0.0) } else { 0.0 })
         .collect();
@@ -320,12 +422,20 @@ pub fn lp_bound(block: &Block, time_limit: Option<f64>) -> Result<LpBound> {
     let certified = y.iter().sum::<f64>() / worst;
     // Every non-empty block needs at least one guard.
     let integer = ((certified - SLACK).ceil().max(0.0) as usize).max(1);
-    Ok(LpBound {
-        lp_value,
+    let support = (0..block.n_cols() as u32)
+        .filter(|&c| x.get(c as usize).is_some_and(|&v| v > 1e-9))
+        .collect();
+    LpBound {
+        lp_value: if partial == Some(true) {
+            f64::NAN
+        } else {
+            lp_value
+        },
         certified,
         integer,
         support,
-    })
+        rows,
+    }
 }
 
 /// How [`solve_exact`] settled a block.
@@ -346,17 +456,21 @@ pub struct ExactResult {
     pub mip_ran: bool,
     /// The full MIP ran and accepted the start cover.
     pub warm_started: bool,
-    /// What closed the block: `"start = LP bound"`, `"support ILP = LP bound"`, or the
-    /// HiGHS status of the full MIP.
+    /// What closed the block: `"start = LP bound"`, `"local search = LP bound"`,
+    /// `"support ILP = LP bound"`, or the HiGHS status of the full MIP.
     pub how: String,
+    /// Wall time of the steps: LP, local search, support ILP, full MIP.
+    pub seconds: [f64; 4],
 }
 
 /// Exact cover of `block` from a start cover (local columns, e.g. greedy + swaps):
 /// 1. the certified LP bound — if the start already meets it, done;
-/// 2. the ILP restricted to the LP support (columns with positive LP value, usually a few
+/// 2. row-weighting local search ([`super::local`], `local_steps` swaps) for a cover meeting
+///    the bound — if found, done;
+/// 3. the ILP restricted to the LP support (columns with positive LP value, usually a few
 ///    dozen: a RENS-style heuristic that often finds the optimum) — if it meets the bound,
 ///    done;
-/// 3. the full ILP, warm-started from the best cover so far (when `warm_start`).
+/// 4. the full ILP, warm-started from the best cover so far (when `warm_start`).
 ///
 /// The bound reported is the best of the LP bound and HiGHS's dual bound.
 pub fn solve_exact(
@@ -364,6 +478,7 @@ pub fn solve_exact(
     start: &[u32],
     time_limit: Option<f64>,
     warm_start: bool,
+    local_steps: usize,
 ) -> Result<ExactResult> {
     let t0 = std::time::Instant::now();
     let left = |t0: std::time::Instant| time_limit.map(|t| t - t0.elapsed().as_secs_f64());
@@ -384,6 +499,7 @@ pub fn solve_exact(
         mip_ran: false,
         warm_started: false,
         how: String::new(),
+        seconds: [0.0; 4],
     };
     let finish = |mut out: ExactResult, best: Vec<u32>, how: &str| {
         out.lower_bound = out.lower_bound.min(best.len());
@@ -401,12 +517,23 @@ pub fn solve_exact(
         out.time_limit_reached = true;
         return finish(out, best, "time limit before LP");
     }
+    let ts = std::time::Instant::now();
     let lp = lp_bound(block, left(t0))?;
+    out.seconds[0] = ts.elapsed().as_secs_f64();
     out.lp_value = lp.lp_value;
     out.support = lp.support.len();
     out.lower_bound = out.lower_bound.max(lp.integer);
     if best.len() <= out.lower_bound {
         return finish(out, best, "start = LP bound");
+    }
+    let ts = std::time::Instant::now();
+    let found = super::local::local_search(block, &best, out.lower_bound, local_steps);
+    if found.len() < best.len() && block.covers(&found) {
+        best = found;
+    }
+    out.seconds[1] = ts.elapsed().as_secs_f64();
+    if best.len() <= out.lower_bound {
+        return finish(out, best, "local search = LP bound");
     }
     if lp.support.len() < block.n_cols() && !lp.support.is_empty() {
         let mut keep = vec![false; block.n_cols()];
@@ -420,8 +547,10 @@ pub fn solve_exact(
                 out.time_limit_reached = true;
                 return finish(out, best, "time limit before support ILP");
             }
+            let ts = std::time::Instant::now();
             let sub_start = super::greedy::greedy_irredundant(&sub);
             let r = solve_ilp(&sub, sub_start.as_deref(), left(t0))?;
+            out.seconds[2] = ts.elapsed().as_secs_f64();
             out.time_limit_reached |= r.time_limit_reached;
             if r.chosen.len() < best.len() {
                 let mut c: Vec<u32> = r.chosen.iter().map(|&c| lp.support[c as usize]).collect();
@@ -439,7 +568,22 @@ pub fn solve_exact(
         out.time_limit_reached = true;
         return finish(out, best, "time limit before full ILP");
     }
+    let ts = std::time::Instant::now();
+    if block.n_rows() > ROW_GENERATION_ABOVE {
+        let r = row_generation_ilp(block, &best, &lp.rows, warm_start, left(t0))?;
+        out.seconds[3] = ts.elapsed().as_secs_f64();
+        out.time_limit_reached |= r.time_limit_reached;
+        out.mip_ran = true;
+        out.warm_started = r.warm_started;
+        out.lower_bound = out.lower_bound.max(r.lower_bound);
+        if r.chosen.len() < best.len() {
+            best = r.chosen;
+        }
+        out.how = r.highs_status;
+        return finish(out, best, "");
+    }
     let r = solve_ilp(block, warm_start.then_some(&best[..]), left(t0))?;
+    out.seconds[3] = ts.elapsed().as_secs_f64();
     out.time_limit_reached |= r.time_limit_reached;
     out.mip_ran = true;
     out.warm_started = r.warm_started;
@@ -449,6 +593,98 @@ pub fn solve_exact(
     }
     out.how = r.highs_status;
     finish(out, best, "")
+}
+
+/// The ILP of a large block by row generation: the ILP over a subset of rows is a
+/// relaxation, so its proven bound is a bound for the block; if its optimal cover covers
+/// every row it is optimal for the block. Rows its cover misses are added until one of the
+/// two happens (or time runs out). Each restricted ILP starts from the best full cover
+/// (also a cover of the subset); a restricted cover that misses rows is completed greedily
+/// and improved by swaps, and replaces the best cover when smaller.
+fn row_generation_ilp(
+    block: &Block,
+    start: &[u32],
+    rows: &[u32],
+    warm_start: bool,
+    time_limit: Option<f64>,
+) -> Result<IlpResult> {
+    let t0 = std::time::Instant::now();
+    let nr = block.n_rows();
+    let mut keep = vec![false; nr];
+    for &r in rows {
+        keep[r as usize] = true;
+    }
+    let all_cols = vec![true; block.n_cols()];
+    let mut best = sorted(start);
+    let mut lower = 1usize;
+    let mut status = String::new();
+    let mut time_limit_reached = false;
+    let mut warm_started = true;
+    loop {
+        let left = time_limit.map(|t| t - t0.elapsed().as_secs_f64());
+        if left.is_some_and(|l| l <= 0.0) {
+            time_limit_reached = true;
+            break;
+        }
+        let sub = block.restrict(&keep, &all_cols);
+        let r = solve_ilp(&sub, warm_start.then_some(&best[..]), left)?;
+        warm_started &= r.warm_started;
+        time_limit_reached |= r.time_limit_reached;
+        status = format!("row generation ({} rows): {}", sub.n_rows(), r.highs_status);
+        lower = lower.max(r.lower_bound);
+        if lower >= best.len() || r.time_limit_reached {
+            break;
+        }
+        // Columns are kept in order, so sub's local ids are the block's.
+        let mut seen = vec![false; nr];
+        for &c in &r.chosen {
+            for &row in block.cols.row(c as usize) {
+                seen[row as usize] = true;
+            }
+        }
+        let mut missed: Vec<u32> = (0..nr as u32).filter(|&row| !seen[row as usize]).collect();
+        if missed.is_empty() {
+            // An optimal cover of a relaxation that covers everything: optimal.
+            if r.chosen.len() < best.len() {
+                best = r.chosen.clone();
+            }
+            lower = lower.max(best.len().min(r.lower_bound));
+            break;
+        }
+        // Complete the restricted cover into a full one; keep it if it is better.
+        let mut full = r.chosen.clone();
+        let rest_keep: Vec<bool> = seen.iter().map(|&s| !s).collect();
+        let rest = block.restrict(&rest_keep, &all_cols);
+        if let Some(extra) = super::greedy::greedy_irredundant(&rest) {
+            full.extend(extra.iter().map(|&c| c));
+            full.sort_unstable();
+            full.dedup();
+            super::greedy::remove_redundant(&block.cols, nr, &mut full);
+            super::greedy::improve_by_swaps(block, &mut full);
+            if full.len() < best.len() && block.covers(&full) {
+                best = full;
+            }
+        }
+        if lower >= best.len() {
+            break;
+        }
+        missed.sort_by_key(|&row| (block.rows.row(row as usize).len(), row));
+        let add = (sub.n_rows() / 2).max(50);
+        for &row in missed.iter().take(add) {
+            keep[row as usize] = true;
+        }
+    }
+    let lower_bound = lower.min(best.len());
+    Ok(IlpResult {
+        proven: lower_bound == best.len(),
+        lower_bound,
+        chosen: best,
+        dual_bound: f64::NAN,
+        time_limit_reached,
+        warm_started,
+        kept_incumbent: false,
+        highs_status: status,
+    })
 }
 
 #[cfg(test)]

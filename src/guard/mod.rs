@@ -29,6 +29,7 @@ pub mod block;
 pub mod greedy;
 pub mod hilp;
 pub mod ilp;
+pub mod local;
 pub mod reduce;
 
 pub use block::Block;
@@ -97,8 +98,11 @@ pub struct Options {
     pub lower_bound: bool,
     /// Drop guards whose vertices are all seen by other guards (Greedy, HILP).
     pub remove_redundant: bool,
-    /// Start HiGHS from the greedy cover.
+    /// Start HiGHS from the best cover found before it runs.
     pub warm_start: bool,
+    /// Swaps of the row-weighting local search tried on a block before its ILP (ILP, HILP;
+    /// 0 disables it). A step budget, not a time, so results stay reproducible.
+    pub local_search_steps: usize,
     /// HILP hierarchy.
     pub hilp: HilpOptions,
 }
@@ -112,6 +116,7 @@ impl Default for Options {
             lower_bound: true,
             remove_redundant: true,
             warm_start: true,
+            local_search_steps: 20_000,
             hilp: HilpOptions::default(),
         }
     }
@@ -136,8 +141,10 @@ pub struct BlockReport {
     pub greedy: usize,
     /// Size of the MIP start (greedy improved by pair swaps; ILP only, else = `greedy`).
     pub start: usize,
-    /// HiGHS model status (`"none"` when HiGHS did not run).
+    /// What settled the block (see [`ilp::ExactResult::how`]; `"none"` for greedy).
     pub solver_status: String,
+    /// Wall time of the exact steps: LP, local search, support ILP, full MIP (ILP only).
+    pub step_seconds: [f64; 4],
     pub seconds: f64,
 }
 
@@ -367,6 +374,7 @@ pub(crate) fn solve_cover(
             greedy: greedy_len,
             start: greedy.len(),
             solver_status: "none".into(),
+            step_seconds: [0.0; 4],
             seconds: 0.0,
         };
         let mut chosen = greedy.clone();
@@ -392,12 +400,19 @@ pub(crate) fn solve_cover(
                 out.time_limit_reached = true;
                 out.warm_started = false;
             } else {
-                let r = ilp::solve_exact(b, &greedy, remaining(deadline), options.warm_start)?;
+                let r = ilp::solve_exact(
+                    b,
+                    &greedy,
+                    remaining(deadline),
+                    options.warm_start,
+                    options.local_search_steps,
+                )?;
                 out.time_limit_reached |= r.time_limit_reached;
                 out.warm_started &= !r.mip_ran || r.warm_started;
                 out.highs_unproven |= !r.proven && !r.time_limit_reached;
                 report.lower_bound = r.lower_bound;
                 report.solver_status = r.how;
+                report.step_seconds = r.seconds;
                 chosen = r.chosen;
             }
             t_ilp += ti.elapsed().as_secs_f64();
