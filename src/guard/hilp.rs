@@ -6,14 +6,17 @@
 //!    coarsest ≈ `coarsest` vertices (5k), then +`step` (10k) per level — and each coarser
 //!    level is simplified from the next finer one, so levels are nested. The finest level is
 //!    every boundary vertex (every matrix row).
-//! 2. **Coarsest level.** Reductions + exact ILP on the matrix restricted to that level's rows
-//!    (no visibility is recomputed).
+//! 2. **Coarsest level.** Reductions, then the exact steps of [`super::ilp::solve_exact`]
+//!    short of the full-block MIP (greedy + pair swaps, certified LP bound, local search, ILP
+//!    on the LP support) on the matrix restricted to that level's rows (no visibility is
+//!    recomputed). Skipping the full MIP keeps HILP fast and deterministic; a level's ILP is
+//!    then optimal whenever the LP bound is met, which the level stats show.
 //! 3. **Each finer level.** Every guard, in ascending id order, moves to the candidate of its
 //!    neighbourhood (itself first, then its neighbours in the candidate graph, or its
 //!    `neighbours` nearest candidates when no graph is given) that sees the most level
-//!    vertices not yet seen by the guards already placed; a guard that would add nothing is
-//!    dropped. The still-unseen level vertices are reduced and covered by ILP; the new guards
-//!    join the set.
+//!    vertices that no other guard sees (so the covered set never shrinks); a guard that would
+//!    add nothing is dropped. The still-unseen level vertices are reduced and covered as in
+//!    step 2; the new guards join the set. A final pass drops redundant guards.
 //!
 //! Guarantee: the last level is every row, so the result covers the whole boundary (it is
 //! verified by the caller). Not optimal in general — the caller reports a lower bound next to
@@ -325,7 +328,7 @@ pub(crate) fn hilp(
         if !uncovered.is_empty() {
             let ts = Instant::now();
             let block = Block::from_matrix(matrix, Some(&uncovered));
-            let c = solve_cover(block, Mode::Exact, options, deadline, &Progress::hidden())?;
+            let c = solve_cover(block, Mode::Quick, options, deadline, &Progress::hidden())?;
             out.time_limit_reached |= c.time_limit_reached;
             added = c.guards.len();
             added_lb = c.lower_bound;

@@ -291,6 +291,9 @@ fn sorted(x: &[u32]) -> Vec<u32> {
 /// Blocks with more rows than this solve their LP by row generation.
 const ROW_GENERATION_ABOVE: usize = 400;
 
+/// Row generation also adds rows whose LP coverage is below this (nearly tight).
+const NEAR_TIGHT: f64 = 1.25;
+
 /// LP relaxation bound of `block` (every row seen). An empty block has bound 0.
 ///
 /// Large blocks (visibility blocks are dense and their constraints very redundant) are solved
@@ -335,10 +338,13 @@ pub fn lp_bound(block: &Block, time_limit: Option<f64>) -> Result<LpBound> {
         keep[r as usize] = true;
     }
     let all_cols = vec![true; block.n_cols()];
+    // Best certified bound so far (a time-limited LP may return weaker duals than an
+    // earlier round).
+    let mut best_bound = (0.0f64, 1usize);
     loop {
         let sub = block.restrict(&keep, &all_cols);
         let left = time_limit.map(|t| t - t0.elapsed().as_secs_f64());
-        let (x, y_sub, lp_value) = solve_lp(&sub, left)?;
+        let (x, y_sub, lp_value) = solve_lp(&sub, left.map(|l| l.max(1e-3)))?;
         // Row duals back to block rows (0 for rows not in the restricted LP).
         let mut y = vec![0.0; nr];
         let mut k = 0;
@@ -348,7 +354,8 @@ pub fn lp_bound(block: &Block, time_limit: Option<f64>) -> Result<LpBound> {
                 k += 1;
             }
         }
-        let mut short: Vec<(f64, u32)> = (0..nr as u32)
+        // Rows outside the LP, by coverage; those below 1 are violated.
+        let mut outside: Vec<(f64, u32)> = (0..nr as u32)
             .filter(|&r| !keep[r as usize])
             .filter_map(|r| {
                 let s: f64 = block
@@ -357,25 +364,37 @@ pub fn lp_bound(block: &Block, time_limit: Option<f64>) -> Result<LpBound> {
                     .iter()
                     .map(|&c| x[c as usize])
                     .sum();
-                (s < 1.0 - 1e-7).then_some((s, r))
+                (s < NEAR_TIGHT).then_some((s, r))
             })
             .collect();
-        let out_of_time = left.is_some_and(|l| l <= 0.0);
-        if short.is_empty() || out_of_time {
-            let rows = (0..nr as u32).filter(|&r| keep[r as usize]).collect();
-            return Ok(certify(
-                block,
-                &x,
-                &y,
-                lp_value,
-                Some(!short.is_empty()),
-                rows,
-            ));
+        let short = outside.iter().filter(|p| p.0 < 1.0 - 1e-7).count();
+        let rows = (0..nr as u32).filter(|&r| keep[r as usize]).collect();
+        let mut bound = certify(block, &x, &y, lp_value, Some(short > 0), rows);
+        if short == 0 && !lp_value.is_nan() {
+            return Ok(bound);
         }
-        short.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        let added = (sub.n_rows() / 2).max(100);
-        for &(_, r) in short.iter().take(added) {
+        if bound.certified > best_bound.0 {
+            best_bound = (bound.certified, bound.integer);
+        }
+        if time_limit.is_some_and(|t| t0.elapsed().as_secs_f64() >= t) {
+            bound.certified = best_bound.0;
+            bound.integer = best_bound.1;
+            bound.lp_value = f64::NAN;
+            return Ok(bound);
+        }
+        // Add the violated rows, most violated first, topped up with nearly tight ones
+        // (they would likely be violated next round): fewer rounds.
+        outside.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let added = (sub.n_rows() / 2).max(100).max(short);
+        for &(_, r) in outside.iter().take(added) {
             keep[r as usize] = true;
+        }
+        if short == 0 {
+            // The LP itself stopped early (time) with every row satisfied: nothing to add.
+            bound.certified = best_bound.0;
+            bound.integer = best_bound.1;
+            bound.lp_value = f64::NAN;
+            return Ok(bound);
         }
     }
 }
@@ -470,7 +489,8 @@ pub struct ExactResult {
 /// 3. the ILP restricted to the LP support (columns with positive LP value, usually a few
 ///    dozen: a RENS-style heuristic that often finds the optimum) — if it meets the bound,
 ///    done;
-/// 4. the full ILP, warm-started from the best cover so far (when `warm_start`).
+/// 4. the full ILP, warm-started from the best cover so far (when `warm_start`), by row
+///    generation on large blocks — only when `full_mip`.
 ///
 /// The bound reported is the best of the LP bound and HiGHS's dual bound.
 pub fn solve_exact(
@@ -479,6 +499,7 @@ pub fn solve_exact(
     time_limit: Option<f64>,
     warm_start: bool,
     local_steps: usize,
+    full_mip: bool,
 ) -> Result<ExactResult> {
     let t0 = std::time::Instant::now();
     let left = |t0: std::time::Instant| time_limit.map(|t| t - t0.elapsed().as_secs_f64());
@@ -563,6 +584,9 @@ pub fn solve_exact(
                 return finish(out, best, "support ILP = LP bound");
             }
         }
+    }
+    if !full_mip {
+        return finish(out, best, "no full ILP (quick mode)");
     }
     if left(t0).is_some_and(|l| l <= 0.0) {
         out.time_limit_reached = true;

@@ -7,8 +7,9 @@
 //!   ([`greedy`]), on the reduced blocks.
 //! - **ILP** — the paper's four reductions to a fixpoint ([`reduce`]), then each independent
 //!   block solved exactly ([`ilp::solve_exact`]): greedy improved by pair swaps as start,
-//!   the certified LP bound, the ILP on the LP support, and only if those do not meet, the
-//!   full HiGHS MIP warm-started from the best cover.
+//!   the certified LP bound (row generation on large blocks), row-weighting local search
+//!   ([`local`]), the ILP on the LP support, and only if none meets the bound, the HiGHS MIP
+//!   (row generation on large blocks) warm-started from the best cover.
 //! - **HILP** — the paper's hierarchy ([`hilp`]): ILP on a coarse level of the boundary, then
 //!   per finer level move guards locally, and cover what is left by ILP.
 //!
@@ -100,6 +101,10 @@ pub struct Options {
     pub remove_redundant: bool,
     /// Start HiGHS from the best cover found before it runs.
     pub warm_start: bool,
+    /// Budget in seconds for the LP lower bound of Greedy and HILP (`None`: the overall
+    /// `time_limit` only). Stopped early the bound is still valid, possibly weaker; the cover
+    /// never depends on it.
+    pub bound_time_limit: Option<f64>,
     /// Swaps of the row-weighting local search tried on a block before its ILP (ILP, HILP;
     /// 0 disables it). A step budget, not a time, so results stay reproducible.
     pub local_search_steps: usize,
@@ -116,6 +121,7 @@ impl Default for Options {
             lower_bound: true,
             remove_redundant: true,
             warm_start: true,
+            bound_time_limit: Some(2.0),
             local_search_steps: 20_000,
             hilp: HilpOptions::default(),
         }
@@ -170,6 +176,9 @@ pub struct GuardSet {
     pub warm_started: bool,
     /// The time limit cut some solver run short.
     pub time_limit_reached: bool,
+    /// The LP lower bound (Greedy, HILP) stopped at `bound_time_limit`: still valid, maybe
+    /// weaker than the full LP bound.
+    pub bound_truncated: bool,
     /// Input size.
     pub n_vertices: usize,
     pub n_candidates: usize,
@@ -299,6 +308,9 @@ pub(crate) enum Mode {
     Greedy,
     /// ILP warm-started from greedy.
     Exact,
+    /// The exact steps without the full-block MIP (HILP levels): greedy + swaps, LP bound,
+    /// local search, ILP on the LP support. Deterministic and fast; not always optimal.
+    Quick,
     /// LP bound only (the cover is the greedy one).
     BoundOnly,
 }
@@ -314,6 +326,8 @@ pub(crate) struct CoverOutcome {
     pub time_limit_reached: bool,
     pub warm_started: bool,
     pub highs_unproven: bool,
+    /// The LP bound ran out of its budget somewhere (it is valid, maybe weaker).
+    pub bound_truncated: bool,
     pub reduction: ReductionStats,
     pub blocks: Vec<BlockReport>,
     pub phases: Vec<Phase>,
@@ -347,18 +361,26 @@ pub(crate) fn solve_cover(
     });
     let want_lp = mode == Mode::BoundOnly || (mode == Mode::Greedy && options.lower_bound);
     let mut lp_sum = want_lp.then_some(reduced.forced.len() as f64);
+    // The bound's own budget (the cover never depends on it).
+    let bound_deadline = options
+        .bound_time_limit
+        .map(|t| Instant::now() + secs(t))
+        .into_iter()
+        .chain(deadline)
+        .min();
     let (mut t_greedy, mut t_lp, mut t_ilp) = (0.0, 0.0, 0.0);
     let bar = progress.stage("guard blocks", reduced.blocks.len() as u64);
     for b in &reduced.blocks {
         let tb = Instant::now();
-        let mut greedy = if options.remove_redundant || mode == Mode::Exact {
+        let exactish = matches!(mode, Mode::Exact | Mode::Quick);
+        let mut greedy = if options.remove_redundant || exactish {
             greedy::greedy_irredundant(b)
         } else {
             greedy::greedy_cover(&b.cols, b.n_rows())
         }
         .ok_or_else(|| Error::stage("guard", "greedy failed on a feasible block"))?;
         let greedy_len = greedy.len();
-        if mode == Mode::Exact {
+        if exactish {
             // A better MIP start: often the optimum itself, which the root LP then proves.
             greedy::improve_by_swaps(b, &mut greedy);
         }
@@ -380,10 +402,11 @@ pub(crate) fn solve_cover(
         let mut chosen = greedy.clone();
         if want_lp {
             let tl = Instant::now();
-            if remaining(deadline).is_some_and(|r| r <= 0.0) {
-                out.time_limit_reached = true;
+            if remaining(bound_deadline).is_some_and(|r| r <= 0.0) {
+                out.bound_truncated = true;
             } else {
-                let lp = ilp::lp_bound(b, remaining(deadline))?;
+                let lp = ilp::lp_bound(b, remaining(bound_deadline))?;
+                out.bound_truncated |= lp.lp_value.is_nan();
                 report.lower_bound = lp.integer.min(greedy.len());
                 if let Some(s) = lp_sum.as_mut() {
                     *s += lp.certified;
@@ -391,7 +414,7 @@ pub(crate) fn solve_cover(
             }
             t_lp += tl.elapsed().as_secs_f64();
         }
-        if mode == Mode::Exact {
+        if exactish {
             let ti = Instant::now();
             if greedy.len() <= 1 {
                 // A non-empty block needs a guard: one is optimal.
@@ -406,6 +429,7 @@ pub(crate) fn solve_cover(
                     remaining(deadline),
                     options.warm_start,
                     options.local_search_steps,
+                    mode == Mode::Exact,
                 )?;
                 out.time_limit_reached |= r.time_limit_reached;
                 out.warm_started &= !r.mip_ran || r.warm_started;
@@ -426,7 +450,7 @@ pub(crate) fn solve_cover(
         bar.inc(1);
     }
     bar.finish();
-    if mode != Mode::Exact {
+    if !matches!(mode, Mode::Exact | Mode::Quick) {
         out.warm_started = false;
     }
     out.lp_bound = lp_sum;
@@ -509,6 +533,7 @@ fn guard_impl(
                 out.greedy_objective = b.greedy_objective;
                 out.reduction = b.reduction;
                 out.time_limit_reached |= b.time_limit_reached;
+                out.bound_truncated = b.bound_truncated;
                 timings.extend(b.phases.into_iter().map(|p| Phase {
                     name: format!("bound {}", p.name),
                     seconds: p.seconds,
@@ -525,6 +550,7 @@ fn guard_impl(
         time_limit_reached,
         warm_started,
         highs_unproven,
+        bound_truncated,
         reduction,
         blocks,
         phases,
@@ -590,6 +616,7 @@ fn guard_impl(
             .then_some(greedy_objective),
         warm_started,
         time_limit_reached,
+        bound_truncated,
         n_vertices: matrix.n_vertices,
         n_candidates: matrix.n_candidates,
         nnz: matrix.nnz(),
