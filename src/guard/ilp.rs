@@ -680,7 +680,7 @@ fn row_generation_ilp(
         let rest_keep: Vec<bool> = seen.iter().map(|&s| !s).collect();
         let rest = block.restrict(&rest_keep, &all_cols);
         if let Some(extra) = super::greedy::greedy_irredundant(&rest) {
-            full.extend(extra.iter().map(|&c| c));
+            full.extend(extra.iter().copied());
             full.sort_unstable();
             full.dedup();
             super::greedy::remove_redundant(&block.cols, nr, &mut full);
