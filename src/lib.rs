@@ -12,14 +12,19 @@
 
 #![allow(clippy::needless_range_loop)]
 
+pub mod decompose;
 pub mod error;
 pub mod geometry;
 pub mod guard;
 pub mod io;
 pub mod mesh;
+pub mod output;
+pub mod param;
 pub mod pipeline;
 pub mod progress;
+pub mod report;
 pub mod shapes;
+pub mod skeleton;
 pub mod tetrahedralize;
 pub mod visibility;
 

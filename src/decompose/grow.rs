@@ -1,0 +1,442 @@
+//! Region growing by node merging on the guards' dependency DAGs (paper §4.2).
+//!
+//! Every guard `k` has its DAG (see [`super::dependency`]); a node may take colour `k` once all
+//! its `k`-predecessors have colour `k`. Colouring a tet with `k` *kills* every other guard's
+//! node containing it, and with it all that guard's descendants (they can no longer take that
+//! colour: their predecessor has another one). The growth:
+//!
+//! 1. pre-merges each guard's one-ring (the roots of its DAG), guards in order;
+//! 2. repeatedly merges the ready node with the highest priority: first nodes with a single
+//!    remaining colour (the paper's "visible from that guard alone", generalised to nodes that
+//!    become exclusive during the growth — merging those harms no one), then by [`Priority`]:
+//!    - `CostDifference` (the paper): the node whose cost `f(k, n)` exceeds the best cost
+//!      among its other live colours by the most, into the colour with that cost;
+//!    - `Distance`: the ready (node, guard) pair with the guard nearest to the node — fronts
+//!      advance at equal speed and meet half-way (Voronoi-like parts);
+//!    - `Exclusive` (default): the difference of *exclusive stakes* — the exclusive tets (no
+//!      other guard can ever take them: losing their predecessors is what creates leftovers)
+//!      that depend on the node, counted per exclusive component with exact reachability
+//!      (see `exclusive_stakes`); equal non-zero stakes go to the lower guard index
+//!      consistently (splitting such a region would cut both guards off), nodes with no stake
+//!      at all go to the nearest guard (fronts meet half-way).
+//!
+//! The priority queue is lazy (a node's key changes only when one of its tets loses a colour;
+//! a fresh entry is pushed then, stale ones are skipped). Remaining ties break by lower guard
+//! index, then lower node id: the result is deterministic.
+//!
+//! Cost: O((N + E) log N) over all guards' nodes N and edges E, plus the kills, each node
+//! killed at most once.
+
+use super::dependency::{Graph, Region};
+use crate::mesh::NONE;
+use serde::{Deserialize, Serialize};
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+/// Order in which contested nodes are merged (see the module doc).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Priority {
+    /// The paper's cost difference on all descendants (spanning forest).
+    CostDifference,
+    /// Nearest guard first.
+    Distance,
+    /// Cost difference on exclusive descendants, then nearest guard.
+    #[default]
+    Exclusive,
+}
+
+/// (exclusive node, primary, class, secondary, guard, node); larger is merged first.
+type Key = (bool, i64, bool, i64, Reverse<u32>, Reverse<u32>);
+
+/// Bits available for exact exclusive-component reachability.
+const STAKE_BITS: usize = 64;
+
+/// The exclusive stakes are recomputed each time `1 / REFRESHES` of the region has newly
+/// become exclusive (one live option left).
+const REFRESHES: usize = 128;
+
+/// Per node of `g`: the number of *exclusive* tets (tets no other guard can take any more,
+/// weighted per node by `w`) that depend on it. Exclusive nodes are grouped into components
+/// (connected through the DAG's edges); for the `STAKE_BITS` largest components reachability
+/// is exact (a bitmask propagated from the leaves: a node's stake includes a whole component
+/// as soon as any of its members depends on the node); smaller components are counted on the
+/// spanning forest. Dead nodes (`alive` false) carry nothing. Linear in the size of the DAG.
+fn exclusive_stakes(g: &Graph, w: &[u64], alive: &[bool]) -> Vec<u64> {
+    let n = g.n_nodes();
+    // Components of exclusive nodes.
+    let mut comp: Vec<u32> = (0..n as u32).collect();
+    fn find(c: &mut [u32], mut x: u32) -> u32 {
+        while c[x as usize] != x {
+            c[x as usize] = c[c[x as usize] as usize];
+            x = c[x as usize];
+        }
+        x
+    }
+    for v in 0..n {
+        if w[v] == 0 {
+            continue;
+        }
+        for &s in g.succ.row(v) {
+            if w[s as usize] > 0 {
+                let (a, b) = (find(&mut comp, v as u32), find(&mut comp, s));
+                if a != b {
+                    comp[a.max(b) as usize] = a.min(b);
+                }
+            }
+        }
+    }
+    let mut size = vec![0u64; n];
+    for v in 0..n {
+        if w[v] > 0 {
+            let r = find(&mut comp, v as u32);
+            size[r as usize] += w[v];
+        }
+    }
+    let mut roots: Vec<u32> = (0..n as u32).filter(|&r| size[r as usize] > 0).collect();
+    roots.sort_by_key(|&r| (Reverse(size[r as usize]), r));
+    roots.truncate(STAKE_BITS);
+    let mut bit_of = vec![u8::MAX; n];
+    for (b, &r) in roots.iter().enumerate() {
+        bit_of[r as usize] = b as u8;
+    }
+    let mut mask = vec![0u64; n];
+    let mut rest = vec![0u64; n];
+    for v in (0..n).rev() {
+        if !alive[v] {
+            continue;
+        }
+        if w[v] > 0 {
+            let r = find(&mut comp, v as u32) as usize;
+            match bit_of[r] {
+                u8::MAX => rest[v] += w[v],
+                b => mask[v] |= 1u64 << b,
+            }
+        }
+        let mut m = mask[v];
+        for &s in g.succ.row(v) {
+            m |= mask[s as usize];
+        }
+        mask[v] = m;
+        let p = g.parent[v];
+        if p != NONE && alive[p as usize] {
+            rest[p as usize] += rest[v];
+        }
+    }
+    (0..n)
+        .map(|v| {
+            if !alive[v] {
+                return 0;
+            }
+            let mut m = mask[v];
+            let mut total = rest[v];
+            while m != 0 {
+                let b = m.trailing_zeros() as usize;
+                total += size[roots[b] as usize];
+                m &= m - 1;
+            }
+            total
+        })
+        .collect()
+}
+
+/// A non-negative float as an order-preserving integer.
+#[inline]
+fn ord(x: f64) -> i64 {
+    (x.max(0.0).to_bits() >> 1) as i64
+}
+
+struct State<'a> {
+    region: &'a Region<'a>,
+    graphs: &'a [Graph],
+    priority: Priority,
+    /// Per guard, per node: exclusive tets in its spanning-forest subtree.
+    excl_cost: Vec<Vec<u64>>,
+    /// Colour (guard index) per region position.
+    colour: Vec<u32>,
+    alive: Vec<Vec<bool>>,
+    remaining: Vec<Vec<u32>>,
+    /// Per region position: the (guard, node) options, guard-ascending.
+    opt_offsets: Vec<usize>,
+    opts: Vec<(u32, u32)>,
+    heap: BinaryHeap<(Key, u32, u32)>,
+    /// Live options per region position.
+    live: Vec<u32>,
+    /// Uncoloured tets that became exclusive (one live option) since the last refresh.
+    new_exclusive: usize,
+    /// Guards that gained exclusive tets since the last refresh.
+    dirty: Vec<bool>,
+}
+
+impl<'a> State<'a> {
+    fn new(region: &'a Region<'a>, graphs: &'a [Graph], priority: Priority) -> State<'a> {
+        let n = region.tets.len();
+        let mut counts = vec![0usize; n + 1];
+        for g in graphs {
+            for l in 0..n {
+                if g.node_of[l] != NONE {
+                    counts[l + 1] += 1;
+                }
+            }
+        }
+        for l in 0..n {
+            counts[l + 1] += counts[l];
+        }
+        let mut fill = counts.clone();
+        let mut opts = vec![(0u32, 0u32); counts[n]];
+        for (k, g) in graphs.iter().enumerate() {
+            for l in 0..n {
+                let v = g.node_of[l];
+                if v != NONE {
+                    opts[fill[l]] = (k as u32, v);
+                    fill[l] += 1;
+                }
+            }
+        }
+        State {
+            region,
+            graphs,
+            priority,
+            excl_cost: graphs.iter().map(|g| vec![0; g.n_nodes()]).collect(),
+            colour: vec![NONE; n],
+            alive: graphs.iter().map(|g| vec![true; g.n_nodes()]).collect(),
+            remaining: graphs.iter().map(|g| g.n_pred.clone()).collect(),
+            live: (0..n).map(|l| (counts[l + 1] - counts[l]) as u32).collect(),
+            opt_offsets: counts,
+            opts,
+            heap: BinaryHeap::new(),
+            new_exclusive: 0,
+            dirty: vec![true; graphs.len()],
+        }
+    }
+
+    /// Recompute the exclusive stakes from the current live options (a tet is exclusive to
+    /// `k` when it is uncoloured and `k` is its only live option) and re-key every ready node.
+    fn refresh(&mut self) {
+        if self.priority != Priority::Exclusive {
+            return;
+        }
+        self.new_exclusive = 0;
+        let n = self.colour.len();
+        let mut only = vec![NONE; n];
+        for l in 0..n {
+            if self.colour[l] != NONE || self.live[l] != 1 {
+                continue;
+            }
+            if let Some(&(j, _)) = self
+                .options(l)
+                .iter()
+                .find(|&&(j, w)| self.alive[j as usize][w as usize])
+            {
+                only[l] = j;
+            }
+        }
+        let graphs = self.graphs;
+        for (k, g) in graphs.iter().enumerate() {
+            if !self.dirty[k] {
+                continue;
+            }
+            self.dirty[k] = false;
+            let w: Vec<u64> = (0..g.n_nodes())
+                .map(|v| {
+                    if !self.alive[k][v] {
+                        return 0;
+                    }
+                    g.members
+                        .row(v)
+                        .iter()
+                        .filter(|&&t| only[self.pos(t)] == k as u32)
+                        .count() as u64
+                })
+                .collect();
+            self.excl_cost[k] = exclusive_stakes(g, &w, &self.alive[k]);
+        }
+        self.heap.clear();
+        for (k, g) in graphs.iter().enumerate() {
+            for v in 0..g.n_nodes() {
+                if self.ready(k as u32, v as u32) {
+                    self.push(k as u32, v as u32);
+                }
+            }
+        }
+    }
+
+    #[inline]
+    fn options(&self, l: usize) -> &[(u32, u32)] {
+        &self.opts[self.opt_offsets[l]..self.opt_offsets[l + 1]]
+    }
+
+    #[inline]
+    fn pos(&self, t: u32) -> usize {
+        // Members of a graph node are always in the region.
+        self.region.local[t as usize] as usize
+    }
+
+    fn key(&self, k: u32, v: u32) -> Key {
+        let g = &self.graphs[k as usize];
+        let cost = |j: u32, w: u32| -> u64 {
+            match self.priority {
+                Priority::Exclusive => self.excl_cost[j as usize][w as usize],
+                _ => self.graphs[j as usize].cost[w as usize],
+            }
+        };
+        let mut exclusive = true;
+        let mut best_other = 0u64;
+        for &t in g.members.row(v as usize) {
+            for &(j, w) in self.options(self.pos(t)) {
+                if j != k && self.alive[j as usize][w as usize] {
+                    exclusive = false;
+                    best_other = best_other.max(cost(j, w));
+                }
+            }
+        }
+        let c = cost(k, v);
+        let near = -ord(g.dist2[v as usize]);
+        let (a, b, d) = match self.priority {
+            Priority::CostDifference => (c as i64 - best_other as i64, false, c as i64),
+            Priority::Distance => (near, false, 0),
+            // Equal non-zero stakes: the lower guard index wins consistently (splitting a
+            // contested region by distance would cut both guards' exclusive regions).
+            Priority::Exclusive => {
+                let stake = c > 0 || best_other > 0;
+                let consistent = std::env::var("STARDEC_IDX").is_ok();
+                (
+                    c as i64 - best_other as i64,
+                    stake,
+                    if stake || consistent {
+                        -(k as i64)
+                    } else {
+                        near
+                    },
+                )
+            }
+        };
+        (exclusive, a, b, d, Reverse(k), Reverse(v))
+    }
+
+    fn push(&mut self, k: u32, v: u32) {
+        let key = self.key(k, v);
+        self.heap.push((key, k, v));
+    }
+
+    #[inline]
+    fn ready(&self, k: u32, v: u32) -> bool {
+        self.alive[k as usize][v as usize] && self.remaining[k as usize][v as usize] == 0
+    }
+
+    /// Kill node `v` of guard `j` and everything depending on it.
+    fn kill(&mut self, j: u32, v: u32) {
+        let mut stack = vec![v];
+        self.alive[j as usize][v as usize] = false;
+        let graphs = self.graphs;
+        let mut touched: Vec<(u32, u32)> = Vec::new();
+        while let Some(x) = stack.pop() {
+            let g = &graphs[j as usize];
+            for &s in g.succ.row(x as usize) {
+                if self.alive[j as usize][s as usize] {
+                    self.alive[j as usize][s as usize] = false;
+                    stack.push(s);
+                }
+            }
+            for &t in g.members.row(x as usize) {
+                let l = self.pos(t);
+                self.live[l] -= 1;
+                if self.colour[l] != NONE {
+                    continue;
+                }
+                if self.live[l] == 1 {
+                    self.new_exclusive += 1;
+                    if let Some(&(i, _)) = self.opts[self.opt_offsets[l]..self.opt_offsets[l + 1]]
+                        .iter()
+                        .find(|&&(i, w)| i != j && self.alive[i as usize][w as usize])
+                    {
+                        self.dirty[i as usize] = true;
+                    }
+                }
+                for &(i, w) in self.options(l) {
+                    if i != j && self.ready(i, w) {
+                        touched.push((i, w));
+                    }
+                }
+            }
+        }
+        touched.sort_unstable();
+        touched.dedup();
+        for (i, w) in touched {
+            if self.ready(i, w) {
+                self.push(i, w);
+            }
+        }
+    }
+
+    fn merge(&mut self, k: u32, v: u32) {
+        let graphs = self.graphs;
+        let g = &graphs[k as usize];
+        self.alive[k as usize][v as usize] = false;
+        for &t in g.members.row(v as usize) {
+            let l = self.pos(t);
+            self.colour[l] = k;
+            self.live[l] -= 1;
+        }
+        for &t in g.members.row(v as usize) {
+            let l = self.pos(t);
+            let others: Vec<(u32, u32)> = self
+                .options(l)
+                .iter()
+                .copied()
+                .filter(|&(j, w)| j != k && self.alive[j as usize][w as usize])
+                .collect();
+            for (j, w) in others {
+                if self.alive[j as usize][w as usize] {
+                    self.kill(j, w);
+                }
+            }
+        }
+        for &s in g.succ.row(v as usize) {
+            let r = &mut self.remaining[k as usize][s as usize];
+            *r -= 1;
+            if *r == 0 && self.alive[k as usize][s as usize] {
+                self.push(k, s);
+            }
+        }
+    }
+}
+
+/// Grow the guards of `graphs` (guard `k` = `graphs[k]`) over `region`. Returns the guard
+/// index of each region position, or `NONE` for tets no guard could take. With `premerge`
+/// the roots of every DAG (the guards' one-rings) are merged first, guards in order;
+/// without (regrowth of existing parts, whose roots are the tets along their border), roots
+/// compete in the queue like every other node.
+pub(crate) fn grow(
+    region: &Region,
+    graphs: &[Graph],
+    priority: Priority,
+    premerge: bool,
+) -> Vec<u32> {
+    let mut st = State::new(region, graphs, priority);
+    // 1. One-rings: the roots of each guard's DAG, guards in order.
+    for (k, g) in graphs.iter().enumerate() {
+        for v in 0..g.n_nodes() {
+            if g.n_pred[v] == 0 && st.alive[k][v] {
+                if premerge {
+                    st.merge(k as u32, v as u32);
+                } else {
+                    st.push(k as u32, v as u32);
+                }
+            }
+        }
+    }
+    // 2. Priority merging; the exclusive stakes are refreshed whenever enough tets have
+    // newly become exclusive (at most about `REFRESHES` times).
+    st.refresh();
+    let threshold = (region.tets.len() / REFRESHES).max(32);
+    while let Some((key, k, v)) = st.heap.pop() {
+        if !st.ready(k, v) || st.key(k, v) != key {
+            continue;
+        }
+        st.merge(k, v);
+        if st.new_exclusive >= threshold {
+            st.refresh();
+        }
+    }
+    st.colour
+}
