@@ -61,6 +61,26 @@ pub fn solver_threads() -> u32 {
     *THREADS.get_or_init(|| 1)
 }
 
+thread_local! {
+    /// HiGHS refused our thread count on this OS thread: its per-thread scheduler was started
+    /// by other code with another count. From then on this thread's models leave `threads`
+    /// at HiGHS's default (0, "use the running scheduler").
+    static SCHEDULER_TAKEN: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Run `solve` (which builds and solves a model); if HiGHS fails and this thread's scheduler
+/// may have been started by other code with another thread count, retry once without
+/// setting `threads`.
+fn with_scheduler_retry<T>(mut solve: impl FnMut() -> Result<T>) -> Result<T> {
+    match solve() {
+        Err(e) if !SCHEDULER_TAKEN.with(|t| t.get()) => {
+            SCHEDULER_TAKEN.with(|t| t.set(true));
+            solve().map_err(|_| e)
+        }
+        other => other,
+    }
+}
+
 /// Outcome of [`solve_ilp`] on one block.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct IlpResult {
@@ -123,7 +143,9 @@ fn build_model(block: &Block, integer: bool, time_limit: Option<f64>) -> Result<
     model.set_sense(Sense::Minimise);
     set(&mut model, "output_flag", false)?;
     set(&mut model, "log_to_console", false)?;
-    set(&mut model, "threads", solver_threads() as i32)?;
+    if !SCHEDULER_TAKEN.with(|t| t.get()) {
+        set(&mut model, "threads", solver_threads() as i32)?;
+    }
     set(&mut model, "random_seed", 0)?;
     if integer {
         set(&mut model, "mip_rel_gap", 0.0)?;
@@ -149,6 +171,10 @@ struct MipRun {
 }
 
 fn run_mip(block: &Block, start: Option<&[u32]>, time_limit: Option<f64>) -> Result<MipRun> {
+    with_scheduler_retry(|| run_mip_once(block, start, time_limit))
+}
+
+fn run_mip_once(block: &Block, start: Option<&[u32]>, time_limit: Option<f64>) -> Result<MipRun> {
     let mut model = build_model(block, true, time_limit)?;
     let mut warm_started = false;
     if let Some(inc) = start {
@@ -402,6 +428,10 @@ pub fn lp_bound(block: &Block, time_limit: Option<f64>) -> Result<LpBound> {
 /// Solve the LP relaxation of `block`: column values, row duals, objective (NaN unless
 /// optimal).
 fn solve_lp(block: &Block, time_limit: Option<f64>) -> Result<(Vec<f64>, Vec<f64>, f64)> {
+    with_scheduler_retry(|| solve_lp_once(block, time_limit))
+}
+
+fn solve_lp_once(block: &Block, time_limit: Option<f64>) -> Result<(Vec<f64>, Vec<f64>, f64)> {
     let model = build_model(block, false, time_limit)?;
     let solved = model.try_solve().map_err(|e| highs_error("LP solve", e))?;
     let lp_value = if solved.status() == HighsModelStatus::Optimal {
@@ -785,6 +815,28 @@ mod tests {
             assert!(r.proven && r.lower_bound == 6, "{r:?}");
             assert!(b.covers(&r.chosen));
         }
+    }
+
+    /// Other code in the process starts this thread's HiGHS scheduler with 2 threads first;
+    /// our solves (1 thread) must still work.
+    #[test]
+    fn foreign_scheduler_on_this_thread_is_tolerated() {
+        std::thread::spawn(|| {
+            let mut pb = highs::RowProblem::default();
+            let x = pb.add_column(1.0, 0.0..=1.0);
+            pb.add_row(1.0.., [(x, 1.0)]);
+            let mut m = pb.optimise(Sense::Minimise);
+            m.make_quiet();
+            m.set_option("threads", 2);
+            let s = m.try_solve().expect("foreign solve");
+            assert_eq!(s.status(), HighsModelStatus::Optimal);
+            let b = five_cycle();
+            let r = solve_ilp(&b, None, None).expect("our solve after a foreign scheduler");
+            assert_eq!(r.chosen.len(), 3);
+            assert!(lp_bound(&b, None).unwrap().integer == 3);
+        })
+        .join()
+        .unwrap();
     }
 
     #[test]
