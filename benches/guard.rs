@@ -2,12 +2,11 @@
 //! greedy and HILP, the proven lower bound, and the time of each method (visibility time
 //! separate), as Markdown on standard output and JSON in `target/bench-guard.json`.
 //!
-//! Pipeline per model: TetGen (boundary kept) → candidates → exact visibility
-//! (`visibility::compute`) → guarding. Candidates: the tet mesh's interior (Steiner)
-//! vertices, every k-th so that about `STARDEC_BENCH_CANDIDATES` (default 1000) remain, plus
-//! one point inside an incident tet of each boundary vertex no candidate sees (such a point
-//! sees that vertex: the open segment lies in the open tet). The paper's candidates are
-//! skeleton nodes; this benchmark uses tet vertices until the skeleton stage is on `main`.
+//! Pipeline per model: TetGen (boundary kept) → candidates → exact visibility with coverage
+//! repair (`skeleton::ensure_coverage`) → guarding, with the candidates' graph as HILP's
+//! neighbourhoods. One table per candidate source: `skeleton` (the paper's: skeleton nodes and
+//! edge samples) and `tet` (interior tet-mesh vertices — denser, less nested visibility, so
+//! harder set-cover instances). `STARDEC_BENCH_SOURCES=skeleton` runs one.
 //!
 //! Times are also printed as ratios to a baseline measured in the same run on the same data:
 //! one O(nnz) pass that builds the visibility matrix from its rows (`from_candidate_rows`,
@@ -21,10 +20,10 @@
 
 use serde::Serialize;
 use stardec::guard::{self, GuardGeometry, GuardSet, Method, Options, Status};
-use stardec::mesh::{Point, Surface, TetMesh};
 use stardec::progress::Progress;
+use stardec::skeleton::{self, CandidateOptions, CandidateSource, RepairOptions, TetInput};
 use stardec::tetrahedralize;
-use stardec::visibility::{self, VisibilityMatrix};
+use stardec::visibility::VisibilityMatrix;
 use std::path::Path;
 use std::time::Instant;
 
@@ -83,12 +82,14 @@ struct MethodRow {
 #[derive(Serialize)]
 struct Row {
     model: String,
+    source: String,
     tets: usize,
     boundary_vertices: usize,
     candidates: usize,
     repair_candidates: usize,
     nnz: usize,
     tetrahedralize_seconds: f64,
+    skeleton_seconds: f64,
     visibility_seconds: f64,
     baseline_seconds: f64,
     reduced: guard::Size,
@@ -99,49 +100,6 @@ struct Row {
     paper_greedy: Option<usize>,
     paper_hilp: Option<usize>,
     targets_met: bool,
-}
-
-/// Interior (Steiner) tet vertices, every k-th, about `target` of them.
-fn tet_candidates(mesh: &TetMesh, n_boundary: usize, target: usize) -> Vec<Point> {
-    let interior = &mesh.positions[n_boundary..];
-    let step = (interior.len() / target.max(1)).max(1);
-    interior.iter().step_by(step).copied().collect()
-}
-
-/// Add a point inside an incident tet for every vertex no candidate sees; return the matrix
-/// of all candidates and the number added.
-fn repair(
-    surface: &Surface,
-    mesh: &TetMesh,
-    cands: &mut Vec<Point>,
-    m: VisibilityMatrix,
-) -> (VisibilityMatrix, usize) {
-    let unseen = m.unseen_vertices();
-    if unseen.is_empty() {
-        return (m, 0);
-    }
-    let vt = mesh.vertex_tets();
-    let mut extra = Vec::new();
-    for &v in &unseen {
-        if let Some(&t) = vt.row(v as usize).first() {
-            let c = mesh.corners(t as usize);
-            extra.push([0, 1, 2].map(|k| (c[0][k] + c[1][k] + c[2][k] + c[3][k]) / 4.0));
-        }
-    }
-    let mx = visibility::compute(
-        surface,
-        &extra,
-        &visibility::Options::default(),
-        &Progress::hidden(),
-    );
-    let mut rows: Vec<Vec<u32>> = (0..m.n_candidates).map(|c| m.seen_by(c).to_vec()).collect();
-    rows.extend((0..mx.n_candidates).map(|c| mx.seen_by(c).to_vec()));
-    cands.extend(extra.iter().copied());
-    let n = extra.len();
-    (
-        VisibilityMatrix::from_candidate_rows(m.n_vertices, &rows),
-        n,
-    )
 }
 
 fn run(
@@ -177,10 +135,6 @@ fn main() {
         "shared models not found at {MODELS}: the benchmark needs /work/shared/models"
     );
     let filter = std::env::var("STARDEC_BENCH_MODELS").ok();
-    let target: usize = std::env::var("STARDEC_BENCH_CANDIDATES")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(1000);
     let models: Vec<&str> = ALL
         .iter()
         .copied()
@@ -190,11 +144,18 @@ fn main() {
                 .map_or(true, |f| f.split(',').any(|x| x == *m))
         })
         .collect();
-    println!(
-        "| model | #Tet | #B-Vert | cand. | nnz | reduced rows×cols (forced) | G ILP | G Greedy | G HILP | bound | t vis s | t ILP s | t Greedy s | t HILP s | ILP / base | Greedy / base | HILP / base | paper Greedy/HILP | targets |"
-    );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let sources: Vec<(String, CandidateSource)> = std::env::var("STARDEC_BENCH_SOURCES")
+        .unwrap_or_else(|_| "skeleton,tet".into())
+        .split(',')
+        .map(|s| match s {
+            "skeleton" => (s.to_string(), CandidateSource::Skeleton),
+            "tet" => (s.to_string(), CandidateSource::TetVertices),
+            other => panic!("unknown candidate source {other:?} (skeleton, tet)"),
+        })
+        .collect();
+    let mut tables: Vec<Vec<String>> = vec![Vec::new(); sources.len()];
     let mut rows = Vec::new();
+    let p = Progress::hidden();
     for name in models {
         let path = dir.join(format!("{name}.obj"));
         let surface = stardec::io::read_surface(&path)
@@ -204,84 +165,125 @@ fn main() {
             .unwrap_or_else(|e| panic!("{name}: tetrahedralization failed: {e}"));
         let t_tet = t.elapsed().as_secs_f64();
         let nb = surface.positions.len();
-        let mut cands = tet_candidates(&mesh, nb, target);
-        let t = Instant::now();
-        let m = visibility::compute(
-            &surface,
-            &cands,
-            &visibility::Options::default(),
-            &Progress::hidden(),
-        );
-        let (m, repaired) = repair(&surface, &mesh, &mut cands, m);
-        let t_vis = t.elapsed().as_secs_f64();
-        // Baseline: one O(nnz) pass over the same matrix (build from rows = transpose).
-        let rows_c: Vec<&[u32]> = (0..m.n_candidates).map(|c| m.seen_by(c)).collect();
-        let t = Instant::now();
-        let again = VisibilityMatrix::from_candidate_rows(m.n_vertices, &rows_c);
-        let baseline = t.elapsed().as_secs_f64().max(1e-6);
-        assert_eq!(again.nnz(), m.nnz());
-        let geometry = GuardGeometry {
-            surface: &surface,
-            candidates: &cands,
-            candidate_graph: None,
+        let identity: Vec<u32> = (0..nb as u32).collect();
+        let tets = TetInput {
+            mesh: &mesh,
+            surface_to_mesh: &identity,
         };
-        let (ilp_set, ilp) = run(&m, &geometry, Method::Ilp, baseline);
-        let (_, greedy) = run(&m, &geometry, Method::Greedy, baseline);
-        let (_, hilp) = run(&m, &geometry, Method::Hilp, baseline);
-        let red = ilp_set.reduction.clone().unwrap_or_default();
-        let paper = PAPER.iter().find(|p| p.model == name);
-        let (pg, ph) = paper.map_or((None, None), |p| (p.greedy, p.hilp));
-        let paper_best = [pg, ph].into_iter().flatten().min();
-        let counts_ok = paper_best.map_or(true, |p| ilp.guards <= p);
-        let targets_met = ilp.status == Status::Optimal
-            && ilp.seconds <= 60.0
-            && greedy.seconds <= 5.0
-            && hilp.seconds <= 5.0
-            && counts_ok;
-        let fmt = |x: Option<usize>| x.map_or("—".to_string(), |v| v.to_string());
+        let mut skel = None;
+        let mut t_skel = 0.0;
+        for (k, (source_name, source)) in sources.iter().enumerate() {
+            if *source == CandidateSource::Skeleton && skel.is_none() {
+                let t = Instant::now();
+                skel = Some(
+                    skeleton::skeletonize(&surface, &skeleton::Options::default(), &p)
+                        .unwrap_or_else(|e| panic!("{name}: skeleton failed: {e}")),
+                );
+                t_skel = t.elapsed().as_secs_f64();
+            }
+            let t = Instant::now();
+            let copts = CandidateOptions {
+                source: *source,
+                ..Default::default()
+            };
+            let mut cands = skeleton::candidates(&surface, skel.as_ref(), Some(&tets), &copts, &p)
+                .unwrap_or_else(|e| panic!("{name}: candidates failed: {e}"));
+            let (m, repair) = skeleton::ensure_coverage(
+                &surface,
+                &mut cands,
+                Some(&tets),
+                &RepairOptions::default(),
+                &p,
+            )
+            .unwrap_or_else(|e| panic!("{name}: visibility/coverage failed: {e}"));
+            let t_vis = t.elapsed().as_secs_f64();
+            // Baseline: one O(nnz) pass over the same matrix (build from rows = transpose).
+            let rows_c: Vec<&[u32]> = (0..m.n_candidates).map(|c| m.seen_by(c)).collect();
+            let t = Instant::now();
+            let again = VisibilityMatrix::from_candidate_rows(m.n_vertices, &rows_c);
+            let baseline = t.elapsed().as_secs_f64().max(1e-6);
+            assert_eq!(again.nnz(), m.nnz());
+            let geometry = GuardGeometry {
+                surface: &surface,
+                candidates: &cands.points,
+                candidate_graph: Some(&cands.adjacency),
+            };
+            let (ilp_set, ilp) = run(&m, &geometry, Method::Ilp, baseline);
+            let (_, greedy) = run(&m, &geometry, Method::Greedy, baseline);
+            let (_, hilp) = run(&m, &geometry, Method::Hilp, baseline);
+            let red = ilp_set.reduction.clone().unwrap_or_default();
+            let paper = PAPER.iter().find(|p| p.model == name);
+            let (pg, ph) = paper.map_or((None, None), |p| (p.greedy, p.hilp));
+            let paper_best = [pg, ph].into_iter().flatten().min();
+            let counts_ok = paper_best.map_or(true, |p| ilp.guards <= p);
+            let targets_met = ilp.status == Status::Optimal
+                && ilp.seconds <= 60.0
+                && greedy.seconds <= 5.0
+                && hilp.seconds <= 5.0
+                && counts_ok;
+            let fmt = |x: Option<usize>| x.map_or("—".to_string(), |v| v.to_string());
+            let repaired = repair.added;
+            tables[k].push(format!(
+                "| {name} | {} | {nb} | {}{} | {} | {}×{} ({}) | {}{} | {} | {} | {} | {t_vis:.1} | {:.2} | {:.2} | {:.2} | {:.0} | {:.0} | {:.0} | {}/{} | {} |",
+                mesh.tets.len(),
+                cands.points.len(),
+                if repaired > 0 { format!(" (+{repaired} repair)") } else { String::new() },
+                m.nnz(),
+                red.after.rows,
+                red.after.cols,
+                red.forced,
+                ilp.guards,
+                if ilp.status == Status::Optimal { "" } else { " (unproven)" },
+                greedy.guards,
+                hilp.guards,
+                ilp.lower_bound,
+                ilp.seconds,
+                greedy.seconds,
+                hilp.seconds,
+                ilp.per_baseline,
+                greedy.per_baseline,
+                hilp.per_baseline,
+                fmt(pg),
+                fmt(ph),
+                if targets_met { "PASS" } else { "FAIL" },
+            ));
+            eprintln!("{}", tables[k].last().unwrap());
+            rows.push(Row {
+                model: name.to_string(),
+                source: source_name.clone(),
+                tets: mesh.tets.len(),
+                boundary_vertices: nb,
+                candidates: cands.points.len(),
+                repair_candidates: repaired,
+                nnz: m.nnz(),
+                tetrahedralize_seconds: t_tet,
+                skeleton_seconds: if *source == CandidateSource::Skeleton {
+                    t_skel
+                } else {
+                    0.0
+                },
+                visibility_seconds: t_vis,
+                baseline_seconds: baseline,
+                reduced: red.after,
+                forced: red.forced,
+                ilp,
+                greedy,
+                hilp,
+                paper_greedy: pg,
+                paper_hilp: ph,
+                targets_met,
+            });
+        }
+    }
+    for (k, (source_name, _)) in sources.iter().enumerate() {
+        println!("\n### Candidates: {source_name}\n");
         println!(
-            "| {name} | {} | {nb} | {}{} | {} | {}×{} ({}) | {}{} | {} | {} | {} | {t_vis:.1} | {:.2} | {:.2} | {:.2} | {:.0} | {:.0} | {:.0} | {}/{} | {} |",
-            mesh.tets.len(),
-            cands.len(),
-            if repaired > 0 { format!(" (+{repaired} repair)") } else { String::new() },
-            m.nnz(),
-            red.after.rows,
-            red.after.cols,
-            red.forced,
-            ilp.guards,
-            if ilp.status == Status::Optimal { "" } else { " (unproven)" },
-            greedy.guards,
-            hilp.guards,
-            ilp.lower_bound,
-            ilp.seconds,
-            greedy.seconds,
-            hilp.seconds,
-            ilp.per_baseline,
-            greedy.per_baseline,
-            hilp.per_baseline,
-            fmt(pg),
-            fmt(ph),
-            if targets_met { "PASS" } else { "FAIL" },
+            "| model | #Tet | #B-Vert | cand. | nnz | reduced rows×cols (forced) | G ILP | G Greedy | G HILP | bound | t vis s | t ILP s | t Greedy s | t HILP s | ILP / base | Greedy / base | HILP / base | paper Greedy/HILP | targets |"
         );
-        rows.push(Row {
-            model: name.to_string(),
-            tets: mesh.tets.len(),
-            boundary_vertices: nb,
-            candidates: cands.len(),
-            repair_candidates: repaired,
-            nnz: m.nnz(),
-            tetrahedralize_seconds: t_tet,
-            visibility_seconds: t_vis,
-            baseline_seconds: baseline,
-            reduced: red.after,
-            forced: red.forced,
-            ilp,
-            greedy,
-            hilp,
-            paper_greedy: pg,
-            paper_hilp: ph,
-            targets_met,
-        });
+        println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+        for line in &tables[k] {
+            println!("{line}");
+        }
     }
     let out = Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
