@@ -5,8 +5,11 @@
 //! Pipeline per model: TetGen (boundary kept) → candidates → exact visibility with coverage
 //! repair (`skeleton::ensure_coverage`) → guarding, with the candidates' graph as HILP's
 //! neighbourhoods. One table per candidate source: `skeleton` (the paper's: skeleton nodes and
-//! edge samples) and `tet` (interior tet-mesh vertices — denser, less nested visibility, so
-//! harder set-cover instances). `STARDEC_BENCH_SOURCES=skeleton` runs one.
+//! edge samples, ~1000) and `tet` (every k-th interior tet-mesh vertex, ~1000, plus a point
+//! inside an incident tet of each vertex none sees — such a point sees it; HILP then uses
+//! nearest candidates). Tet vertices are spread through the volume rather than on the medial
+//! axis, so their visibility is less nested and the set-cover instances are much harder.
+//! `STARDEC_BENCH_SOURCES=skeleton` runs one.
 //!
 //! Times are also printed as ratios to a baseline measured in the same run on the same data:
 //! one O(nnz) pass that builds the visibility matrix from its rows (`from_candidate_rows`,
@@ -20,10 +23,11 @@
 
 use serde::Serialize;
 use stardec::guard::{self, GuardGeometry, GuardSet, Method, Options, Status};
+use stardec::mesh::{Csr, Point, Surface, TetMesh};
 use stardec::progress::Progress;
 use stardec::skeleton::{self, CandidateOptions, CandidateSource, RepairOptions, TetInput};
 use stardec::tetrahedralize;
-use stardec::visibility::VisibilityMatrix;
+use stardec::visibility::{self, VisibilityMatrix};
 use std::path::Path;
 use std::time::Instant;
 
@@ -100,6 +104,51 @@ struct Row {
     paper_greedy: Option<usize>,
     paper_hilp: Option<usize>,
     targets_met: bool,
+}
+
+/// Every k-th interior tet vertex (about `target`), then a point inside an incident tet for
+/// each boundary vertex none of them sees. Returns points, matrix, repairs.
+fn tet_candidates(
+    surface: &Surface,
+    mesh: &TetMesh,
+    target: usize,
+) -> (Vec<Point>, VisibilityMatrix, usize) {
+    let nb = surface.positions.len();
+    let interior = &mesh.positions[nb..];
+    let step = (interior.len() / target.max(1)).max(1);
+    let mut cands: Vec<Point> = interior.iter().step_by(step).copied().collect();
+    let vis = |pts: &[Point]| {
+        visibility::compute(
+            surface,
+            pts,
+            &visibility::Options::default(),
+            &Progress::hidden(),
+        )
+    };
+    let m = vis(&cands);
+    let unseen = m.unseen_vertices();
+    if unseen.is_empty() {
+        return (cands, m, 0);
+    }
+    let vt = mesh.vertex_tets();
+    let extra: Vec<Point> = unseen
+        .iter()
+        .filter_map(|&v| vt.row(v as usize).first())
+        .map(|&t| {
+            let c = mesh.corners(t as usize);
+            [0, 1, 2].map(|k| (c[0][k] + c[1][k] + c[2][k] + c[3][k]) / 4.0)
+        })
+        .collect();
+    let mx = vis(&extra);
+    let mut rows: Vec<Vec<u32>> = (0..m.n_candidates).map(|c| m.seen_by(c).to_vec()).collect();
+    rows.extend((0..mx.n_candidates).map(|c| mx.seen_by(c).to_vec()));
+    cands.extend(extra.iter().copied());
+    let n = extra.len();
+    (
+        cands,
+        VisibilityMatrix::from_candidate_rows(m.n_vertices, &rows),
+        n,
+    )
 }
 
 fn run(
@@ -182,20 +231,27 @@ fn main() {
                 t_skel = t.elapsed().as_secs_f64();
             }
             let t = Instant::now();
-            let copts = CandidateOptions {
-                source: *source,
-                ..Default::default()
+            let (points, graph, m, repaired) = if *source == CandidateSource::Skeleton {
+                let copts = CandidateOptions {
+                    source: *source,
+                    ..Default::default()
+                };
+                let mut cands =
+                    skeleton::candidates(&surface, skel.as_ref(), Some(&tets), &copts, &p)
+                        .unwrap_or_else(|e| panic!("{name}: candidates failed: {e}"));
+                let (m, repair) = skeleton::ensure_coverage(
+                    &surface,
+                    &mut cands,
+                    Some(&tets),
+                    &RepairOptions::default(),
+                    &p,
+                )
+                .unwrap_or_else(|e| panic!("{name}: visibility/coverage failed: {e}"));
+                (cands.points, Some(cands.adjacency), m, repair.added)
+            } else {
+                let (pts, m, n) = tet_candidates(&surface, &mesh, 1000);
+                (pts, None::<Csr>, m, n)
             };
-            let mut cands = skeleton::candidates(&surface, skel.as_ref(), Some(&tets), &copts, &p)
-                .unwrap_or_else(|e| panic!("{name}: candidates failed: {e}"));
-            let (m, repair) = skeleton::ensure_coverage(
-                &surface,
-                &mut cands,
-                Some(&tets),
-                &RepairOptions::default(),
-                &p,
-            )
-            .unwrap_or_else(|e| panic!("{name}: visibility/coverage failed: {e}"));
             let t_vis = t.elapsed().as_secs_f64();
             // Baseline: one O(nnz) pass over the same matrix (build from rows = transpose).
             let rows_c: Vec<&[u32]> = (0..m.n_candidates).map(|c| m.seen_by(c)).collect();
@@ -205,8 +261,8 @@ fn main() {
             assert_eq!(again.nnz(), m.nnz());
             let geometry = GuardGeometry {
                 surface: &surface,
-                candidates: &cands.points,
-                candidate_graph: Some(&cands.adjacency),
+                candidates: &points,
+                candidate_graph: graph.as_ref(),
             };
             let (ilp_set, ilp) = run(&m, &geometry, Method::Ilp, baseline);
             let (_, greedy) = run(&m, &geometry, Method::Greedy, baseline);
@@ -222,11 +278,10 @@ fn main() {
                 && hilp.seconds <= 5.0
                 && counts_ok;
             let fmt = |x: Option<usize>| x.map_or("—".to_string(), |v| v.to_string());
-            let repaired = repair.added;
             tables[k].push(format!(
                 "| {name} | {} | {nb} | {}{} | {} | {}×{} ({}) | {}{} | {} | {} | {} | {t_vis:.1} | {:.2} | {:.2} | {:.2} | {:.0} | {:.0} | {:.0} | {}/{} | {} |",
                 mesh.tets.len(),
-                cands.points.len(),
+                points.len(),
                 if repaired > 0 { format!(" (+{repaired} repair)") } else { String::new() },
                 m.nnz(),
                 red.after.rows,
@@ -253,7 +308,7 @@ fn main() {
                 source: source_name.clone(),
                 tets: mesh.tets.len(),
                 boundary_vertices: nb,
-                candidates: cands.points.len(),
+                candidates: points.len(),
                 repair_candidates: repaired,
                 nnz: m.nnz(),
                 tetrahedralize_seconds: t_tet,
