@@ -9,7 +9,8 @@
 //! inside an incident tet of each vertex none sees — such a point sees it; HILP then uses
 //! nearest candidates). Tet vertices are spread through the volume rather than on the medial
 //! axis, so their visibility is less nested and the set-cover instances are much harder.
-//! `STARDEC_BENCH_SOURCES=skeleton` runs one.
+//! `both` is their union (~2000 candidates, 7–13M visible pairs: the regime of the brief's
+//! 20k × 2k, 10^7-nonzero target). `STARDEC_BENCH_SOURCES=skeleton` runs one.
 //!
 //! Times are also printed as ratios to a baseline measured in the same run on the same data:
 //! one O(nnz) pass that builds the visibility matrix from its rows (`from_candidate_rows`,
@@ -98,6 +99,7 @@ struct Row {
     baseline_seconds: f64,
     reduced: guard::Size,
     forced: usize,
+    reduce_seconds: f64,
     ilp: MethodRow,
     greedy: MethodRow,
     hilp: MethodRow,
@@ -194,12 +196,13 @@ fn main() {
         })
         .collect();
     let sources: Vec<(String, CandidateSource)> = std::env::var("STARDEC_BENCH_SOURCES")
-        .unwrap_or_else(|_| "skeleton,tet".into())
+        .unwrap_or_else(|_| "skeleton,tet,both".into())
         .split(',')
         .map(|s| match s {
             "skeleton" => (s.to_string(), CandidateSource::Skeleton),
             "tet" => (s.to_string(), CandidateSource::TetVertices),
-            other => panic!("unknown candidate source {other:?} (skeleton, tet)"),
+            "both" => (s.to_string(), CandidateSource::Both),
+            other => panic!("unknown candidate source {other:?} (skeleton, tet, both)"),
         })
         .collect();
     let mut tables: Vec<Vec<String>> = vec![Vec::new(); sources.len()];
@@ -219,25 +222,26 @@ fn main() {
             mesh: &mesh,
             surface_to_mesh: &identity,
         };
-        let mut skel = None;
         let mut t_skel = 0.0;
-        for (k, (source_name, source)) in sources.iter().enumerate() {
-            if *source == CandidateSource::Skeleton && skel.is_none() {
+        // (points, graph, matrix, repairs, visibility seconds) per computed source.
+        type Source = (Vec<Point>, Option<Csr>, VisibilityMatrix, usize, f64);
+        let mut from_skeleton: Option<Source> = None;
+        let mut from_tets: Option<Source> = None;
+        for (k, (source_name, _)) in sources.iter().enumerate() {
+            let want_skel = source_name != "tet";
+            let want_tet = source_name != "skeleton";
+            if want_skel && from_skeleton.is_none() {
                 let t = Instant::now();
-                skel = Some(
-                    skeleton::skeletonize(&surface, &skeleton::Options::default(), &p)
-                        .unwrap_or_else(|e| panic!("{name}: skeleton failed: {e}")),
-                );
+                let skel = skeleton::skeletonize(&surface, &skeleton::Options::default(), &p)
+                    .unwrap_or_else(|e| panic!("{name}: skeleton failed: {e}"));
                 t_skel = t.elapsed().as_secs_f64();
-            }
-            let t = Instant::now();
-            let (points, graph, m, repaired) = if *source == CandidateSource::Skeleton {
+                let t = Instant::now();
                 let copts = CandidateOptions {
-                    source: *source,
+                    source: CandidateSource::Skeleton,
                     ..Default::default()
                 };
                 let mut cands =
-                    skeleton::candidates(&surface, skel.as_ref(), Some(&tets), &copts, &p)
+                    skeleton::candidates(&surface, Some(&skel), Some(&tets), &copts, &p)
                         .unwrap_or_else(|e| panic!("{name}: candidates failed: {e}"));
                 let (m, repair) = skeleton::ensure_coverage(
                     &surface,
@@ -247,12 +251,37 @@ fn main() {
                     &p,
                 )
                 .unwrap_or_else(|e| panic!("{name}: visibility/coverage failed: {e}"));
-                (cands.points, Some(cands.adjacency), m, repair.added)
-            } else {
+                from_skeleton = Some((
+                    cands.points,
+                    Some(cands.adjacency),
+                    m,
+                    repair.added,
+                    t.elapsed().as_secs_f64(),
+                ));
+            }
+            if want_tet && from_tets.is_none() {
+                let t = Instant::now();
                 let (pts, m, n) = tet_candidates(&surface, &mesh, 1000);
-                (pts, None::<Csr>, m, n)
+                from_tets = Some((pts, None, m, n, t.elapsed().as_secs_f64()));
+            }
+            let (points, graph, m, repaired, t_vis) = match source_name.as_str() {
+                "skeleton" => from_skeleton.clone().expect("computed above"),
+                "tet" => from_tets.clone().expect("computed above"),
+                _ => {
+                    // The union: both candidate sets, rows concatenated (same vertices).
+                    let (a, b) = (
+                        from_skeleton.as_ref().expect("computed above"),
+                        from_tets.as_ref().expect("computed above"),
+                    );
+                    let mut pts = a.0.clone();
+                    pts.extend(b.0.iter().copied());
+                    let mut rows: Vec<&[u32]> =
+                        (0..a.2.n_candidates).map(|c| a.2.seen_by(c)).collect();
+                    rows.extend((0..b.2.n_candidates).map(|c| b.2.seen_by(c)));
+                    let m = VisibilityMatrix::from_candidate_rows(a.2.n_vertices, &rows);
+                    (pts, None, m, a.3 + b.3, a.4 + b.4)
+                }
             };
-            let t_vis = t.elapsed().as_secs_f64();
             // Baseline: one O(nnz) pass over the same matrix (build from rows = transpose).
             let rows_c: Vec<&[u32]> = (0..m.n_candidates).map(|c| m.seen_by(c)).collect();
             let t = Instant::now();
@@ -279,7 +308,7 @@ fn main() {
                 && counts_ok;
             let fmt = |x: Option<usize>| x.map_or("—".to_string(), |v| v.to_string());
             tables[k].push(format!(
-                "| {name} | {} | {nb} | {}{} | {} | {}×{} ({}) | {}{} | {} | {} | {} | {t_vis:.1} | {:.2} | {:.2} | {:.2} | {:.0} | {:.0} | {:.0} | {}/{} | {} |",
+                "| {name} | {} | {nb} | {}{} | {} | {}×{} ({}) {:.2} s | {}{} | {} | {} | {} | {t_vis:.1} | {:.2} | {:.2} | {:.2} | {:.0} | {:.0} | {:.0} | {}/{} | {} |",
                 mesh.tets.len(),
                 points.len(),
                 if repaired > 0 { format!(" (+{repaired} repair)") } else { String::new() },
@@ -287,6 +316,7 @@ fn main() {
                 red.after.rows,
                 red.after.cols,
                 red.forced,
+                red.seconds,
                 ilp.guards,
                 if ilp.status == Status::Optimal { "" } else { " (unproven)" },
                 greedy.guards,
@@ -312,15 +342,12 @@ fn main() {
                 repair_candidates: repaired,
                 nnz: m.nnz(),
                 tetrahedralize_seconds: t_tet,
-                skeleton_seconds: if *source == CandidateSource::Skeleton {
-                    t_skel
-                } else {
-                    0.0
-                },
+                skeleton_seconds: if source_name != "tet" { t_skel } else { 0.0 },
                 visibility_seconds: t_vis,
                 baseline_seconds: baseline,
                 reduced: red.after,
                 forced: red.forced,
+                reduce_seconds: red.seconds,
                 ilp,
                 greedy,
                 hilp,
@@ -333,7 +360,7 @@ fn main() {
     for (k, (source_name, _)) in sources.iter().enumerate() {
         println!("\n### Candidates: {source_name}\n");
         println!(
-            "| model | #Tet | #B-Vert | cand. | nnz | reduced rows×cols (forced) | G ILP | G Greedy | G HILP | bound | t vis s | t ILP s | t Greedy s | t HILP s | ILP / base | Greedy / base | HILP / base | paper Greedy/HILP | targets |"
+            "| model | #Tet | #B-Vert | cand. | nnz | reduced rows×cols (forced) time | G ILP | G Greedy | G HILP | bound | t vis s | t ILP s | t Greedy s | t HILP s | ILP / base | Greedy / base | HILP / base | paper Greedy/HILP | targets |"
         );
         println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
         for line in &tables[k] {

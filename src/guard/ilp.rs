@@ -113,7 +113,8 @@ pub struct LpBound {
     pub integer: usize,
     /// Columns with a positive LP value (ascending local ids).
     pub support: Vec<u32>,
-    /// Rows of the LP that was solved last (all rows, or those row generation kept).
+    /// Rows of the last LP solved (all rows, or those row generation kept) that bind at its
+    /// solution (positive dual or coverage exactly 1): the seed rows of the row-generation ILP.
     pub rows: Vec<u32>,
 }
 
@@ -473,6 +474,19 @@ fn certify(
     let integer = ((certified - SLACK).ceil().max(0.0) as usize).max(1);
     let support = (0..block.n_cols() as u32)
         .filter(|&c| x.get(c as usize).is_some_and(|&v| v > 1e-9))
+        .collect();
+    // Of the LP's rows, those that bind: positive dual or coverage exactly 1.
+    let rows = rows
+        .into_iter()
+        .filter(|&r| {
+            let cover: f64 = block
+                .rows
+                .row(r as usize)
+                .iter()
+                .map(|&c| x.get(c as usize).copied().unwrap_or(0.0))
+                .sum();
+            y[r as usize] > 1e-9 || cover <= 1.0 + 1e-7
+        })
         .collect();
     LpBound {
         lp_value: if partial == Some(true) {

@@ -10,19 +10,21 @@
 //!   the certified LP bound (row generation on large blocks), row-weighting local search
 //!   ([`local`]), the ILP on the LP support, and only if none meets the bound, the HiGHS MIP
 //!   (row generation on large blocks) warm-started from the best cover.
-//! - **HILP** — the paper's hierarchy ([`hilp`]): ILP on a coarse level of the boundary, then
-//!   per finer level move guards locally, and cover what is left by ILP.
+//! - **HILP** — the paper's hierarchy ([`hilp`]): solve a coarse level of the boundary, then
+//!   per finer level move guards locally and cover what is left; each level by the exact
+//!   steps short of the full MIP.
 //!
-//! Every result carries a proven lower bound on the optimum (HiGHS's dual bound for ILP, a
-//! certified LP-relaxation bound for the others), so any cover shows how far from optimal it
-//! can be; its status is [`Status::Optimal`] exactly when the cover size equals that bound.
+//! Every result carries a proven lower bound on the optimum (a certified LP-relaxation bound,
+//! and for ILP also HiGHS's dual bound), so any cover shows how far from optimal it can be;
+//! its status is [`Status::Optimal`] exactly when the cover size equals that bound.
 //! Bounds combine soundly: optimum = |forced| + Σ optimum(block), so the bound reported is
 //! |forced| + Σ bound(block). Every cover is checked against the full matrix
 //! ([`VisibilityMatrix::covers`]) before it is returned; a miss is an error, never a result.
 //!
 //! Deterministic: same matrix and options give the same cover whatever the thread count, as
 //! long as no time limit is hit (a time limit makes the result depend on machine speed, and
-//! the result says so). Cost: reductions O(nnz) per round plus the plausible-pair subset
+//! the result says so; `bound_time_limit` can only weaken the reported bound, never change
+//! the cover). Cost: reductions O(nnz) per round plus the plausible-pair subset
 //! tests (see [`reduce`]); greedy O(nnz log n); ILP exponential in the worst case, small in
 //! practice on reduced visibility blocks.
 
