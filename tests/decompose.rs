@@ -111,16 +111,33 @@ fn l_block_with_guard_in_its_kernel_is_one_part() {
 #[test]
 fn l_block_with_guard_in_one_arm() {
     // A guard near the tip of one arm cannot see the other arm's tip: more parts, all
-    // certified.
+    // certified (without recentring and merging: the paper's growth).
     let m = voxel_mesh(&l_cells(8, 2, 2), 1.0);
-    let d = run(&m, &[[7.3, 1.1, 0.9]], &no_merge());
+    let paper = Options {
+        recentre_rounds: 0,
+        ..no_merge()
+    };
+    let d = run(&m, &[[7.3, 1.1, 0.9]], &paper);
     assert!(d.parts.len() >= 2);
     assert!(d.leftover_rounds >= 1);
     check_decomposition(&m, &d, 100);
     // Merging can only reduce the count and keeps every part certified.
-    let dm = run(&m, &[[7.3, 1.1, 0.9]], &Options::default());
+    let dm = run(
+        &m,
+        &[[7.3, 1.1, 0.9]],
+        &Options {
+            recentre_rounds: 0,
+            ..Options::default()
+        },
+    );
     assert!(dm.parts.len() <= d.parts.len());
     check_decomposition(&m, &dm, 100);
+    // Recentring moves the guard to the centre of its part's kernel, which here lies in the
+    // corner square (the L's kernel): regrown from there, one part covers the whole L.
+    let dr = run(&m, &[[7.3, 1.1, 0.9]], &no_merge());
+    assert_eq!(dr.parts.len(), 1, "{:?}", dr.stats);
+    assert!(dr.stats.recentre_rounds >= 1);
+    check_decomposition(&m, &dr, 100);
 }
 
 fn comb_guards(k: i32, w: i32, d: i32, h: i32) -> Vec<Point> {

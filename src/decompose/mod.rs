@@ -13,6 +13,12 @@
 //! 3. **Grow** (paper §4.2): pre-merge one-rings, then exclusive nodes, then by [`Priority`]
 //!    (default: exclusive stakes, refreshed during the growth; the paper's cost difference is
 //!    available).
+//! 3b. **Recentre** (beyond the paper): a part is star-shaped w.r.t. every point of its
+//!    kernel, and a guard near its kernel's boundary casts long shadows; so every part's guard
+//!    moves to the Chebyshev centre of its kernel (exactly verified) and all parts regrow,
+//!    kept while fewer tets are left over (`recentre_rounds` per round). Measured: the
+//!    torus-cone demo (188k tets, 6 guards) 64 → 26 parts; an L-block guarded from one arm's
+//!    tip 2 → 1 part.
 //! 4. **Global rounds** (beyond the paper): the tets no guard could take form leftover
 //!    components; new guards are chosen inside them (a greedy cover of the leftover tets by
 //!    what each candidate could take in the whole mesh) and *everything* is regrown from the
@@ -96,6 +102,10 @@ pub struct Options {
     pub leftover_candidates: usize,
     /// Give up (error) after this many local leftover rounds (default 64).
     pub max_rounds: usize,
+    /// Recentring steps after the first growth: each moves every part's guard to the
+    /// Chebyshev centre of its kernel and regrows, kept while fewer tets are left over
+    /// (default 4; needs `chebyshev`).
+    pub recentre_rounds: usize,
 }
 
 impl Default for Options {
@@ -110,6 +120,7 @@ impl Default for Options {
             global_min_tets: 16,
             leftover_candidates: 16,
             max_rounds: 64,
+            recentre_rounds: 4,
         }
     }
 }
@@ -199,6 +210,11 @@ pub struct Stats {
     pub parts_before_merge: usize,
     /// Merges performed.
     pub merges: usize,
+    /// Recentring steps kept after the first growth, and guards they moved in total.
+    pub recentre_rounds: usize,
+    pub recentred_guards: usize,
+    /// Tets left uncoloured after the recentring steps.
+    pub recentred_leftover_tets: usize,
 }
 
 /// Wall-clock seconds per stage.
@@ -210,6 +226,7 @@ pub struct Timings {
     pub certify: f64,
     pub leftovers: f64,
     pub merge: f64,
+    pub recentre: f64,
     pub centres: f64,
     pub total: f64,
 }
@@ -386,6 +403,64 @@ fn grow_regions(
 
 /// Certify the parts `parts` (ascending ids) and repair those that fail or lack a strict
 /// kernel point. Returns (repaired parts, removed tets).
+/// One recentring step (beyond the paper): every grown part's guard is moved to the
+/// Chebyshev centre of the part's kernel (accepted only when the exact test puts it strictly
+/// inside every boundary face of the part and inside one of its tets), the dependency DAGs of
+/// the moved guards are rebuilt and everything regrows. A part is star-shaped with respect to
+/// any point of its kernel, so the part can be regrown from its centre, which lies far from
+/// the kernel's boundary planes and therefore reaches tets the original guard (often near a
+/// kernel boundary) could not. Returns the moved guards, the new DAGs and colours, or `None`
+/// when no guard moved. The caller keeps the result only if fewer tets are left over.
+fn recentre(
+    ed: &MeshEditor,
+    ctx: &Context,
+    region: &Region,
+    colour: &[u32],
+    metas: &[GuardMeta],
+    graphs: &[dependency::Graph],
+    opts: &Options,
+) -> Option<(Vec<(usize, Point)>, Vec<dependency::Graph>, Vec<u32>)> {
+    let mut tets_of: Vec<Vec<u32>> = vec![Vec::new(); metas.len()];
+    for (t, &c) in colour.iter().enumerate() {
+        if c != NONE {
+            tets_of[c as usize].push(t as u32);
+        }
+    }
+    let moved: Vec<(usize, Point)> = tets_of
+        .par_iter()
+        .enumerate()
+        .filter_map(|(k, tets)| {
+            if tets.is_empty() {
+                return None;
+            }
+            let faces = certify::boundary_faces(&ed.mesh, &ed.neighbors, tets, |t| {
+                colour[t as usize] == k as u32
+            });
+            let (x, _) = kernel::chebyshev_centre(&ed.mesh, &faces)?;
+            (x != metas[k].position
+                && certify::strictly_inside_faces(&ed.mesh, &faces, &x)
+                && certify::point_in_tets(&ed.mesh, tets.iter().copied(), &x))
+            .then_some((k, x))
+        })
+        .collect();
+    if moved.is_empty() {
+        return None;
+    }
+    let rebuilt: Vec<dependency::Graph> = moved
+        .par_iter()
+        .map(|(_, x)| {
+            let roots = ed.tets_containing(x);
+            dependency::build(ctx, region, x, &roots, opts.rule, opts.strict)
+        })
+        .collect();
+    let mut g2: Vec<dependency::Graph> = graphs.to_vec();
+    for ((k, _), g) in moved.iter().zip(rebuilt) {
+        g2[*k] = g;
+    }
+    let c2 = grow::grow(region, &g2, opts.priority);
+    Some((moved, g2, c2))
+}
+
 fn certify_and_repair(
     ed: &MeshEditor,
     colour: &mut [u32],
@@ -579,7 +654,32 @@ pub fn decompose(
             grow::grow(&region, &graphs, opts.priority)
         };
         timings.grow += t.elapsed().as_secs_f64();
-        let left = colour.iter().filter(|&&c| c == NONE).count();
+        let mut left = colour.iter().filter(|&&c| c == NONE).count();
+        let left_before_recentre = left;
+        if left > 0 && opts.chebyshev {
+            let t = Instant::now();
+            for _ in 0..opts.recentre_rounds {
+                let Some((moved, g2, c2)) =
+                    recentre(&ed, &ctx, &region, &colour, &metas, &graphs, opts)
+                else {
+                    break;
+                };
+                let left2 = c2.iter().filter(|&&c| c == NONE).count();
+                if left2 >= left {
+                    break;
+                }
+                stats.recentred_guards += moved.len();
+                stats.recentre_rounds += 1;
+                for (k, x) in moved {
+                    metas[k].position = x;
+                    metas[k].vertex = NONE;
+                }
+                graphs = g2;
+                colour = c2;
+                left = left2;
+            }
+            timings.recentre += t.elapsed().as_secs_f64();
+        }
         if round == 0 {
             let mut nonempty = vec![false; metas.len()];
             for &c in &colour {
@@ -588,7 +688,8 @@ pub fn decompose(
                 }
             }
             stats.grown_parts = nonempty.iter().filter(|&&x| x).count();
-            stats.first_leftover_tets = left;
+            stats.recentred_leftover_tets = left;
+            stats.first_leftover_tets = left_before_recentre;
         }
         bar.inc(1);
         if left == 0 || round >= opts.global_rounds {
