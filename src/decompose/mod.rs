@@ -13,7 +13,7 @@
 //! 3. **Grow** (paper §4.2): pre-merge one-rings, then exclusive nodes, then by [`Priority`]
 //!    (default: exclusive stakes, refreshed during the growth; the paper's cost difference is
 //!    available).
-//! 3b. **Recentre** (beyond the paper): a part is star-shaped w.r.t. every point of its
+//!    **Recentre** (beyond the paper): a part is star-shaped w.r.t. every point of its
 //!    kernel, and a guard near its kernel's boundary casts long shadows; so every part's guard
 //!    moves to the Chebyshev centre of its kernel (exactly verified) and all parts regrow,
 //!    kept while fewer tets are left over (`recentre_rounds` per round). Measured: the
@@ -403,6 +403,9 @@ fn grow_regions(
 
 /// Certify the parts `parts` (ascending ids) and repair those that fail or lack a strict
 /// kernel point. Returns (repaired parts, removed tets).
+/// Moved guards (index, new position), the DAGs after the move, the colours of the regrowth.
+type Recentred = (Vec<(usize, Point)>, Vec<dependency::Graph>, Vec<u32>);
+
 /// One recentring step (beyond the paper): every grown part's guard is moved to the
 /// Chebyshev centre of the part's kernel (accepted only when the exact test puts it strictly
 /// inside every boundary face of the part and inside one of its tets), the dependency DAGs of
@@ -419,7 +422,7 @@ fn recentre(
     metas: &[GuardMeta],
     graphs: &[dependency::Graph],
     opts: &Options,
-) -> Option<(Vec<(usize, Point)>, Vec<dependency::Graph>, Vec<u32>)> {
+) -> Option<Recentred> {
     let mut tets_of: Vec<Vec<u32>> = vec![Vec::new(); metas.len()];
     for (t, &c) in colour.iter().enumerate() {
         if c != NONE {
