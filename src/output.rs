@@ -55,7 +55,14 @@ impl Default for OutputOptions {
 
 /// Keys holding wall-clock measurements; removed from `result.json` (they go to
 /// `timings.json`) so that the same input and options give byte-identical results.
-const TIMING_KEYS: [&str; 5] = ["seconds", "timings", "time", "total_seconds", "elapsed"];
+const TIMING_KEYS: [&str; 6] = [
+    "seconds",
+    "timings",
+    "time",
+    "total_seconds",
+    "elapsed",
+    "peak_rss_bytes",
+];
 
 fn strip_timings(v: &mut Value) {
     match v {
@@ -234,13 +241,18 @@ pub fn param_json(maps: &[crate::pipeline::PartMap]) -> Value {
 /// The content of `timings.json`.
 pub fn timings_json(run: &Run) -> Value {
     let mut stages = serde_json::Map::new();
+    let mut peaks = serde_json::Map::new();
     for s in &run.stages {
         if s.status == StageStatus::Done {
             stages.insert(s.stage.name().into(), s.seconds.into());
+            if let Some(b) = s.peak_rss_bytes {
+                peaks.insert(s.stage.name().into(), b.into());
+            }
         }
     }
     json!({
         "stages": stages,
+        "peak_rss_bytes": peaks,
         "total": run.stages.iter().map(|s| s.seconds).sum::<f64>(),
         "guarding": run.guards.as_ref().map(|g| json!({"timings": g.timings, "seconds": g.seconds})),
         "decompose": run.decomposition.as_ref().map(|d| serde_json::to_value(&d.timings).unwrap_or(Value::Null)),
@@ -430,7 +442,14 @@ pub fn summary_rows(run: &Run) -> Vec<(String, String)> {
         if s.status == StageStatus::Done {
             rows.push((
                 format!("time: {}", s.stage.name()),
-                format!("{:.2} s", s.seconds),
+                match s.peak_rss_bytes {
+                    Some(b) => format!(
+                        "{:.2} s  (peak memory {:.0} MiB)",
+                        s.seconds,
+                        b as f64 / 1048576.0
+                    ),
+                    None => format!("{:.2} s", s.seconds),
+                },
             ));
         }
     }

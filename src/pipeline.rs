@@ -165,6 +165,10 @@ pub struct StageRecord {
     pub stage: Stage,
     pub status: StageStatus,
     pub seconds: f64,
+    /// Peak resident memory of the process during the stage (bytes; Linux; see
+    /// [`crate::memory`]). Validation and tetrahedralization share one measurement.
+    #[serde(default)]
+    pub peak_rss_bytes: Option<u64>,
 }
 
 /// How guards are chosen in [`run`].
@@ -268,12 +272,20 @@ pub fn run(input: Input, opts: &RunOptions, progress: &Progress) -> Result<Run> 
     let wants = |s: Stage| s <= until;
     let mut stages = Vec::new();
     let mut record = |stage: Stage, status: StageStatus, seconds: f64| {
+        let peak_rss_bytes = if status == StageStatus::Done {
+            crate::memory::peak_rss()
+        } else {
+            None
+        };
         stages.push(StageRecord {
             stage,
             status,
             seconds,
-        })
+            peak_rss_bytes,
+        });
+        crate::memory::reset_peak();
     };
+    crate::memory::reset_peak();
 
     let prepared = prepare(input, &opts.tetrahedralize)?;
     record(
@@ -460,6 +472,14 @@ pub fn run(input: Input, opts: &RunOptions, progress: &Progress) -> Result<Run> 
         record(Stage::Param, StageStatus::Done, t.elapsed().as_secs_f64());
     } else {
         record(Stage::Param, StageStatus::NotRun, 0.0);
+    }
+    // Validation and tetrahedralization both ran in `prepare`: one measurement for both.
+    let peak_prepare = stages.first().and_then(|r| r.peak_rss_bytes);
+    if let Some(r) = stages
+        .iter_mut()
+        .find(|r| r.stage == Stage::Tetrahedralize && r.status == StageStatus::Done)
+    {
+        r.peak_rss_bytes = peak_prepare;
     }
     out.stages = stages;
     Ok(out)
