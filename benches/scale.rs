@@ -17,6 +17,9 @@ use stardec::pipeline::{self, RunOptions, Stage, StageStatus};
 use stardec::progress::Progress;
 use std::time::Instant;
 
+/// (seconds, peak bytes) of one stage at one size.
+type Cell = Option<(f64, u64)>;
+
 fn main() {
     let family = stardec::shapes::scale_family();
     let sizes: Vec<usize> = std::env::var("STARDEC_SCALE_SIZES")
@@ -120,7 +123,7 @@ fn main() {
                 )
             })
     };
-    let mut table_rows: Vec<(String, Vec<Option<(f64, u64)>>)> = names
+    let mut table_rows: Vec<(String, Vec<Cell>)> = names
         .iter()
         .map(|n| (n.clone(), rows.iter().map(|r| stage_secs(r, n)).collect()))
         .collect();
