@@ -220,7 +220,9 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Info { file, json } => info(&file, json),
         Command::Convert { input, output } => convert(&input, &output),
-        Command::Tetrahedralize { input, output, tet } => tetrahedralize_cmd(&input, &output, &tet),
+        Command::Tetrahedralize { input, output, tet } => {
+            tetrahedralize_cmd(&input, &output, &tet, &progress)
+        }
         Command::Run {
             input,
             output,
@@ -406,7 +408,12 @@ fn convert(input: &Path, output: &Path) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn tetrahedralize_cmd(input: &Path, output: &Path, tet: &TetArgs) -> Result<ExitCode> {
+fn tetrahedralize_cmd(
+    input: &Path,
+    output: &Path,
+    tet: &TetArgs,
+    progress: &Progress,
+) -> Result<ExitCode> {
     let out_fmt = io::Format::of_path(output)?;
     if !out_fmt.holds_tets() {
         return Err(Error::Format {
@@ -421,7 +428,8 @@ fn tetrahedralize_cmd(input: &Path, output: &Path, tet: &TetArgs) -> Result<Exit
             message: "is already a tet mesh".into(),
         });
     }
-    let p = pipeline::prepare(input_data, &tet.options()).map_err(|e| e.with_path(input))?;
+    let p = pipeline::prepare_with_progress(input_data, &tet.options(), progress)
+        .map_err(|e| e.with_path(input))?;
     warn_all(&p.warnings);
     io::write_tet_mesh(output, &p.mesh)?;
     eprintln!(

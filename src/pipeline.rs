@@ -45,14 +45,29 @@ pub struct Prepared {
 
 /// Validate the input and, for a surface, tetrahedralize it (see the module doc).
 pub fn prepare(input: Input, tet_options: &tetrahedralize::Options) -> Result<Prepared> {
+    prepare_with_progress(input, tet_options, &Progress::hidden())
+}
+
+/// [`prepare`] with spinners for validation and tetrahedralization on `progress`.
+pub fn prepare_with_progress(
+    input: Input,
+    tet_options: &tetrahedralize::Options,
+    progress: &Progress,
+) -> Result<Prepared> {
     let t0 = Instant::now();
+    let spin = progress.spinner("validate");
     match input {
         Input::Surface(mut s) => {
-            let report = validate::surface(&mut s)?;
+            let report = validate::surface(&mut s);
+            spin.finish();
+            let report = report?;
             let mut warnings = report.warnings.clone();
             let seconds_validate = t0.elapsed().as_secs_f64();
             let t1 = Instant::now();
-            let mut mesh = tetrahedralize::tetrahedralize(&s, tet_options)?;
+            let spin = progress.spinner("tetrahedralize");
+            let mesh = tetrahedralize::tetrahedralize(&s, tet_options);
+            spin.finish();
+            let mut mesh = mesh?;
             let seconds_tetrahedralize = t1.elapsed().as_secs_f64();
             let t2 = Instant::now();
             let tet_report = validate::tet_mesh_with(
@@ -76,7 +91,9 @@ pub fn prepare(input: Input, tet_options: &tetrahedralize::Options) -> Result<Pr
             })
         }
         Input::Tets(mut mesh) => {
-            let tet_report = validate::tet_mesh(&mut mesh)?;
+            let tet_report = validate::tet_mesh(&mut mesh);
+            spin.finish();
+            let tet_report = tet_report?;
             Ok(Prepared {
                 kind: InputKind::TetMesh,
                 input_vertices: mesh.positions.len(),
@@ -287,7 +304,7 @@ pub fn run(input: Input, opts: &RunOptions, progress: &Progress) -> Result<Run> 
     };
     crate::memory::reset_peak();
 
-    let prepared = prepare(input, &opts.tetrahedralize)?;
+    let prepared = prepare_with_progress(input, &opts.tetrahedralize, progress)?;
     record(
         Stage::Validate,
         StageStatus::Done,

@@ -48,6 +48,23 @@ impl Progress {
     }
 }
 
+impl Progress {
+    /// A spinner for a stage done in one call whose progress cannot be observed (TetGen,
+    /// validation): it shows the stage's name and elapsed time, ticking on its own thread.
+    pub fn spinner(&self, name: &str) -> Bar {
+        if !self.enabled {
+            return Bar(ProgressBar::hidden());
+        }
+        let pb = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
+        let style = ProgressStyle::with_template("{prefix:>14.bold} {spinner} {elapsed_precise}")
+            .unwrap_or_else(|_| ProgressStyle::default_spinner());
+        pb.set_style(style);
+        pb.set_prefix(name.to_string());
+        pb.enable_steady_tick(std::time::Duration::from_millis(120));
+        Bar(pb)
+    }
+}
+
 /// A progress bar (possibly hidden). Cheap to clone and to share between threads.
 #[derive(Clone, Debug)]
 pub struct Bar(ProgressBar);
