@@ -16,9 +16,12 @@
 //!    **Recentre** (beyond the paper): a part is star-shaped w.r.t. every point of its
 //!    kernel, and a guard near its kernel's boundary casts long shadows; so every part's guard
 //!    moves to the Chebyshev centre of its kernel (exactly verified) and all parts regrow,
-//!    kept while fewer tets are left over (`recentre_rounds` per round). Measured: the
-//!    torus-cone demo (188k tets, 6 guards) 64 → 26 parts; an L-block guarded from one arm's
-//!    tip 2 → 1 part.
+//!    kept while fewer tets are left over (`recentre_rounds` per round). The effect is
+//!    real but erratic (a moved guard can also lose ground to its neighbours). Measured parts
+//!    for 0 / 1 / 2 / 4 recentring steps per round: fandisk 66 / 32 / 16 / 22, bunny
+//!    49 / 34 / 40 / 46, rocker-arm 38 / 36 / 38 / 41, torus-cone demo 64 / 40 / 35 / 26;
+//!    each step costs about one regrowth (+0.5–1 s at 130k tets); default 2. An L-block
+//!    guarded from one arm's tip: 2 → 1 part.
 //! 4. **Global rounds** (beyond the paper): the tets no guard could take form leftover
 //!    components; new guards are chosen inside them (a greedy cover of the leftover tets by
 //!    what each candidate could take in the whole mesh) and *everything* is regrown from the
@@ -104,7 +107,7 @@ pub struct Options {
     pub max_rounds: usize,
     /// Recentring steps after the first growth: each moves every part's guard to the
     /// Chebyshev centre of its kernel and regrows, kept while fewer tets are left over
-    /// (default 4; needs `chebyshev`).
+    /// (default 2; needs `chebyshev`).
     pub recentre_rounds: usize,
 }
 
@@ -120,7 +123,7 @@ impl Default for Options {
             global_min_tets: 16,
             leftover_candidates: 16,
             max_rounds: 64,
-            recentre_rounds: 4,
+            recentre_rounds: 2,
         }
     }
 }
