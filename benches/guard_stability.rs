@@ -73,13 +73,12 @@ fn bumped(s: &Surface) -> (Surface, f64) {
     (out, diag)
 }
 
-fn front(s: Surface, name: &str) -> pipeline::Run {
+fn front(s: Surface) -> stardec::Result<pipeline::Run> {
     let opts = RunOptions {
         until: Some(Stage::Visibility),
         ..RunOptions::default()
     };
     pipeline::run(Input::Surface(s), &opts, &Progress::hidden())
-        .unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
 fn guards(run: &pipeline::Run, method: Method) -> Vec<Point> {
@@ -126,8 +125,15 @@ fn main() {
             panic!("{path}: not a surface")
         };
         let (b, diag) = bumped(&s);
-        let r0 = front(s, name);
-        let r1 = front(b, &format!("{name} (bumped)"));
+        let r0 = front(s).unwrap_or_else(|e| panic!("{name}: {e}"));
+        // A bump can make a thin region self-intersect: the model is then reported, not run.
+        let r1 = match front(b) {
+            Ok(r) => r,
+            Err(e) => {
+                println!("| {name} | — | — | — | — | — | — | bumped surface refused: {e} |");
+                continue;
+            }
+        };
         for (mname, m) in [
             ("greedy", Method::Greedy),
             ("ilp", Method::Ilp),
