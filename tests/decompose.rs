@@ -281,13 +281,10 @@ fn certify_detects_a_non_star_part() {
     let edge = certify(&m, &parts, &[[1.0, 2.0, 0.5]]).unwrap();
     assert!(edge[0].certified && !edge[0].strict, "{:?}", edge[0]);
     // Two separated parts in one id are not face-connected.
-    let mut split = vec![0u32; m.tets.len()];
     let c = |t: usize| m.corners(t).iter().map(|p| p[0]).sum::<f64>() / 4.0;
-    for t in 0..m.tets.len() {
-        if c(t) > 3.0 && c(t) < 4.0 {
-            split[t] = 1;
-        }
-    }
+    let split: Vec<u32> = (0..m.tets.len())
+        .map(|t| u32::from(c(t) > 3.0 && c(t) < 4.0))
+        .collect();
     let cs = certify(&m, &split, &[[0.9, 0.9, 0.5], [3.5, 0.5, 0.5]]).unwrap();
     assert!(!cs[0].face_connected && !cs[0].certified);
     assert!(cs[1].certified);

@@ -165,6 +165,12 @@ struct State<'a> {
     new_exclusive: usize,
     /// Guards that gained exclusive tets since the last refresh.
     dirty: Vec<bool>,
+    /// Per region position: the guard of its single live option once it has only one
+    /// (`NONE` before).
+    only: Vec<u32>,
+    /// Every (guard, node) that became ready since the last refresh (a superset of the
+    /// current frontier, compacted at each refresh).
+    frontier: Vec<(u32, u32)>,
 }
 
 impl<'a> State<'a> {
@@ -192,6 +198,15 @@ impl<'a> State<'a> {
                 }
             }
         }
+        let only: Vec<u32> = (0..n)
+            .map(|l| {
+                if counts[l + 1] - counts[l] == 1 {
+                    opts[counts[l]].0
+                } else {
+                    NONE
+                }
+            })
+            .collect();
         State {
             region,
             graphs,
@@ -206,6 +221,8 @@ impl<'a> State<'a> {
             heap: BinaryHeap::new(),
             new_exclusive: 0,
             dirty: vec![true; graphs.len()],
+            only,
+            frontier: Vec::new(),
         }
     }
 
@@ -216,20 +233,6 @@ impl<'a> State<'a> {
             return;
         }
         self.new_exclusive = 0;
-        let n = self.colour.len();
-        let mut only = vec![NONE; n];
-        for l in 0..n {
-            if self.colour[l] != NONE || self.live[l] != 1 {
-                continue;
-            }
-            if let Some(&(j, _)) = self
-                .options(l)
-                .iter()
-                .find(|&&(j, w)| self.alive[j as usize][w as usize])
-            {
-                only[l] = j;
-            }
-        }
         let graphs = self.graphs;
         for (k, g) in graphs.iter().enumerate() {
             if !self.dirty[k] {
@@ -244,20 +247,24 @@ impl<'a> State<'a> {
                     g.members
                         .row(v)
                         .iter()
-                        .filter(|&&t| only[self.pos(t)] == k as u32)
+                        .filter(|&&t| {
+                            let l = self.pos(t);
+                            self.colour[l] == NONE && self.only[l] == k as u32
+                        })
                         .count() as u64
                 })
                 .collect();
             self.excl_cost[k] = exclusive_stakes(g, &w, &self.alive[k]);
         }
         self.heap.clear();
-        for (k, g) in graphs.iter().enumerate() {
-            for v in 0..g.n_nodes() {
-                if self.ready(k as u32, v as u32) {
-                    self.push(k as u32, v as u32);
-                }
-            }
+        let mut frontier = std::mem::take(&mut self.frontier);
+        frontier.sort_unstable();
+        frontier.dedup();
+        frontier.retain(|&(k, v)| self.ready(k, v));
+        for &(k, v) in &frontier {
+            self.push(k, v);
         }
+        self.frontier = frontier;
     }
 
     #[inline]
@@ -298,15 +305,10 @@ impl<'a> State<'a> {
             // contested region by distance would cut both guards' exclusive regions).
             Priority::Exclusive => {
                 let stake = c > 0 || best_other > 0;
-                let consistent = std::env::var("STARDEC_IDX").is_ok();
                 (
                     c as i64 - best_other as i64,
                     stake,
-                    if stake || consistent {
-                        -(k as i64)
-                    } else {
-                        near
-                    },
+                    if stake { -(k as i64) } else { near },
                 )
             }
         };
@@ -316,6 +318,7 @@ impl<'a> State<'a> {
     fn push(&mut self, k: u32, v: u32) {
         let key = self.key(k, v);
         self.heap.push((key, k, v));
+        self.frontier.push((k, v));
     }
 
     #[inline]
@@ -350,6 +353,7 @@ impl<'a> State<'a> {
                         .find(|&&(i, w)| i != j && self.alive[i as usize][w as usize])
                     {
                         self.dirty[i as usize] = true;
+                        self.only[l] = i;
                     }
                 }
                 for &(i, w) in self.options(l) {
@@ -402,26 +406,14 @@ impl<'a> State<'a> {
 }
 
 /// Grow the guards of `graphs` (guard `k` = `graphs[k]`) over `region`. Returns the guard
-/// index of each region position, or `NONE` for tets no guard could take. With `premerge`
-/// the roots of every DAG (the guards' one-rings) are merged first, guards in order;
-/// without (regrowth of existing parts, whose roots are the tets along their border), roots
-/// compete in the queue like every other node.
-pub(crate) fn grow(
-    region: &Region,
-    graphs: &[Graph],
-    priority: Priority,
-    premerge: bool,
-) -> Vec<u32> {
+/// index of each region position, or `NONE` for tets no guard could take.
+pub(crate) fn grow(region: &Region, graphs: &[Graph], priority: Priority) -> Vec<u32> {
     let mut st = State::new(region, graphs, priority);
     // 1. One-rings: the roots of each guard's DAG, guards in order.
     for (k, g) in graphs.iter().enumerate() {
         for v in 0..g.n_nodes() {
             if g.n_pred[v] == 0 && st.alive[k][v] {
-                if premerge {
-                    st.merge(k as u32, v as u32);
-                } else {
-                    st.push(k as u32, v as u32);
-                }
+                st.merge(k as u32, v as u32);
             }
         }
     }

@@ -10,18 +10,24 @@
 //!    after its predecessors" ([`Rule`]: the face-based rule that makes every part star-shaped
 //!    *by construction*, the paper's vertex one-ring rule `T̃`, or both), cycles contracted,
 //!    and the cost `f(g, n)` on a spanning forest.
-//! 3. **Grow** (paper §4.2): pre-merge one-rings, then exclusive nodes, then the largest cost
-//!    difference first.
-//! 4. **Certify** every part exactly ([`certify()`]); a part that fails — or has no point
+//! 3. **Grow** (paper §4.2): pre-merge one-rings, then exclusive nodes, then by [`Priority`]
+//!    (default: exclusive stakes, refreshed during the growth; the paper's cost difference is
+//!    available).
+//! 4. **Global rounds** (beyond the paper): the tets no guard could take form leftover
+//!    components; new guards are chosen inside them (a greedy cover of the leftover tets by
+//!    what each candidate could take in the whole mesh) and *everything* is regrown from the
+//!    enlarged guard set, a few times. Regrowing lets a new guard's part take its natural
+//!    shape instead of being walled in by the staircase boundary of a leftover.
+//! 5. **Certify** every part exactly ([`certify()`]); a part that fails — or has no point
 //!    strictly inside its kernel — is *repaired*: reduced to its largest subset closed under
 //!    the strict face rule; the removed tets return to the leftovers. Never reported as
 //!    certified unless it is.
-//! 5. **Leftovers**: each face-connected component of uncoloured tets gets its own guard(s)
-//!    and grows again, until every tet has a part (`leftover_rounds` counts the rounds).
-//! 6. **Merge** (beyond the paper, optional): adjacent parts whose union is still star-shaped
+//! 6. **Local leftover rounds** (the paper's iteration): each remaining leftover component
+//!    gets its own guard(s), grown inside it only, until every tet has a part.
+//! 7. **Merge** (beyond the paper, optional): adjacent parts whose union is still star-shaped
 //!    with a kernel that has interior are merged (exact test; the new guard is an old guard or
 //!    the union's Chebyshev centre, inserted).
-//! 7. **Centres**: the Chebyshev centre of each part's kernel (LP, HiGHS), accepted only when
+//! 8. **Centres**: the Chebyshev centre of each part's kernel (LP, HiGHS), accepted only when
 //!    strictly inside every boundary face and inside the part (exact); otherwise the guard when
 //!    it is strict. The ball map needs such a point.
 //!
@@ -30,8 +36,15 @@
 //! a final exact audit (a failure is an error, never a silently wrong result). Deterministic:
 //! parallel stages combine results in a fixed order; ties break by index.
 //!
-//! Cost: O(k · n) exact tests and graph work for k guards over n tets (parallel over guards),
-//! O(n log n) for the growth's priority queue, one small LP per part; see each submodule.
+//! What limits the part count: a guard can only take tets it sees *entirely*, and only if
+//! every tet on the way from the guard is in its part too; a tet that straddles a shadow
+//! surface near a silhouette therefore costs the guard the whole cone behind it. With guards
+//! chosen to see the boundary vertices (paper §3), typically 5–40 % of the tets are out of
+//! every guard's reach and need new guards (see the benchmark `benches/decompose.rs`).
+//!
+//! Cost: per guard O(a) exact tests and graph work for its `a` reachable tets (face rule),
+//! O(N log N) for the priority queue over all N (guard, tet) options, one small LP per
+//! part and per merge attempt; see each submodule.
 
 pub mod certify;
 mod dependency;
@@ -72,9 +85,10 @@ pub struct Options {
     /// Compute the Chebyshev centre of each part's kernel by LP (default true). Without it the
     /// centre is the guard (strict parts only).
     pub chebyshev: bool,
-    /// Global rounds: while a leftover component has at least `global_min_tets` tets, give
-    /// each such component one new guard and regrow *all* parts from scratch with the larger
-    /// guard set (default 8 rounds).
+    /// Global rounds: while leftover components of at least `global_min_tets` tets remain,
+    /// add guards that cover them (greedy over candidates inside them, each judged by what it
+    /// could take in the whole mesh) and regrow *all* parts from scratch with the larger guard
+    /// set (default 3 rounds).
     pub global_rounds: usize,
     /// Smallest leftover component that gets a guard in a global round (default 16 tets).
     pub global_min_tets: usize,
@@ -92,7 +106,7 @@ impl Default for Options {
             strict: true,
             merge: true,
             chebyshev: true,
-            global_rounds: 8,
+            global_rounds: 3,
             global_min_tets: 16,
             leftover_candidates: 16,
             max_rounds: 64,
@@ -336,12 +350,12 @@ fn grow_regions(
                 tets: r,
                 local: &local,
                 allowed: None,
-                colour: None,
             };
             gs.par_iter()
                 .map(|&k| {
                     let g = &metas[k as usize].position;
-                    dependency::build(&ctx, &region, NONE, g, opts.rule, opts.strict)
+                    let roots = ed.tets_containing(g);
+                    dependency::build(&ctx, &region, g, &roots, opts.rule, opts.strict)
                 })
                 .collect()
         })
@@ -356,9 +370,8 @@ fn grow_regions(
                 tets: r,
                 local: &local,
                 allowed: None,
-                colour: None,
             };
-            grow::grow(&region, gr, opts.priority, true)
+            grow::grow(&region, gr, opts.priority)
         })
         .collect();
     for ((r, gs), res) in regions.iter().zip(guards).zip(&results) {
@@ -422,9 +435,8 @@ fn certify_and_repair(
     (repaired, removed)
 }
 
-/// Leftover components and, for each, one new guard (global rounds) or a full greedy cover
-/// (local rounds). Components smaller than `min_tets` get none. Choices are in component
-/// order.
+/// Leftover components (at least `min_tets` tets) and, for each, a greedy cover of its tets
+/// by guards inside it (at most `max_picks`). Choices are in component order.
 fn choose_leftover_guards(
     ed: &MeshEditor,
     colour: &[u32],
@@ -445,21 +457,17 @@ fn choose_leftover_guards(
         }
     }
     let ctx = context(ed, Some(&vt));
+    let picker = leftovers::Picker {
+        ctx,
+        vertex_tets: &vt,
+        on_boundary: &on_boundary,
+        rule: opts.rule,
+        strict: opts.strict,
+        max_candidates: opts.leftover_candidates,
+    };
     let choices: Vec<Vec<leftovers::Choice>> = comps
         .par_iter()
-        .map(|c| {
-            leftovers::choose(
-                &ctx,
-                &vt,
-                &on_boundary,
-                c,
-                &local,
-                opts.rule,
-                opts.strict,
-                opts.leftover_candidates,
-                max_picks,
-            )
-        })
+        .map(|c| leftovers::choose(&picker, c, &local, max_picks))
         .collect();
     choices.into_iter().flatten().collect()
 }
@@ -535,12 +543,12 @@ pub fn decompose(
     bar.finish();
     timings.insert = t0.elapsed().as_secs_f64();
     let needs_vt = opts.rule != Rule::Face;
-    let n = ed.mesh.tets.len();
 
     // 2-3. Growth from the guards, then global rounds: one new guard per large leftover
     // component and a regrowth of everything. New guards are not inserted yet (the rule works
     // for any point strictly inside a tet), so the mesh and the cached DAGs stay valid.
     let bar = progress.stage("grow", opts.global_rounds as u64 + 1);
+    let n = ed.mesh.tets.len();
     let vt = needs_vt.then(|| ed.mesh.vertex_tets());
     let all: Vec<u32> = (0..n as u32).collect();
     let identity: Vec<u32> = all.clone();
@@ -553,12 +561,14 @@ pub fn decompose(
             tets: &all,
             local: &identity,
             allowed: None,
-            colour: None,
         };
         let ctx = context(&ed, vt.as_ref());
         let fresh: Vec<dependency::Graph> = metas[graphs.len()..]
             .par_iter()
-            .map(|m| dependency::build(&ctx, &region, NONE, &m.position, opts.rule, opts.strict))
+            .map(|m| {
+                let roots = ed.tets_containing(&m.position);
+                dependency::build(&ctx, &region, &m.position, &roots, opts.rule, opts.strict)
+            })
             .collect();
         graphs.extend(fresh);
         timings.dependency += t.elapsed().as_secs_f64();
@@ -566,7 +576,7 @@ pub fn decompose(
         colour = if graphs.is_empty() {
             vec![NONE; n]
         } else {
-            grow::grow(&region, &graphs, opts.priority, true)
+            grow::grow(&region, &graphs, opts.priority)
         };
         timings.grow += t.elapsed().as_secs_f64();
         let left = colour.iter().filter(|&&c| c == NONE).count();
@@ -590,7 +600,29 @@ pub fn decompose(
         } else {
             opts.global_min_tets.max(1)
         };
-        let choices = choose_leftover_guards(&ed, &colour, opts, min_tets, 1);
+        let choices = {
+            let vtx = ed.mesh.vertex_tets();
+            let on_boundary = boundary_vertex_flags(&ed);
+            let comps: Vec<Vec<u32>> = leftovers::components(&ed.neighbors, &colour)
+                .into_iter()
+                .filter(|c| c.len() >= min_tets)
+                .collect();
+            let mut local = vec![NONE; n];
+            for c in &comps {
+                for (i, &tt) in c.iter().enumerate() {
+                    local[tt as usize] = i as u32;
+                }
+            }
+            let picker = leftovers::Picker {
+                ctx: context(&ed, Some(&vtx)),
+                vertex_tets: &vtx,
+                on_boundary: &on_boundary,
+                rule: opts.rule,
+                strict: opts.strict,
+                max_candidates: opts.leftover_candidates,
+            };
+            leftovers::choose_global(&picker, &comps, &local, &colour, min_tets)
+        };
         timings.leftovers += t.elapsed().as_secs_f64();
         if choices.is_empty() {
             break;
