@@ -156,6 +156,10 @@ pub enum Fix {
         bad_after_split: usize,
         bad_after: usize,
     },
+    /// Refinement rounds that ended worse than an earlier state were undone: the map is the
+    /// best state reached (the fixes listed before this one), with `bad_after` bad tets
+    /// instead of `bad_before`.
+    Rollback { bad_before: usize, bad_after: usize },
 }
 
 /// Minimum and mean of a per-tet quantity.

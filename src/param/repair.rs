@@ -697,10 +697,17 @@ impl State {
         self.smooth(&mut bad, limits.lp_rings, fixes);
         let mut added = 0;
         let mut best = bad.len();
+        // The state with the fewest bad tets so far (with its bad set and the length of the
+        // fix log then): a refinement round can make things worse, and the result is the
+        // best state reached, not the last one.
+        let mut snapshot: Option<(State, BTreeSet<u32>, usize)> = None;
         let mut stalled = 0;
         for round in 1..=limits.max_rounds {
             if bad.is_empty() || added >= limits.max_added || stalled >= STALL_ROUNDS {
                 break;
+            }
+            if snapshot.as_ref().map_or(true, |s| bad.len() < s.1.len()) {
+                snapshot = Some((self.clone(), bad.clone(), fixes.len()));
             }
             let before = bad.len();
             let (interior, boundary) =
@@ -724,6 +731,16 @@ impl State {
                 stalled = 0;
             } else {
                 stalled += 1;
+            }
+        }
+        if let Some((state, set, nfix)) = snapshot {
+            if set.len() < bad.len() {
+                *self = state;
+                fixes.truncate(nfix);
+                fixes.push(Fix::Rollback {
+                    bad_before: bad.len(),
+                    bad_after: set.len(),
+                });
             }
         }
     }
