@@ -77,7 +77,9 @@ pub(crate) fn kernel_center(
         // n·p + r ≤ d  (unit normals: r is the distance to every plane)
         pb.add_row(..=*d, [(x, n[0]), (y, n[1]), (z, n[2]), (r, 1.0)]);
     }
-    let mut model = pb.optimise(Sense::Minimise);
+    let Ok(mut model) = pb.try_optimise(Sense::Minimise) else {
+            return Default::default();
+        };
     model.make_quiet();
     let _ = model.try_set_option("parallel", "off");
     let Ok(solved) = model.try_solve() else {

@@ -54,6 +54,8 @@ const KAPPA: f64 = 1e-4;
 const PENALTY: f64 = 100.0 / KAPPA;
 /// Rounds without a new best count after which refinement stops.
 const STALL_ROUNDS: usize = 6;
+/// Refinement stops when the bad tets exceed twice the best count plus this.
+const DIVERGE_SLACK: usize = 8;
 
 /// Limits of [`State::fix`].
 #[derive(Clone, Copy, Debug)]
@@ -96,7 +98,22 @@ impl State {
             .iter()
             .map(|p| direction(p, &pole_pos))
             .collect();
-        let mapped = dirs.iter().zip(radii).map(|(u, &r)| scale(r, u)).collect();
+        // A computed radius outside (0, 1) at an interior vertex (a poor fit) is clamped into
+        // it, so that every free inverse radius is finite (the exact checks then decide).
+        let radii: Vec<f64> = radii
+            .iter()
+            .enumerate()
+            .map(|(v, &r)| {
+                if v as u32 == pole || mesh.is_boundary[v] || (r > 0.0 && r < 1.0) {
+                    r
+                } else if r >= 1.0 {
+                    1.0 - 1e-6
+                } else {
+                    1e-6
+                }
+            })
+            .collect();
+        let mapped = dirs.iter().zip(&radii).map(|(u, &r)| scale(r, u)).collect();
         let s = radii
             .iter()
             .map(|&r| if r > 0.0 { 1.0 / r } else { f64::INFINITY })
@@ -332,7 +349,11 @@ impl State {
             row.push((slack, 1.0));
             pb.add_row((kappa - fixed).., row);
         }
-        let mut model = pb.optimise(Sense::Minimise);
+        let t0 = std::time::Instant::now();
+        let nrows = tets.len();
+        let Ok(mut model) = pb.try_optimise(Sense::Minimise) else {
+            return Default::default();
+        };
         model.make_quiet();
         // Sequential simplex: the same answer whatever the machine's thread count.
         let _ = model.try_set_option("parallel", "off");
@@ -344,6 +365,7 @@ impl State {
         if solved.status() != HighsModelStatus::Optimal {
             return 0;
         }
+        if std::env::var("LPDBG").is_ok() { eprintln!("LP vars {} rows {} bad {} {:.3}s", vars.len(), nrows, bad.len(), t0.elapsed().as_secs_f64()); }
         let sol = solved.get_solution();
         let x = sol.columns();
         let old: Vec<f64> = vars.iter().map(|&v| self.s[v as usize]).collect();
@@ -731,6 +753,10 @@ impl State {
                 stalled = 0;
             } else {
                 stalled += 1;
+                if bad.len() > 2 * best + DIVERGE_SLACK {
+                    // Diverging (every split adding bad tets): more rounds only cost time.
+                    break;
+                }
             }
         }
         if let Some((state, set, nfix)) = snapshot {
@@ -778,7 +804,9 @@ fn chebyshev_centre(faces: &[[Point; 3]]) -> Option<(Point, f64)> {
             [(x, n[0]), (y, n[1]), (z, n[2]), (r, 1.0)],
         );
     }
-    let mut model = pb.optimise(Sense::Minimise);
+    let Ok(mut model) = pb.try_optimise(Sense::Minimise) else {
+            return Default::default();
+        };
     model.make_quiet();
     let _ = model.try_set_option("parallel", "off");
     let _ = model.try_set_option("threads", 1);
