@@ -28,6 +28,7 @@ pub(crate) struct Refiner {
 
 /// What a split changed.
 pub(crate) struct Split {
+    #[cfg_attr(not(test), allow(dead_code))]
     pub new_vertex: u32,
     /// Tets modified or created.
     pub tets: Vec<u32>,

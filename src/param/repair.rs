@@ -349,8 +349,6 @@ impl State {
             row.push((slack, 1.0));
             pb.add_row((kappa - fixed).., row);
         }
-        let t0 = std::time::Instant::now();
-        let nrows = tets.len();
         let Ok(mut model) = pb.try_optimise(Sense::Minimise) else {
             return Default::default();
         };
@@ -365,7 +363,7 @@ impl State {
         if solved.status() != HighsModelStatus::Optimal {
             return 0;
         }
-        if std::env::var("LPDBG").is_ok() { eprintln!("LP vars {} rows {} bad {} {:.3}s", vars.len(), nrows, bad.len(), t0.elapsed().as_secs_f64()); }
+        
         let sol = solved.get_solution();
         let x = sol.columns();
         let old: Vec<f64> = vars.iter().map(|&v| self.s[v as usize]).collect();
@@ -667,6 +665,8 @@ impl State {
         bad: &mut BTreeSet<u32>,
         new_radius: &(dyn Fn(&Point, f64, f64) -> f64 + Sync),
         budget: usize,
+        slack: i64,
+        by_gain: bool,
     ) -> (usize, usize) {
         let list: Vec<u32> = bad.iter().copied().collect();
         let (mut interior, mut boundary) = (0, 0);
@@ -677,22 +677,35 @@ impl State {
             if !bad.contains(&t) {
                 continue;
             }
-            // Every valid split of the tet's edges, planned; the one leaving the fewest bad
-            // tets around its new vertex wins (ties: the order of `edge_order`).
-            let mut best: Option<Plan> = None;
+            // Every valid split of the tet's edges, planned; the one with the smallest change
+            // in bad tets around the edge wins (ties: the order of `edge_order`); it is made
+            // only if that change is below `slack` (0: strictly fewer bad tets; MAX: any).
+            let mut best: Option<(i64, Plan)> = None;
             for (a, b) in self.edge_order(t) {
                 if let Some(p) = self.plan_split(a, b, new_radius) {
-                    if best.as_ref().map_or(true, |q| p.bad < q.bad) {
-                        best = Some(p);
+                    let before = self
+                        .mesh
+                        .edge_tets(a, b)
+                        .iter()
+                        .filter(|x| bad.contains(x))
+                        .count();
+                    let gain = p.bad as i64 - before as i64;
+                    // `by_gain`: the smallest change wins; otherwise the fewest bad left.
+                    let key = if by_gain { gain } else { p.bad as i64 };
+                    if best.as_ref().map_or(true, |q| key < q.0) {
+                        best = Some((key, p));
                     }
-                    if best.as_ref().is_some_and(|q| q.bad == 0) {
+                    if best.as_ref().is_some_and(|q| q.1.bad == 0) {
                         break;
                     }
                 }
             }
-            let Some(plan) = best else {
+            let Some((key, plan)) = best else {
                 continue;
             };
+            if slack != i64::MAX && key >= slack {
+                continue;
+            }
             let Some(split) = self.apply(&plan) else {
                 continue;
             };
@@ -717,31 +730,105 @@ impl State {
         self.mesh.build_vertex_tets();
         let mut bad: BTreeSet<u32> = bad.into_iter().collect();
         self.smooth(&mut bad, limits.lp_rings, fixes);
-        let mut added = 0;
+        if bad.is_empty() {
+            return;
+        }
+        // Refinement is a greedy search whose outcome is sensitive to its choices: a fixed
+        // portfolio of strategies is tried in order from the same start, stopping at the
+        // first that leaves no bad tet, keeping the best (first on ties) otherwise.
+        // A strategy is a list of phases `(slacks, by_gain)`, each run from the best state
+        // of the previous one (see `refine_rounds`).
+        const ANY: i64 = i64::MAX;
+        let strategies: [&[(&[i64], bool)]; 3] = [
+            // Aggressive rounds (one split per bad tet), then careful ones.
+            &[(&[ANY], false), (&[0, 1, ANY], true)],
+            // Careful rounds only.
+            &[(&[0, 1, ANY], true)],
+            // Aggressive rounds choosing by local gain, then careful ones.
+            &[(&[ANY], true), (&[0, 1, ANY], true)],
+        ];
+        let start = (self.clone(), bad.clone());
+        let mut best: Option<(State, BTreeSet<u32>, Vec<Fix>)> = None;
+        for strategy in strategies {
+            let (mut state, mut set) = (start.0.clone(), start.1.clone());
+            let mut log = fixes.clone();
+            let (mut added, mut round) = (0, 0);
+            for &(slacks, by_gain) in strategy {
+                if set.is_empty() {
+                    break;
+                }
+                state.refine_rounds(
+                    &mut set,
+                    new_radius,
+                    limits,
+                    slacks,
+                    by_gain,
+                    &mut added,
+                    &mut round,
+                    &mut log,
+                );
+            }
+            let done = set.is_empty();
+            if best.as_ref().map_or(true, |b| set.len() < b.1.len()) {
+                best = Some((state, set, log));
+            }
+            if done {
+                break;
+            }
+        }
+        if let Some((state, _, log)) = best {
+            *self = state;
+            *fixes = log;
+        }
+    }
+
+    /// Rounds of refinement + moves (at most `limits.max_rounds`), ending in the best state
+    /// reached. In each round the first slack of `slacks` that allows a split is used (see
+    /// [`State::refine_pass`]).
+    #[allow(clippy::too_many_arguments)]
+    fn refine_rounds(
+        &mut self,
+        bad: &mut BTreeSet<u32>,
+        new_radius: &(dyn Fn(&Point, f64, f64) -> f64 + Sync),
+        limits: Limits,
+        slacks: &[i64],
+        by_gain: bool,
+        added: &mut usize,
+        round: &mut usize,
+        fixes: &mut Vec<Fix>,
+    ) {
         let mut best = bad.len();
         // The state with the fewest bad tets so far (with its bad set and the length of the
         // fix log then): a refinement round can make things worse, and the result is the
         // best state reached, not the last one.
         let mut snapshot: Option<(State, BTreeSet<u32>, usize)> = None;
         let mut stalled = 0;
-        for round in 1..=limits.max_rounds {
-            if bad.is_empty() || added >= limits.max_added || stalled >= STALL_ROUNDS {
+        for _ in 0..limits.max_rounds {
+            if bad.is_empty() || *added >= limits.max_added || stalled >= STALL_ROUNDS {
                 break;
             }
             if snapshot.as_ref().map_or(true, |s| bad.len() < s.1.len()) {
                 snapshot = Some((self.clone(), bad.clone(), fixes.len()));
             }
+            *round += 1;
             let before = bad.len();
-            let (interior, boundary) =
-                self.refine_pass(&mut bad, new_radius, limits.max_added - added);
-            added += interior + boundary;
+            let mut done = (0, 0);
+            for &slack in slacks {
+                done =
+                    self.refine_pass(bad, new_radius, limits.max_added - *added, slack, by_gain);
+                if done.0 + done.1 > 0 {
+                    break;
+                }
+            }
+            let (interior, boundary) = done;
+            *added += interior + boundary;
             if interior + boundary == 0 {
                 break;
             }
             let after_split = bad.len();
-            self.smooth(&mut bad, limits.lp_rings, fixes);
+            self.smooth(bad, limits.lp_rings, fixes);
             fixes.push(Fix::Refine {
-                round,
+                round: *round,
                 edges_split: interior + boundary,
                 boundary_edges_split: boundary,
                 bad_before: before,
@@ -767,6 +854,7 @@ impl State {
                     bad_before: bad.len(),
                     bad_after: set.len(),
                 });
+                *bad = set;
             }
         }
     }
