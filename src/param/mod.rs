@@ -37,6 +37,7 @@
 //! validation and adjacency O(n log n); MFS fit O(m·s²) per tried offset; evaluation
 //! O((n + b)·s); exact checks O(n); FEM O(nnz(L)) for the Cholesky factor.
 
+mod chord;
 pub mod fem;
 pub mod grid;
 mod kernel;
@@ -87,6 +88,16 @@ pub struct Options {
     /// Rings of neighbours around the bad tets whose inverse radii the joint radial LP may
     /// move.
     pub lp_rings: usize,
+    /// Start interior vertices at their image under the cone map (linear on every cone from
+    /// the pole over a boundary face onto its chord cone; see `chord`) instead of
+    /// `w · direction`. Far fewer initial defects on parts with long or thin regions, where a
+    /// harmonic `w` is nearly flat.
+    #[serde(default = "default_true")]
+    pub cone_start: bool,
+}
+
+fn default_true() -> bool {
+    true
 }
 
 impl Default for Options {
@@ -102,6 +113,7 @@ impl Default for Options {
             max_added_vertices: 0,
             move_guard: true,
             lp_rings: 2,
+            cone_start: true,
         }
     }
 }
@@ -804,6 +816,15 @@ fn finish(
             v as u32 != prep.guard && !prep.is_boundary[v] && !(radii[v] > 0.0 && radii[v] < 1.0)
         })
         .count();
+    // Interior radii relative to the chord polyhedron of the mapped boundary (see `chord`).
+    let rho = chord::chord_factors(
+        &part.positions,
+        &prep.boundary_triangles,
+        &prep.is_boundary,
+        &prep.pole,
+        prep.guard,
+    );
+    let radii: Vec<f64> = radii.iter().zip(&rho).map(|(r, k)| r * k).collect();
     let parent = parent.unwrap_or_else(|| (0..part.tets.len() as u32).collect());
     let mesh = refine::Refiner::with_parent(
         part,
@@ -812,6 +833,20 @@ fn finish(
         parent,
     );
     let mut state = repair::State::new(mesh, prep.guard, prep.pole, &radii);
+    if options.cone_start {
+        let cone = chord::cone_map(
+            &part.positions,
+            &prep.boundary_triangles,
+            &prep.is_boundary,
+            &prep.pole,
+            prep.guard,
+        );
+        for (v, x) in cone.into_iter().enumerate() {
+            if let Some(x) = x {
+                state.set_pos(v as u32, x);
+            }
+        }
+    }
     let (initial_inverted, initial_flat, bad) = classify(&state.mapped, &state.mesh.tets);
     if options.repair && !bad.is_empty() {
         let max_added = if options.max_added_vertices == 0 {

@@ -35,8 +35,19 @@
 //!   strictly on their inner side (exact, [`Refiner::split_is_valid`]); splits are recorded so
 //!   that [`super::verify()`] can replay them.
 //!
-//! Termination: at most `max_rounds` rounds and `max_added` new vertices, and 6 rounds without
-//! a new best count; what is left is reported ([`super::BallMap::bad_tets`]), never hidden.
+//! Search. Refinement is greedy and its outcome sensitive to its choices, so it is run as a
+//! fixed portfolio of strategies from the same start (after the first moves), stopping at the
+//! first that leaves no bad tet and keeping the best otherwise: (1) aggressive rounds — every
+//! bad tet gets the split leaving the fewest bad tets around its new vertex — then careful
+//! rounds from the best state reached; (2) careful rounds only — a split is made only if it
+//! reduces the bad tets around its edge, or when no split does, keeps their number, or when
+//! none does either, any; (3) aggressive rounds choosing by that local change, then careful.
+//! Each phase ends in the best state it reached (a round that makes things worse is undone,
+//! [`Fix::Rollback`]), so a part is never left worse than after the first moves.
+//!
+//! Termination: per phase at most `max_rounds` rounds, `max_added` new vertices in all, 6
+//! rounds without a new best count, and a stop when the bad tets exceed twice the best count
+//! plus 8 (diverging); what is left is reported ([`super::BallMap::bad_tets`]), never hidden.
 //!
 //! Cost per round: O(k·d) for the sweeps (`k` bad tets, degree `d`), one LP over the O(k·d^r)
 //! vertices of the neighbourhood, one 4-unknown LP per relocated vertex, O(d) per split.
@@ -163,7 +174,7 @@ impl State {
     }
 
     /// Move `v` to the ball point `x` (`x ≠ 0`).
-    fn set_pos(&mut self, v: u32, x: Point) {
+    pub fn set_pos(&mut self, v: u32, x: Point) {
         let r = norm(&x);
         self.dirs[v as usize] = [x[0] / r, x[1] / r, x[2] / r];
         self.s[v as usize] = 1.0 / r;
