@@ -31,7 +31,13 @@ pub(crate) fn chord_factors(
         .iter()
         .map(|p| super::direction(p, pole))
         .collect();
-    let hits = ray_faces(positions, boundary_triangles, is_boundary, pole, pole_vertex);
+    let hits = ray_faces(
+        positions,
+        boundary_triangles,
+        is_boundary,
+        pole,
+        pole_vertex,
+    );
     (0..positions.len())
         .map(|v| {
             let Some(k) = hits[v] else {
@@ -71,7 +77,13 @@ pub(crate) fn cone_map(
         .iter()
         .map(|p| super::direction(p, pole))
         .collect();
-    let hits = ray_faces(positions, boundary_triangles, is_boundary, pole, pole_vertex);
+    let hits = ray_faces(
+        positions,
+        boundary_triangles,
+        is_boundary,
+        pole,
+        pole_vertex,
+    );
     (0..positions.len())
         .map(|v| {
             let k = hits[v]?;

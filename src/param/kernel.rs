@@ -78,8 +78,8 @@ pub(crate) fn kernel_center(
         pb.add_row(..=*d, [(x, n[0]), (y, n[1]), (z, n[2]), (r, 1.0)]);
     }
     let Ok(mut model) = pb.try_optimise(Sense::Minimise) else {
-            return Default::default();
-        };
+        return Default::default();
+    };
     model.make_quiet();
     let _ = model.try_set_option("parallel", "off");
     let Ok(solved) = model.try_solve() else {

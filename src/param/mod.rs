@@ -550,7 +550,8 @@ fn run(part: &TetMesh, guard: u32, options: &Options, method: Method) -> Result<
 
 /// Whether map `a` is better than map `b`: a success, or fewer bad tets.
 fn better(a: &BallMap, b: &BallMap) -> bool {
-    (a.success && !b.success) || (a.success == b.success && a.inverted + a.flat < b.inverted + b.flat)
+    (a.success && !b.success)
+        || (a.success == b.success && a.inverted + a.flat < b.inverted + b.flat)
 }
 
 /// Map about an inserted pole; on a pole not strictly inside the kernel, or a defective map,
@@ -663,8 +664,7 @@ fn pole_star_certificate(prep: &Prepared<'_>, pole: &Point) -> Result<()> {
 /// The part with its guard moved to the Chebyshev centre of its feasible region, and the
 /// radius of the ball around it, when that region has an interior.
 fn moved_guard(prep: &Prepared<'_>) -> Option<(TetMesh, f64)> {
-    let (c, radius) =
-        kernel::kernel_center(prep.part, Some(prep.guard), &prep.boundary_triangles)?;
+    let (c, radius) = kernel::kernel_center(prep.part, Some(prep.guard), &prep.boundary_triangles)?;
     if c == prep.pole {
         return None;
     }
@@ -826,12 +826,8 @@ fn finish(
     );
     let radii: Vec<f64> = radii.iter().zip(&rho).map(|(r, k)| r * k).collect();
     let parent = parent.unwrap_or_else(|| (0..part.tets.len() as u32).collect());
-    let mesh = refine::Refiner::with_parent(
-        part,
-        &prep.boundary_faces,
-        prep.is_boundary.clone(),
-        parent,
-    );
+    let mesh =
+        refine::Refiner::with_parent(part, &prep.boundary_faces, prep.is_boundary.clone(), parent);
     let mut state = repair::State::new(mesh, prep.guard, prep.pole, &radii);
     if options.cone_start {
         let cone = chord::cone_map(

@@ -249,7 +249,11 @@ mod tests {
         assert!((volume(&w.mesh) - v0).abs() < 1e-15);
         // On the shared face (x + y + z = 1).
         let w = insert_pole(&m, &[0.25, 0.25, 0.5]).unwrap();
-        assert!(matches!(w.site, PoleSite::Face { tet: 0, .. }), "{:?}", w.site);
+        assert!(
+            matches!(w.site, PoleSite::Face { tet: 0, .. }),
+            "{:?}",
+            w.site
+        );
         assert_eq!(w.mesh.tets.len(), 6);
         assert_eq!(w.parent, vec![0, 1, 0, 0, 1, 1]);
         assert!((volume(&w.mesh) - v0).abs() < 1e-15);
@@ -265,7 +269,9 @@ mod tests {
         // Outside.
         let e = insert_pole(&m, &[2.0, 0.0, 0.0]).unwrap_err().to_string();
         assert!(e.contains("not inside the part"), "{e}");
-        let e = insert_pole(&m, &[f64::NAN, 0.0, 0.0]).unwrap_err().to_string();
+        let e = insert_pole(&m, &[f64::NAN, 0.0, 0.0])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("non-finite"), "{e}");
         // Every child is conforming: the refined mesh has a valid adjacency with the same
         // boundary area.

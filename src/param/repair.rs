@@ -104,11 +104,7 @@ fn norm(a: &Point) -> f64 {
 impl State {
     /// The map `F(v) = radii[v] · (v − pole)/|v − pole|` on `mesh`.
     pub fn new(mesh: Refiner, pole: u32, pole_pos: Point, radii: &[f64]) -> State {
-        let dirs: Vec<Point> = mesh
-            .orig
-            .iter()
-            .map(|p| direction(p, &pole_pos))
-            .collect();
+        let dirs: Vec<Point> = mesh.orig.iter().map(|p| direction(p, &pole_pos)).collect();
         // A computed radius outside (0, 1) at an interior vertex (a poor fit) is clamped into
         // it, so that every free inverse radius is finite (the exact checks then decide).
         let radii: Vec<f64> = radii
@@ -374,7 +370,7 @@ impl State {
         if solved.status() != HighsModelStatus::Optimal {
             return 0;
         }
-        
+
         let sol = solved.get_solution();
         let x = sol.columns();
         let old: Vec<f64> = vars.iter().map(|&v| self.s[v as usize]).collect();
@@ -442,7 +438,11 @@ impl State {
                 let Some((p, _)) = self.kernel_point(v) else {
                     continue;
                 };
-                let old = (self.dirs[v as usize], self.s[v as usize], self.mapped[v as usize]);
+                let old = (
+                    self.dirs[v as usize],
+                    self.s[v as usize],
+                    self.mapped[v as usize],
+                );
                 self.set_pos(v, p);
                 if self.bad_around(v) < before {
                     let around = self.mesh.vertex_tets[v as usize].clone();
@@ -769,14 +769,7 @@ impl State {
                     break;
                 }
                 state.refine_rounds(
-                    &mut set,
-                    new_radius,
-                    limits,
-                    slacks,
-                    by_gain,
-                    &mut added,
-                    &mut round,
-                    &mut log,
+                    &mut set, new_radius, limits, slacks, by_gain, &mut added, &mut round, &mut log,
                 );
             }
             let done = set.is_empty();
@@ -825,8 +818,7 @@ impl State {
             let before = bad.len();
             let mut done = (0, 0);
             for &slack in slacks {
-                done =
-                    self.refine_pass(bad, new_radius, limits.max_added - *added, slack, by_gain);
+                done = self.refine_pass(bad, new_radius, limits.max_added - *added, slack, by_gain);
                 if done.0 + done.1 > 0 {
                     break;
                 }
@@ -904,14 +896,14 @@ fn chebyshev_centre(faces: &[[Point; 3]]) -> Option<(Point, f64)> {
         );
     }
     let Ok(mut model) = pb.try_optimise(Sense::Minimise) else {
-            return Default::default();
-        };
+        return Default::default();
+    };
     model.make_quiet();
     let _ = model.try_set_option("parallel", "off");
     let _ = model.try_set_option("threads", 1);
     let Ok(solved) = model.try_solve() else {
-            return Default::default();
-        };
+        return Default::default();
+    };
     if solved.status() != HighsModelStatus::Optimal {
         return None;
     }

@@ -121,12 +121,8 @@ pub fn verify(part: &TetMesh, map: &BallMap) -> VerifyReport {
         }
     };
     let parent = parent.unwrap_or_else(|| (0..part.tets.len() as u32).collect());
-    let mut mesh = Refiner::with_parent(
-        part,
-        &prep.boundary_faces,
-        prep.is_boundary.clone(),
-        parent,
-    );
+    let mut mesh =
+        Refiner::with_parent(part, &prep.boundary_faces, prep.is_boundary.clone(), parent);
     mesh.build_vertex_tets();
     for (k, &[a, b]) in map.splits.iter().enumerate() {
         let n = mesh.orig.len() as u32;
