@@ -360,9 +360,11 @@ impl State {
             return Default::default();
         };
         model.make_quiet();
-        // Sequential simplex: the same answer whatever the machine's thread count.
+        // Sequential simplex: the same answer whatever the machine's thread count. The
+        // `threads` option is deliberately not set: HiGHS refuses to run (error status) when it
+        // differs from the global scheduler's, which the guard ILP initializes first in a
+        // pipeline run — every LP here then silently failed.
         let _ = model.try_set_option("parallel", "off");
-        let _ = model.try_set_option("threads", 1);
         let _ = model.try_set_option("primal_feasibility_tolerance", 1e-9);
         let Ok(solved) = model.try_solve() else {
             return Default::default();
@@ -900,7 +902,6 @@ fn chebyshev_centre(faces: &[[Point; 3]]) -> Option<(Point, f64)> {
     };
     model.make_quiet();
     let _ = model.try_set_option("parallel", "off");
-    let _ = model.try_set_option("threads", 1);
     let Ok(solved) = model.try_solve() else {
         return Default::default();
     };
