@@ -732,7 +732,6 @@ fn param_cmd(dir: &Path, progress: &Progress) -> Result<ExitCode> {
         &stored.mesh,
         &stored.part_of_tet,
         &stored.guard_vertex,
-        &stored.centre,
         &param::Options::default(),
         progress,
     )?;
@@ -741,7 +740,7 @@ fn param_cmd(dir: &Path, progress: &Progress) -> Result<ExitCode> {
     std::fs::create_dir_all(&pdir).map_err(|e| Error::io(&pdir, e))?;
     for m in &maps {
         let orig = stardec::TetMesh {
-            positions: output::refined_positions(m)?,
+            positions: output::refined_positions(m),
             tets: m.map.tets.clone(),
             labels: None,
         };

@@ -315,7 +315,7 @@ pub fn scene(run: &Run, opts: &OutputOptions) -> Result<Scene> {
         let mut v = Vec::new();
         for m in maps {
             let part_mesh = crate::mesh::TetMesh {
-                positions: refined_positions(m)?,
+                positions: refined_positions(m),
                 tets: m.map.tets.clone(),
                 labels: None,
             };
@@ -334,10 +334,19 @@ pub fn scene(run: &Run, opts: &OutputOptions) -> Result<Scene> {
 }
 
 /// Original-space positions of a part's (possibly refined) ball-map mesh: the part's
-/// vertices (the guard moved if the map moved it), the inserted pole if any, then the
-/// midpoints of the recorded edge splits ([`crate::param::BallMap::original_positions`]).
-pub fn refined_positions(m: &crate::pipeline::PartMap) -> Result<Vec<crate::Point>> {
-    m.map.original_positions(&m.mesh)
+/// vertices, the moved guard, then the midpoints of the recorded edge splits.
+pub fn refined_positions(m: &crate::pipeline::PartMap) -> Vec<crate::Point> {
+    let mut pos = m.mesh.positions.clone();
+    pos[m.guard_vertex as usize] = m.map.guard_position;
+    for s in &m.map.splits {
+        let (a, b) = (pos[s[0] as usize], pos[s[1] as usize]);
+        pos.push([
+            0.5 * (a[0] + b[0]),
+            0.5 * (a[1] + b[1]),
+            0.5 * (a[2] + b[2]),
+        ]);
+    }
+    pos
 }
 
 /// Summary rows (name, value) of a run, shown in the report panel and by the CLI.
@@ -549,7 +558,7 @@ fn write_files(dir: &Path, run: &Run, opts: &OutputOptions) -> Result<Vec<PathBu
         std::fs::create_dir_all(&pdir).map_err(|e| Error::io(&pdir, e))?;
         for m in maps {
             let orig = crate::mesh::TetMesh {
-                positions: refined_positions(m)?,
+                positions: refined_positions(m),
                 tets: m.map.tets.clone(),
                 labels: None,
             };

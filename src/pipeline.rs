@@ -479,12 +479,10 @@ pub fn run(input: Input, opts: &RunOptions, progress: &Progress) -> Result<Run> 
     if let (true, Some(d)) = (wants(Stage::Param), &out.decomposition) {
         let t = Instant::now();
         let guard_vertex: Vec<u32> = d.parts.iter().map(|p| p.guard_vertex).collect();
-        let centres = d.centres();
         out.ball_maps = Some(ball_maps(
             &d.mesh,
             &d.part_of_tet,
             &guard_vertex,
-            &centres,
             &opts.param,
             progress,
         )?);
@@ -544,16 +542,9 @@ pub fn ball_maps(
     mesh: &TetMesh,
     part_of_tet: &[u32],
     guard_vertex: &[u32],
-    centre: &[Point],
     opts: &param::Options,
     progress: &Progress,
 ) -> Result<Vec<PartMap>> {
-    if centre.len() != guard_vertex.len() {
-        return Err(crate::Error::stage(
-            "param",
-            format!("{} centres for {} parts", centre.len(), guard_vertex.len()),
-        ));
-    }
     let bar = progress.stage("param", guard_vertex.len() as u64);
     let maps: Vec<Result<PartMap>> = (0..guard_vertex.len() as u32)
         .into_par_iter()
@@ -566,23 +557,13 @@ pub fn ball_maps(
                     format!("guard vertex {g} is not a vertex of part {part}"),
                 )
             })? as u32;
-            // Pole at the kernel's centre first (far from the kernel's boundary planes: fewer
-            // grazing tets); if that map is not bijective, the guard as pole too, and the map
-            // with fewer defective tets is kept (the centre's on a tie). (Also trying the other
-            // start, cone map or harmonic radii, gained nothing on the demo: not done.)
-            let mut map = param::ball_map_at(&pm, centre[part as usize], opts)?;
-            if !map.success {
-                let alt = param::ball_map(&pm, local, opts)?;
-                if alt.inverted + alt.flat < map.inverted + map.flat {
-                    map = alt;
-                }
-            }
+            let map = param::ball_map(&pm, local, opts)?;
             bar.inc(1);
             Ok(PartMap {
                 part,
                 mesh: pm,
                 global_vertex: global,
-                guard_vertex: map.guard_vertex,
+                guard_vertex: local,
                 map,
             })
         })

@@ -197,14 +197,12 @@ fn fixes_are_real_and_replayable_by_verify() {
     // The FEM radial coordinate of a cube inverts tets near the boundary (a point Dirichlet
     // condition pushes every vertex towards the sphere); the fixes (radial repair + edge
     // bisection) must remove every inversion, and verify must replay the splits.
-    // (`cone_start` off: the cone-map start leaves nothing to repair on the cube.)
     let (part, g) = grid::cube(8).unwrap();
     let raw = fem_ball_map(
         &part,
         g,
         &Options {
             repair: false,
-            cone_start: false,
             ..Options::default()
         },
     )
@@ -221,15 +219,7 @@ fn fixes_are_real_and_replayable_by_verify() {
         rep.inverted, raw.inverted,
         "verify must find the same inverted tets"
     );
-    let fixed = fem_ball_map(
-        &part,
-        g,
-        &Options {
-            cone_start: false,
-            ..Options::default()
-        },
-    )
-    .unwrap();
+    let fixed = fem_ball_map(&part, g, &Options::default()).unwrap();
     summary("cube FEM fixed", &fixed);
     assert!(!fixed.fixes.is_empty());
     assert_bijective(&part, g, &fixed);
@@ -348,11 +338,7 @@ fn deterministic_across_thread_counts() {
             .build()
             .unwrap()
             .install(|| {
-                let opts = Options {
-                    cone_start: false,
-                    ..Options::default()
-                };
-                let mut f = fem_ball_map(&blob, bg, &opts).unwrap();
+                let mut f = fem_ball_map(&blob, bg, &Options::default()).unwrap();
                 f.seconds = 0.0;
                 f
             })

@@ -201,11 +201,7 @@ fn spot_parts() {
     run_model("spot.obj", 3, 15_000);
 }
 
-/// Target of issue 7 on fandisk carved parts. Measured (round 3): the first part (guard
-/// vertex 6475, 3,175 tets) keeps 29 inverted tets after repair (322 initially with the
-/// cone-map start, 751 without; 30 left without it too).
 #[test]
-#[ignore = "issue 7: fandisk part around vertex 6475 keeps 29 inverted tets"]
 fn fandisk_parts() {
     run_model("fandisk.obj", 3, 15_000);
 }

@@ -4,9 +4,8 @@
 //! What it computes: the centre of the largest ball inside the polyhedron
 //! `{x : x is on the inner side of every boundary face of the part, and of every face
 //! opposite the guard in the guard's vertex star}` — the part's kernel intersected with the
-//! region where the guard's own tets stay positive (when the guard vertex is to be moved; the
-//! kernel alone when the centre is to be inserted as a new pole) — by one linear program
-//! (HiGHS, Chebyshev centre). The candidate is only a proposal: the caller re-validates the part with the guard
+//! region where the guard's own tets stay positive — by one linear program (HiGHS, Chebyshev
+//! centre). The candidate is only a proposal: the caller re-validates the part with the guard
 //! moved there using the exact predicates (every tet positive, guard strictly inside the
 //! kernel) before using it.
 //!
@@ -15,19 +14,15 @@
 
 use crate::mesh::{cross, dot, sub, Point, TetMesh, TET_FACES};
 
-/// Chebyshev centre of the guard's feasible region (of the kernel when `guard` is `None`),
-/// with its radius (in model units), or `None` when the region has no interior (or the LP
-/// fails).
+/// Chebyshev centre of the guard's feasible region, with its radius (in model units), or
+/// `None` when the region has no interior (or the LP fails).
 pub(crate) fn kernel_center(
     part: &TetMesh,
-    guard: Option<u32>,
+    guard: u32,
     boundary_triangles: &[[u32; 3]],
 ) -> Option<(Point, f64)> {
     use highs::{HighsModelStatus, RowProblem, Sense};
-    let g = match guard {
-        Some(v) => part.positions[v as usize],
-        None => part.bbox().center(),
-    };
+    let g = part.positions[guard as usize];
     // Normalized coordinates around the guard, for conditioning.
     let scale = {
         let b = part.bbox();
@@ -58,8 +53,8 @@ pub(crate) fn kernel_center(
             norm(&part.positions[t[2] as usize]),
         );
     }
-    for tet in part.tets.iter().filter(|_| guard.is_some()) {
-        if let Some(k) = tet.iter().position(|&v| Some(v) == guard) {
+    for tet in &part.tets {
+        if let Some(k) = tet.iter().position(|&v| v == guard) {
             let f = TET_FACES[k];
             add_plane(
                 norm(&part.positions[tet[f[0]] as usize]),
@@ -77,8 +72,9 @@ pub(crate) fn kernel_center(
         // n·p + r ≤ d  (unit normals: r is the distance to every plane)
         pb.add_row(..=*d, [(x, n[0]), (y, n[1]), (z, n[2]), (r, 1.0)]);
     }
+    // HiGHS errors (never expected) mean no proposal, not a panic.
     let Ok(mut model) = pb.try_optimise(Sense::Minimise) else {
-        return Default::default();
+        return None;
     };
     model.make_quiet();
     let _ = model.try_set_option("parallel", "off");

@@ -10,24 +10,19 @@
 //! - [`fem_ball_map`]: `w` the linear-FEM harmonic function (cotangent stiffness, sparse
 //!   Cholesky; [`fem`]), for comparison.
 //!
-//! The pole: [`ball_map`] uses a vertex of the part (the guard); [`ball_map_at`] takes any
-//! point strictly inside the part's kernel — best its Chebyshev centre, far from every face
-//! plane, which minimizes grazing tets — and inserts it as a vertex first (exact point
-//! location, 1 → 4 / face / edge split, every child checked positive; [`pole`]). The
-//! insertion is recorded ([`BallMap::pole_site`]) and replayed by [`verify()`].
-//!
 //! Guarantees (checked, never assumed): boundary vertices land on the unit sphere
 //! (normalized directions, `||F| − 1| ≤ 1e-9`), interior vertices strictly inside, and every
 //! mapped tet is tested with the exact [`orient3d`]. When tets are inverted or flat they are
-//! fixed for real ([`Fix`], see `repair`): radial moves (the signed volume of a mapped tet is
-//! linear in the inverse radii), a joint linear program over the inverse radii of the bad
-//! region, relocation of single vertices into the kernel of their link, and refinement by
-//! conforming edge bisection of the tets no move can fix (tets with four boundary vertices
-//! first of all), round after round. If tets are still bad (or the guard is on the kernel's
-//! boundary) the pole is moved to the Chebyshev centre of the kernel and everything is redone,
-//! keeping the better map. Nothing is dropped or hidden: the result counts the tets still
-//! inverted or flat ([`BallMap::inverted`], [`BallMap::flat`]) and [`BallMap::success`] is
-//! false when any remain. [`verify()`] re-checks a map from the part and the map alone.
+//! fixed for real ([`Fix`]): with directions fixed, the signed volume of a mapped tet is
+//! linear in the inverse radii (see `repair`), so the radii of the offending vertices are moved
+//! one at a time inside the interval that makes all their tets positive, then jointly by a
+//! linear program (closest to the harmonic radii); tets that no radius can save are refined by
+//! conforming edge bisection and re-mapped, round after round; if tets are still bad (or the
+//! guard is on the kernel's boundary) the guard vertex is moved to the Chebyshev centre of the
+//! kernel and everything is redone, keeping the better map. Nothing is dropped or hidden: the
+//! result counts the tets still inverted or flat ([`BallMap::inverted`], [`BallMap::flat`]) and
+//! [`BallMap::success`] is false when any remain. [`verify()`] re-checks a map from the part
+//! and the map alone.
 //!
 //! The per-part functions are pure and `Send`; parallelism over parts is the caller's, and
 //! inside a part evaluation and checks run on rayon with results combined in a fixed order,
@@ -37,18 +32,14 @@
 //! validation and adjacency O(n log n); MFS fit O(m·s²) per tried offset; evaluation
 //! O((n + b)·s); exact checks O(n); FEM O(nnz(L)) for the Cholesky factor.
 
-mod chord;
 pub mod fem;
 pub mod grid;
 mod kernel;
 pub mod mfs;
-pub mod pole;
-mod refine;
 mod repair;
 pub mod verify;
 
 pub use mfs::{MfsField, Residuals};
-pub use pole::PoleSite;
 pub use verify::{verify, verify_meshes, VerifyReport};
 
 use crate::error::{Error, Result};
@@ -76,28 +67,14 @@ pub struct Options {
     /// Fix inverted or flat tets (radial repair, then refinement). When false, the map is
     /// returned as computed, with its defects counted.
     pub repair: bool,
-    /// Rounds of refinement (each splits one edge of every tet still bad, then moves
-    /// vertices); stops early after 6 rounds without a new best count.
+    /// Rounds of refinement (each splits one edge of every tet still bad, then repairs
+    /// radii); stops early after 6 rounds without progress.
     pub max_refine_rounds: usize,
     /// Cap on vertices added by refinement; 0 means automatic (`vertices/10 + 1000`).
     pub max_added_vertices: usize,
-    /// When the map stays defective after the fixes, or the guard (pole) is not strictly
-    /// inside the kernel, retry with the guard vertex moved to the kernel's Chebyshev centre
-    /// ([`ball_map`]) or that centre inserted as the pole ([`ball_map_at`]).
+    /// When the map stays defective after the fixes, or the guard is not strictly inside
+    /// the kernel, retry with the guard vertex moved to the kernel's Chebyshev centre.
     pub move_guard: bool,
-    /// Rings of neighbours around the bad tets whose inverse radii the joint radial LP may
-    /// move.
-    pub lp_rings: usize,
-    /// Start interior vertices at their image under the cone map (linear on every cone from
-    /// the pole over a boundary face onto its chord cone; see `chord`) instead of
-    /// `w · direction`. Far fewer initial defects on parts with long or thin regions, where a
-    /// harmonic `w` is nearly flat.
-    #[serde(default = "default_true")]
-    pub cone_start: bool,
-}
-
-fn default_true() -> bool {
-    true
 }
 
 impl Default for Options {
@@ -112,8 +89,6 @@ impl Default for Options {
             max_refine_rounds: 40,
             max_added_vertices: 0,
             move_guard: true,
-            lp_rings: 2,
-            cone_start: true,
         }
     }
 }
@@ -139,14 +114,8 @@ pub enum Fix {
         bad_after: usize,
     },
     /// Inverse radii of the vertices around bad tets chosen jointly by a linear program
-    /// (moving as little as possible with every tet around them positive with a margin).
+    /// (closest to the harmonic values with every tet around them positive).
     JointRadialRepair {
-        vertices_moved: usize,
-        bad_before: usize,
-        bad_after: usize,
-    },
-    /// Vertices moved (off their rays) to the Chebyshev centre of the kernel of their link.
-    Relocate {
         vertices_moved: usize,
         bad_before: usize,
         bad_after: usize,
@@ -154,24 +123,14 @@ pub enum Fix {
     /// The guard vertex moved to the Chebyshev centre of the part's kernel (intersected with
     /// the region keeping the guard's tets positive); `margin` is that ball's radius.
     MoveGuard { from: Point, to: Point, margin: f64 },
-    /// The pole given to [`ball_map_at`] replaced by the Chebyshev centre of the part's
-    /// kernel; `margin` is that ball's radius.
-    MovePole { from: Point, to: Point, margin: f64 },
-    /// One round of conforming edge bisection of the tets no move could fix
-    /// (`boundary_edges_split` of them on the boundary), followed by moves.
+    /// Conforming edge bisection of tets no radius could fix, then re-mapping (followed by
+    /// radial repairs).
     Refine {
         round: usize,
         edges_split: usize,
-        boundary_edges_split: usize,
         bad_before: usize,
-        /// Bad tets right after the splits (new vertices placed), before the moves.
-        bad_after_split: usize,
         bad_after: usize,
     },
-    /// Refinement rounds that ended worse than an earlier state were undone: the map is the
-    /// best state reached (the fixes listed before this one), with `bad_after` bad tets
-    /// instead of `bad_before`.
-    Rollback { bad_before: usize, bad_after: usize },
 }
 
 /// Minimum and mean of a per-tet quantity.
@@ -183,23 +142,17 @@ pub struct MinMean {
 
 /// The ball map of one part (plain data).
 ///
-/// Vertex ids: `0..part.positions.len()` are the part's vertices in its order; when the pole
-/// was inserted ([`BallMap::pole_site`] not a vertex) it is vertex `part.positions.len()`;
-/// refinement then appends vertices, the `k`-th being the midpoint of edge `splits[k]` (ids
-/// in the mesh at that moment). `tets` are the tets actually mapped (equal to the part's when
-/// nothing was inserted or split); `parent[t]` is the part tet that contains `tets[t]`.
-/// [`BallMap::original_positions`] gives every vertex's position in the part.
+/// Vertex ids: `0..part.positions.len()` are the part's vertices in its order; refinement
+/// appends vertices, the `k`-th being the midpoint of edge `splits[k]` (ids in the mesh at
+/// that moment). `tets` are the tets actually mapped (equal to the part's when `splits` is
+/// empty); `parent[t]` is the part tet that contains `tets[t]`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BallMap {
     pub method: Method,
-    /// The pole's vertex id (mapped to the origin): the guard for [`ball_map`], the inserted
-    /// vertex for [`ball_map_at`] (unless the pole was a vertex already).
     pub guard_vertex: u32,
-    /// Position of the pole: the guard vertex's, unless a [`Fix::MoveGuard`] moved it (the
-    /// part is then to be read with this position), or the point given to [`ball_map_at`].
+    /// Position of the guard vertex used for the map: the part's, unless a
+    /// [`Fix::MoveGuard`] moved it (the part is then to be read with this position).
     pub guard_position: Point,
-    /// Where the pole sits in the part (what was inserted).
-    pub pole_site: PoleSite,
     /// Ball coordinates of every vertex.
     pub positions: Vec<Point>,
     /// Edge bisections applied by refinement, in order.
@@ -246,7 +199,6 @@ pub struct BallMap {
 /// A validated part: boundary, star certificate.
 pub(crate) struct Prepared<'a> {
     pub part: &'a TetMesh,
-    /// The pole's vertex id in `part` (for [`ball_map`], the guard).
     pub guard: u32,
     pub pole: Point,
     pub is_boundary: Vec<bool>,
@@ -269,23 +221,16 @@ pub(crate) fn prepare(part: &TetMesh, guard_vertex: u32) -> Result<Prepared<'_>>
 
 /// Validate a part and its guard, without the star certificate.
 pub(crate) fn validate_part(part: &TetMesh, guard_vertex: u32) -> Result<Prepared<'_>> {
-    validate(part, Some(guard_vertex))
-}
-
-/// Validate a part (and its guard vertex, if given), without the star certificate.
-fn validate(part: &TetMesh, guard: Option<u32>) -> Result<Prepared<'_>> {
     crate::mesh::validate::check_tet_indices(part)?;
     if part.tets.is_empty() {
         return Err(Error::invalid("part", "the part has no tets"));
     }
     let nv = part.positions.len();
-    if let Some(guard_vertex) = guard {
-        if guard_vertex as usize >= nv {
-            return Err(Error::invalid(
-                "part",
-                format!("guard vertex {guard_vertex} is out of range ({nv} vertices)"),
-            ));
-        }
+    if guard_vertex as usize >= nv {
+        return Err(Error::invalid(
+            "part",
+            format!("guard vertex {guard_vertex} is out of range ({nv} vertices)"),
+        ));
     }
     if let Some(v) = part
         .positions
@@ -350,18 +295,15 @@ fn validate(part: &TetMesh, guard: Option<u32>) -> Result<Prepared<'_>> {
         }
         boundary_triangles.push(f);
     }
-    if let Some(guard_vertex) = guard {
-        if is_boundary[guard_vertex as usize] {
-            return Err(Error::stage(
-                "param",
-                format!(
-                    "guard vertex {guard_vertex} lies on the part boundary; it must be strictly inside the kernel"
-                ),
-            ));
-        }
+    if is_boundary[guard_vertex as usize] {
+        return Err(Error::stage(
+            "param",
+            format!(
+                "guard vertex {guard_vertex} lies on the part boundary; it must be strictly inside the kernel"
+            ),
+        ));
     }
-    let guard_vertex = guard.unwrap_or(NONE);
-    let pole = guard.map_or([f64::NAN; 3], |g| part.positions[g as usize]);
+    let pole = part.positions[guard_vertex as usize];
     Ok(Prepared {
         part,
         guard: guard_vertex,
@@ -452,22 +394,11 @@ pub(crate) fn classify(pos: &[Point], tets: &[[u32; 4]]) -> (usize, usize, Vec<u
 
 /// Map the part with the MFS Green's-function radial coordinate. See the module doc.
 ///
-/// `guard_vertex` is the id (in `part`) of the guard, used as the pole. Errors: invalid part,
-/// guard not strictly inside the kernel (the part is then not star-shaped with respect to it)
-/// and no interior kernel point to move it to, or a failed fit. Remaining inverted tets are
-/// not an error: see [`BallMap::success`].
+/// `guard_vertex` is the id (in `part`) of the guard. Errors: invalid part, guard not
+/// strictly inside the kernel (the part is then not star-shaped with respect to it), or a
+/// failed fit. Remaining inverted tets are not an error: see [`BallMap::success`].
 pub fn ball_map(part: &TetMesh, guard_vertex: u32, options: &Options) -> Result<BallMap> {
     run(part, guard_vertex, options, Method::Mfs)
-}
-
-/// Map the part with the MFS radial coordinate about `pole`, a point strictly inside the
-/// part's kernel (e.g. its Chebyshev centre, [`crate::decompose::Part::centre`]), inserted
-/// into the part as a vertex first (see the module doc). Errors: invalid part, a pole outside
-/// the part or not strictly inside its kernel (unless `options.move_guard` and the kernel has
-/// an interior: the kernel's Chebyshev centre is used instead, [`Fix::MovePole`]), or a
-/// failed fit.
-pub fn ball_map_at(part: &TetMesh, pole: Point, options: &Options) -> Result<BallMap> {
-    run_at(part, pole, options, Method::Mfs)
 }
 
 /// Map the part with the linear-FEM harmonic radial coordinate (for comparison with
@@ -478,11 +409,6 @@ pub fn fem_ball_map(part: &TetMesh, guard_vertex: u32, options: &Options) -> Res
     run(part, guard_vertex, options, Method::Fem)
 }
 
-/// [`fem_ball_map`] about an inserted pole, as [`ball_map_at`].
-pub fn fem_ball_map_at(part: &TetMesh, pole: Point, options: &Options) -> Result<BallMap> {
-    run_at(part, pole, options, Method::Fem)
-}
-
 /// Map, and when the map stays defective (or the guard is not strictly inside the kernel)
 /// and `options.move_guard`, retry with the guard moved to the kernel's Chebyshev centre;
 /// keep the better map.
@@ -490,17 +416,16 @@ fn run(part: &TetMesh, guard: u32, options: &Options, method: Method) -> Result<
     let start = Instant::now();
     check_options(options)?;
     let prep = validate_part(part, guard)?;
-    let site = PoleSite::Vertex(guard);
     let star = star_certificate(&prep);
     let first = match star {
         Ok(()) => {
-            let m = map_once(&prep, None, site, options, method)?;
+            let m = map_once(&prep, options, method)?;
             if m.success || !options.repair || !options.move_guard {
                 let mut m = m;
                 m.seconds = start.elapsed().as_secs_f64();
                 return Ok(m);
             }
-            m
+            Some(m)
         }
         Err(e) => {
             if !options.move_guard {
@@ -511,7 +436,7 @@ fn run(part: &TetMesh, guard: u32, options: &Options, method: Method) -> Result<
                 return Err(e);
             };
             let mprep = prepare(&moved_part, guard).map_err(|_| e)?;
-            let mut m = map_once(&mprep, None, site, options, method)?;
+            let mut m = map_once(&mprep, options, method)?;
             m.fixes.insert(
                 0,
                 Fix::MoveGuard {
@@ -525,11 +450,12 @@ fn run(part: &TetMesh, guard: u32, options: &Options, method: Method) -> Result<
             return Ok(m);
         }
     };
+    let first = first.expect("set above");
     let mut best = first;
     if let Some((moved_part, margin)) = moved_guard(&prep) {
         if let Ok(mprep) = prepare(&moved_part, guard) {
-            if let Ok(mut m) = map_once(&mprep, None, site, options, method) {
-                if better(&m, &best) {
+            if let Ok(mut m) = map_once(&mprep, options, method) {
+                if m.inverted + m.flat < best.inverted + best.flat || (m.success && !best.success) {
                     let mut fixes = best.fixes.clone();
                     fixes.push(Fix::MoveGuard {
                         from: prep.pole,
@@ -548,123 +474,10 @@ fn run(part: &TetMesh, guard: u32, options: &Options, method: Method) -> Result<
     Ok(best)
 }
 
-/// Whether map `a` is better than map `b`: a success, or fewer bad tets.
-fn better(a: &BallMap, b: &BallMap) -> bool {
-    (a.success && !b.success)
-        || (a.success == b.success && a.inverted + a.flat < b.inverted + b.flat)
-}
-
-/// Map about an inserted pole; on a pole not strictly inside the kernel, or a defective map,
-/// (with `options.move_guard`) use the kernel's Chebyshev centre instead and keep the better.
-fn run_at(part: &TetMesh, pole: Point, options: &Options, method: Method) -> Result<BallMap> {
-    let start = Instant::now();
-    check_options(options)?;
-    let base = validate_part_only(part)?;
-    let star = pole_star_certificate(&base, &pole);
-    let centre = || {
-        kernel::kernel_center(part, None, &base.boundary_triangles)
-            .filter(|(c, _)| pole_star_certificate(&base, c).is_ok())
-    };
-    let mut best = match star {
-        Ok(()) => map_at(part, &pole, options, method)?,
-        Err(e) => {
-            if !options.move_guard {
-                return Err(e);
-            }
-            let Some((c, margin)) = centre() else {
-                return Err(e);
-            };
-            let mut m = map_at(part, &c, options, method)?;
-            m.fixes.insert(
-                0,
-                Fix::MovePole {
-                    from: pole,
-                    to: c,
-                    margin,
-                },
-            );
-            m.seconds = start.elapsed().as_secs_f64();
-            return Ok(m);
-        }
-    };
-    if !best.success && options.repair && options.move_guard {
-        if let Some((c, margin)) = centre().filter(|(c, _)| *c != pole) {
-            if let Ok(mut m) = map_at(part, &c, options, method) {
-                if better(&m, &best) {
-                    let mut fixes = best.fixes.clone();
-                    fixes.push(Fix::MovePole {
-                        from: pole,
-                        to: c,
-                        margin,
-                    });
-                    fixes.append(&mut m.fixes);
-                    m.fixes = fixes;
-                    best = m;
-                }
-            }
-        }
-    }
-    best.seconds = start.elapsed().as_secs_f64();
-    Ok(best)
-}
-
-/// Insert `pole` (certified strictly inside the kernel) and map.
-fn map_at(part: &TetMesh, pole: &Point, options: &Options, method: Method) -> Result<BallMap> {
-    let w = pole::insert_pole(part, pole)?;
-    let prep = prepare(&w.mesh, w.pole)?;
-    let parent = (w.site != PoleSite::Vertex(w.pole)).then_some(w.parent);
-    let mut m = map_once(&prep, parent, w.site, options, method)?;
-    m.guard_position = *pole;
-    Ok(m)
-}
-
-/// The part validated with no pole yet.
-fn validate_part_only(part: &TetMesh) -> Result<Prepared<'_>> {
-    validate(part, None)
-}
-
-/// Exact star certificate of a point that is not (necessarily) a vertex: strictly on the
-/// inner side of every boundary face.
-fn pole_star_certificate(prep: &Prepared<'_>, pole: &Point) -> Result<()> {
-    if pole.iter().any(|c| !c.is_finite()) {
-        return Err(Error::invalid(
-            "pole",
-            format!("the pole {pole:?} has a non-finite coordinate"),
-        ));
-    }
-    let part = prep.part;
-    let tris = &prep.boundary_triangles;
-    let violations: Vec<usize> = (0..tris.len())
-        .into_par_iter()
-        .filter(|&k| {
-            let f = tris[k];
-            let p = |i: usize| &part.positions[f[i] as usize];
-            orient3d(p(0), p(1), p(2), pole) != Sign::Negative
-        })
-        .collect();
-    if let Some(&k) = violations.first() {
-        let f = tris[k];
-        let (t, i) = prep.boundary_faces[k];
-        let p = |i: usize| &part.positions[f[i] as usize];
-        let s = orient3d(p(0), p(1), p(2), pole);
-        return Err(Error::stage(
-            "param",
-            format!(
-                "the part is not star-shaped with respect to the pole {pole:?}: {} of {} boundary faces do not have it strictly on their inner side (first: face {:?} = local face {i} of tet {t}, pole {})",
-                violations.len(),
-                tris.len(),
-                f,
-                if s == Sign::Zero { "on its plane" } else { "on its outer side" }
-            ),
-        ));
-    }
-    Ok(())
-}
-
 /// The part with its guard moved to the Chebyshev centre of its feasible region, and the
 /// radius of the ball around it, when that region has an interior.
 fn moved_guard(prep: &Prepared<'_>) -> Option<(TetMesh, f64)> {
-    let (c, radius) = kernel::kernel_center(prep.part, Some(prep.guard), &prep.boundary_triangles)?;
+    let (c, radius) = kernel::kernel_center(prep.part, prep.guard, &prep.boundary_triangles)?;
     if c == prep.pole {
         return None;
     }
@@ -673,27 +486,15 @@ fn moved_guard(prep: &Prepared<'_>) -> Option<(TetMesh, f64)> {
     Some((moved, radius))
 }
 
-/// One map with the pole where it is (the part already validated and certified; `parent`
-/// maps its tets to the caller's part when the pole was inserted).
-fn map_once(
-    prep: &Prepared<'_>,
-    parent: Option<Vec<u32>>,
-    site: PoleSite,
-    options: &Options,
-    method: Method,
-) -> Result<BallMap> {
+/// One map with the guard where it is (the part already validated and certified).
+fn map_once(prep: &Prepared<'_>, options: &Options, method: Method) -> Result<BallMap> {
     match method {
-        Method::Mfs => map_once_mfs(prep, parent, site, options),
-        Method::Fem => map_once_fem(prep, parent, site, options),
+        Method::Mfs => map_once_mfs(prep, options),
+        Method::Fem => map_once_fem(prep, options),
     }
 }
 
-fn map_once_mfs(
-    prep: &Prepared<'_>,
-    parent: Option<Vec<u32>>,
-    site: PoleSite,
-    options: &Options,
-) -> Result<BallMap> {
+fn map_once_mfs(prep: &Prepared<'_>, options: &Options) -> Result<BallMap> {
     let part = prep.part;
     let guard_vertex = prep.guard;
     let settings = mfs::FitSettings {
@@ -742,8 +543,6 @@ fn map_once_mfs(
         .count();
     let mut map = finish(
         prep,
-        parent,
-        site,
         Method::Mfs,
         radii,
         &|p: &Point, _ra: f64, _rb: f64| field.w(p),
@@ -758,17 +557,10 @@ fn map_once_mfs(
     Ok(map)
 }
 
-fn map_once_fem(
-    prep: &Prepared<'_>,
-    parent: Option<Vec<u32>>,
-    site: PoleSite,
-    options: &Options,
-) -> Result<BallMap> {
+fn map_once_fem(prep: &Prepared<'_>, options: &Options) -> Result<BallMap> {
     let w = fem::harmonic_radial(prep.part, &prep.is_boundary, prep.guard)?;
     Ok(finish(
         prep,
-        parent,
-        site,
         Method::Fem,
         w,
         &|_p: &Point, ra: f64, rb: f64| 0.5 * (ra + rb),
@@ -799,11 +591,8 @@ fn check_options(o: &Options) -> Result<()> {
 }
 
 /// Radii → map, exact check, fixes, statistics.
-#[allow(clippy::too_many_arguments)]
 fn finish(
     prep: &Prepared<'_>,
-    parent: Option<Vec<u32>>,
-    site: PoleSite,
     method: Method,
     radii: Vec<f64>,
     new_radius: &(dyn Fn(&Point, f64, f64) -> f64 + Sync),
@@ -816,33 +605,7 @@ fn finish(
             v as u32 != prep.guard && !prep.is_boundary[v] && !(radii[v] > 0.0 && radii[v] < 1.0)
         })
         .count();
-    // Interior radii relative to the chord polyhedron of the mapped boundary (see `chord`).
-    let rho = chord::chord_factors(
-        &part.positions,
-        &prep.boundary_triangles,
-        &prep.is_boundary,
-        &prep.pole,
-        prep.guard,
-    );
-    let radii: Vec<f64> = radii.iter().zip(&rho).map(|(r, k)| r * k).collect();
-    let parent = parent.unwrap_or_else(|| (0..part.tets.len() as u32).collect());
-    let mesh =
-        refine::Refiner::with_parent(part, &prep.boundary_faces, prep.is_boundary.clone(), parent);
-    let mut state = repair::State::new(mesh, prep.guard, prep.pole, &radii);
-    if options.cone_start {
-        let cone = chord::cone_map(
-            &part.positions,
-            &prep.boundary_triangles,
-            &prep.is_boundary,
-            &prep.pole,
-            prep.guard,
-        );
-        for (v, x) in cone.into_iter().enumerate() {
-            if let Some(x) = x {
-                state.set_pos(v as u32, x);
-            }
-        }
-    }
+    let mut state = repair::State::new(prep, radii);
     let (initial_inverted, initial_flat, bad) = classify(&state.mapped, &state.mesh.tets);
     if options.repair && !bad.is_empty() {
         let max_added = if options.max_added_vertices == 0 {
@@ -853,11 +616,8 @@ fn finish(
         state.fix(
             bad,
             new_radius,
-            repair::Limits {
-                max_rounds: options.max_refine_rounds,
-                max_added,
-                lp_rings: options.lp_rings,
-            },
+            options.max_refine_rounds,
+            max_added,
             &mut fixes,
         );
     }
@@ -880,7 +640,6 @@ fn finish(
         method,
         guard_vertex: prep.guard,
         guard_position: prep.pole,
-        pole_site: site,
         positions: state.mapped,
         splits: state.splits,
         tets: state.mesh.tets,
@@ -903,66 +662,6 @@ fn finish(
         seconds: 0.0,
         field: None,
         success,
-    }
-}
-
-impl BallMap {
-    /// Position in the part (original space) of every vertex of the map, in the map's
-    /// vertex order: the part's vertices (the guard at [`BallMap::guard_position`] if it was
-    /// moved), the inserted pole if any, then the midpoints of the recorded splits (computed
-    /// as the refinement computed them). Errors when the map does not fit the part.
-    pub fn original_positions(&self, part: &TetMesh) -> Result<Vec<Point>> {
-        let nv = part.positions.len();
-        let mut pos = part.positions.clone();
-        match self.pole_site {
-            PoleSite::Vertex(v) => {
-                let v = v as usize;
-                if v >= nv {
-                    return Err(Error::invalid(
-                        "ball map",
-                        format!("pole vertex {v} is out of range ({nv} part vertices)"),
-                    ));
-                }
-                pos[v] = self.guard_position;
-            }
-            _ => pos.push(self.guard_position),
-        }
-        for (k, &[a, b]) in self.splits.iter().enumerate() {
-            let n = pos.len();
-            if a as usize >= n || b as usize >= n {
-                return Err(Error::invalid(
-                    "ball map",
-                    format!("split {k} ({a}, {b}) refers to a vertex not yet created"),
-                ));
-            }
-            let (p, q) = (pos[a as usize], pos[b as usize]);
-            pos.push([
-                0.5 * (p[0] + q[0]),
-                0.5 * (p[1] + q[1]),
-                0.5 * (p[2] + q[2]),
-            ]);
-        }
-        if pos.len() != self.positions.len() {
-            return Err(Error::invalid(
-                "ball map",
-                format!(
-                    "the map has {} vertices but the part, pole and splits give {}",
-                    self.positions.len(),
-                    pos.len()
-                ),
-            ));
-        }
-        Ok(pos)
-    }
-
-    /// The mapped (possibly refined) mesh in original coordinates: [`Self::original_positions`]
-    /// with the map's tets — the mesh whose ball coordinates are [`BallMap::positions`].
-    pub fn original_mesh(&self, part: &TetMesh) -> Result<TetMesh> {
-        Ok(TetMesh {
-            positions: self.original_positions(part)?,
-            tets: self.tets.clone(),
-            labels: None,
-        })
     }
 }
 

@@ -1,92 +1,208 @@
-//! Fixing inverted or flat mapped tets: radial moves, a joint radial linear program, vertex
-//! relocation, and refinement of what no move can fix — round after round.
+//! Fixing inverted or flat mapped tets: radial repair, then conforming edge bisection.
 //!
-//! Why maps fail on real parts. Most bad tets of a decomposition part have all four vertices
-//! on the part's boundary (parts have jagged, staircase boundaries): their image is four
-//! fixed points on the sphere, positive iff the radial projection of the boundary is locally
-//! Delaunay-like there (a tet holding two boundary faces is positive iff the chord dihedral
-//! between them is convex). No radius can fix them; only refinement that gives the tet a free
-//! interior vertex can. The others are tets next to those, tets whose faces nearly contain the
-//! ray from the pole (grazing), and tets where the fitted `w` is poor.
+//! Radial repair. With the directions `uᵢ = (pᵢ − g)/|pᵢ − g|` fixed and `F(pᵢ) = rᵢuᵢ`, the
+//! signed volume of a mapped tet times `s₀s₁s₂s₃` (`sᵢ = 1/rᵢ`) is
+//! `Σᵢ sᵢ (−1)ⁱ det(u_j, u_k, u_l)` (rows `j < k < l`, `≠ i`): *linear* in the inverse radii.
+//! So, the other radii fixed, the values of `s_v` that make every tet around an interior
+//! vertex `v` positive form an interval, intersected with `s_v > 1` (strictly inside the
+//! ball). A vertex of a bad tet is moved to the point of that interval nearest to its harmonic
+//! value, with a margin; every changed tet is re-checked with the exact `orient3d`.
+//! Tets around the guard (`F(g) = 0`) have a sign that depends on directions only and are
+//! left to refinement, as are tets with all vertices on the boundary (radius fixed to 1).
+//! When single-vertex moves are not enough (neighbouring vertices must move together), a
+//! linear program (HiGHS, sequential) chooses the inverse radii of the vertices of the bad
+//! tets and four rings around them jointly: minimize the relative L1 distance to the harmonic
+//! values subject to `Σ cᵢsᵢ ≥ 1e-7·Σ|cᵢ|sᵢ` for every tet around them (soft, with a large
+//! penalty, so the LP is always feasible) and `sᵢ > 1`. The result is kept only if the exact
+//! re-check shows fewer bad tets.
 //!
-//! The tools, each proposing moves that the exact [`orient3d`] then accepts or rejects:
-//! - Radial moves. With the directions `uᵢ` fixed and `F(pᵢ) = uᵢ/sᵢ`, the signed volume of a
-//!   mapped tet times `s₀s₁s₂s₃` is `Σᵢ cᵢsᵢ`, `cᵢ = (−1)ⁱ det(u_j, u_k, u_l)`: *linear* in
-//!   the inverse radii. One vertex at a time, the values of `s_v` keeping all its tets
-//!   positive form an interval (Gauss–Seidel sweeps); jointly, a linear program (HiGHS,
-//!   sequential) over the free inverse radii of the bad tets' neighbourhood (`rings` rings)
-//!   asks every tet there for a relative margin `Σcᵢsᵢ ≥ κ·Σ|cᵢ|sᵢ` (`κ = 10⁻⁴`, or the tet's
-//!   current margin if smaller and positive; elastic with a large penalty, so the LP is always
-//!   feasible and its violated rows are the tets it proves it cannot fix) while moving as
-//!   little as possible (relative L1). Tets around the pole (`F = 0` there) have signs that
-//!   depend on directions only, and tets with four boundary vertices are fixed.
-//! - Relocation. With its neighbours fixed, a vertex's tets are positive iff its image lies in
-//!   the kernel of its link: an intersection of half-spaces; its Chebyshev centre (one small
-//!   LP in 4 unknowns) is used when the kernel has an interior (this moves the vertex off its
-//!   ray, which only changes distortion, never validity).
-//! - Refinement. Each tet still bad has an edge bisected: interior edges first (the midpoint
-//!   is a free vertex), longest in ball space first; a tet whose edges are all on the boundary
-//!   has a boundary edge bisected (creating an interior edge for the next round). A new
-//!   interior vertex is placed at the better (fewer bad tets around it) of its harmonic image
-//!   and the ball-space midpoint of the edge (which keeps every positive tet around the edge
-//!   positive), then relocated if still bad; a new boundary vertex is the radial projection of
-//!   the midpoint (so every boundary cone stays positive). A split is made only if both
-//!   children are positive in the original space and the boundary halves keep the pole
-//!   strictly on their inner side (exact, [`Refiner::split_is_valid`]); splits are recorded so
-//!   that [`super::verify()`] can replay them.
+//! Refinement. The longest (in ball space) edge of a tet still bad is bisected; every tet
+//! around the edge is split in two, so the mesh stays conforming. A split is made only if both
+//! children are positively oriented in the original space and the halves of boundary faces
+//! keep the guard strictly on their inner side (exact checks); the new vertex is a boundary
+//! vertex (radius 1) iff the edge is on the boundary, otherwise its radius is the radial
+//! coordinate at the midpoint. Splits are recorded so that [`super::verify()`] can replay them.
 //!
-//! Search. Refinement is greedy and its outcome sensitive to its choices, so it is run as a
-//! fixed portfolio of strategies from the same start (after the first moves), stopping at the
-//! first that leaves no bad tet and keeping the best otherwise: (1) aggressive rounds — every
-//! bad tet gets the split leaving the fewest bad tets around its new vertex — then careful
-//! rounds from the best state reached; (2) careful rounds only — a split is made only if it
-//! reduces the bad tets around its edge, or when no split does, keeps their number, or when
-//! none does either, any; (3) aggressive rounds choosing by that local change, then careful.
-//! Each phase ends in the best state it reached (a round that makes things worse is undone,
-//! [`Fix::Rollback`]), so a part is never left worse than after the first moves.
-//!
-//! Termination: per phase at most `max_rounds` rounds, `max_added` new vertices in all, 6
-//! rounds without a new best count, and a stop when the bad tets exceed twice the best count
-//! plus 8 (diverging); what is left is reported ([`super::BallMap::bad_tets`]), never hidden.
-//!
-//! Cost per round: O(k·d) for the sweeps (`k` bad tets, degree `d`), one LP over the O(k·d^r)
-//! vertices of the neighbourhood, one 4-unknown LP per relocated vertex, O(d) per split.
+//! Cost: O(k · d) for `k` bad tets and vertex degree `d` per sweep; one LP over the O(k·d⁴)
+//! vertices and tets of the neighbourhood per round; refinement O(d) per split plus O(n) to
+//! build the vertex→tet lists once.
 
-use super::refine::{Refiner, Split};
-use super::{direction, tet_sign, Fix};
+use super::{direction, tet_sign, Fix, Prepared};
 use crate::geometry::predicates::{orient3d, Sign};
-use crate::mesh::{cross, dot, sub, Point, TET_FACES};
+use crate::mesh::{Point, TetMesh, TET_FACES};
 use std::collections::BTreeSet;
 
-/// Relative margin asked of every tet by the joint radial LP.
-const KAPPA: f64 = 1e-4;
-/// Cost of leaving a tet's margin unmet, per unit of relative margin (moving an inverse
-/// radius by its own value costs 1).
-const PENALTY: f64 = 100.0 / KAPPA;
-/// Rounds without a new best count after which refinement stops.
-const STALL_ROUNDS: usize = 6;
-/// Refinement stops when the bad tets exceed twice the best count plus this.
-const DIVERGE_SLACK: usize = 8;
+/// A tet mesh under conforming edge bisection (shared by the fixer and the verifier).
+pub(crate) struct Refiner {
+    pub orig: Vec<Point>,
+    pub tets: Vec<[u32; 4]>,
+    pub parent: Vec<u32>,
+    /// Bit `i` set when local face `i` of the tet is a boundary face.
+    pub bflags: Vec<u8>,
+    pub is_boundary: Vec<bool>,
+    /// Vertex → incident tets (built on first use).
+    pub vertex_tets: Vec<Vec<u32>>,
+}
 
-/// Limits of [`State::fix`].
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Limits {
-    pub max_rounds: usize,
-    pub max_added: usize,
-    pub lp_rings: usize,
+/// What a split changed.
+pub(crate) struct Split {
+    pub new_vertex: u32,
+    /// Tets modified or created.
+    pub tets: Vec<u32>,
+}
+
+impl Refiner {
+    pub fn new(part: &TetMesh, boundary_faces: &[(u32, u8)], is_boundary: Vec<bool>) -> Refiner {
+        let mut bflags = vec![0u8; part.tets.len()];
+        for &(t, i) in boundary_faces {
+            bflags[t as usize] |= 1 << i;
+        }
+        Refiner {
+            orig: part.positions.clone(),
+            tets: part.tets.clone(),
+            parent: (0..part.tets.len() as u32).collect(),
+            bflags,
+            is_boundary,
+            vertex_tets: Vec::new(),
+        }
+    }
+
+    pub fn build_vertex_tets(&mut self) {
+        if !self.vertex_tets.is_empty() {
+            return;
+        }
+        let mut vt = vec![Vec::new(); self.orig.len()];
+        for (t, tet) in self.tets.iter().enumerate() {
+            for &v in tet {
+                vt[v as usize].push(t as u32);
+            }
+        }
+        self.vertex_tets = vt;
+    }
+
+    /// Tets containing edge `(a, b)`, ascending.
+    pub fn edge_tets(&self, a: u32, b: u32) -> Vec<u32> {
+        let mut v: Vec<u32> = self.vertex_tets[a as usize]
+            .iter()
+            .copied()
+            .filter(|&t| self.tets[t as usize].contains(&b))
+            .collect();
+        v.sort_unstable();
+        v
+    }
+
+    /// Midpoint of `a` and `b`, computed the one way the verifier also uses.
+    pub fn midpoint(&self, a: u32, b: u32) -> Point {
+        let p = &self.orig[a as usize];
+        let q = &self.orig[b as usize];
+        [
+            0.5 * (p[0] + q[0]),
+            0.5 * (p[1] + q[1]),
+            0.5 * (p[2] + q[2]),
+        ]
+    }
+
+    /// Whether the edge is on the boundary (some boundary face contains it).
+    pub fn edge_on_boundary(&self, a: u32, b: u32, around: &[u32]) -> bool {
+        around.iter().any(|&t| {
+            let tet = &self.tets[t as usize];
+            let flags = self.bflags[t as usize];
+            (0..4).any(|i| flags & (1 << i) != 0 && tet[i] != a && tet[i] != b)
+        })
+    }
+
+    /// The two children of tet `t` when edge `(a, b)` is split at vertex `m`.
+    fn children(&self, t: u32, a: u32, b: u32, m: u32) -> ([u32; 4], u8, [u32; 4], u8) {
+        let old = self.tets[t as usize];
+        let ka = old.iter().position(|&x| x == a).unwrap_or(0);
+        let kb = old.iter().position(|&x| x == b).unwrap_or(0);
+        let flags = self.bflags[t as usize];
+        let mut t1 = old;
+        t1[kb] = m;
+        let mut t2 = old;
+        t2[ka] = m;
+        (t1, flags & !(1 << ka), t2, flags & !(1 << kb))
+    }
+
+    /// Check a split without applying it: children positive in the original space and, when
+    /// `pole` is given, every boundary face of the children strictly facing away from it.
+    pub fn split_is_valid(&self, a: u32, b: u32, pole: Option<&Point>) -> bool {
+        let around = self.edge_tets(a, b);
+        if around.is_empty() {
+            return false;
+        }
+        let m = self.midpoint(a, b);
+        let mid = self.orig.len() as u32;
+        let pos = |v: u32| if v == mid { &m } else { &self.orig[v as usize] };
+        for &t in &around {
+            let (t1, f1, t2, f2) = self.children(t, a, b, mid);
+            for (c, flags) in [(t1, f1), (t2, f2)] {
+                if orient3d(pos(c[0]), pos(c[1]), pos(c[2]), pos(c[3])) != Sign::Positive {
+                    return false;
+                }
+                if let Some(g) = pole {
+                    for i in 0..4 {
+                        if flags & (1 << i) != 0 {
+                            let f = TET_FACES[i];
+                            if orient3d(pos(c[f[0]]), pos(c[f[1]]), pos(c[f[2]]), g)
+                                != Sign::Negative
+                            {
+                                return false;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        true
+    }
+
+    /// Split edge `(a, b)` at its midpoint (no validity check; see [`Self::split_is_valid`]).
+    /// Returns `None` when no tet contains the edge.
+    pub fn split(&mut self, a: u32, b: u32) -> Option<Split> {
+        let around = self.edge_tets(a, b);
+        if around.is_empty() {
+            return None;
+        }
+        let m = self.midpoint(a, b);
+        let mid = self.orig.len() as u32;
+        let on_boundary = self.edge_on_boundary(a, b, &around);
+        self.orig.push(m);
+        self.is_boundary.push(on_boundary);
+        self.vertex_tets.push(Vec::new());
+        let mut changed = Vec::with_capacity(2 * around.len());
+        for &t in &around {
+            let (t1, f1, t2, f2) = self.children(t, a, b, mid);
+            let t2_id = self.tets.len() as u32;
+            self.tets[t as usize] = t1;
+            self.bflags[t as usize] = f1;
+            self.tets.push(t2);
+            self.bflags.push(f2);
+            self.parent.push(self.parent[t as usize]);
+            self.vertex_tets[b as usize].retain(|&x| x != t);
+            self.vertex_tets[mid as usize].push(t);
+            for &v in &t2 {
+                self.vertex_tets[v as usize].push(t2_id);
+            }
+            changed.push(t);
+            changed.push(t2_id);
+        }
+        Some(Split {
+            new_vertex: mid,
+            tets: changed,
+        })
+    }
 }
 
 /// The map under construction.
-#[derive(Clone)]
 pub(crate) struct State {
     pub mesh: Refiner,
-    /// The pole's vertex id (mapped to the origin).
-    pub pole: u32,
-    pub pole_pos: Point,
-    /// Unit direction of each vertex's image (`[0; 3]` at the pole).
+    pub guard: u32,
+    pub pole: Point,
     pub dirs: Vec<Point>,
-    /// Inverse radius of each vertex's image (`∞` at the pole).
-    pub s: Vec<f64>,
+    pub radii: Vec<f64>,
+    /// Harmonic radii (what repair tries to stay close to).
+    pub target: Vec<f64>,
     pub mapped: Vec<Point>,
     pub splits: Vec<[u32; 2]>,
 }
@@ -96,53 +212,35 @@ fn scale(r: f64, u: &Point) -> Point {
     [r * u[0], r * u[1], r * u[2]]
 }
 
-#[inline]
-fn norm(a: &Point) -> f64 {
-    dot(a, a).sqrt()
-}
-
 impl State {
-    /// The map `F(v) = radii[v] · (v − pole)/|v − pole|` on `mesh`.
-    pub fn new(mesh: Refiner, pole: u32, pole_pos: Point, radii: &[f64]) -> State {
-        let dirs: Vec<Point> = mesh.orig.iter().map(|p| direction(p, &pole_pos)).collect();
-        // A computed radius outside (0, 1) at an interior vertex (a poor fit) is clamped into
-        // it, so that every free inverse radius is finite (the exact checks then decide).
-        let radii: Vec<f64> = radii
+    pub fn new(prep: &Prepared<'_>, radii: Vec<f64>) -> State {
+        let part = prep.part;
+        let dirs: Vec<Point> = part
+            .positions
             .iter()
-            .enumerate()
-            .map(|(v, &r)| {
-                if v as u32 == pole || mesh.is_boundary[v] || (r > 0.0 && r < 1.0) {
-                    r
-                } else if r >= 1.0 {
-                    1.0 - 1e-6
-                } else {
-                    1e-6
-                }
-            })
+            .map(|p| direction(p, &prep.pole))
             .collect();
         let mapped = dirs.iter().zip(&radii).map(|(u, &r)| scale(r, u)).collect();
-        let s = radii
-            .iter()
-            .map(|&r| if r > 0.0 { 1.0 / r } else { f64::INFINITY })
-            .collect();
         State {
-            mesh,
-            pole,
-            pole_pos,
+            mesh: Refiner::new(part, &prep.boundary_faces, prep.is_boundary.clone()),
+            guard: prep.guard,
+            pole: prep.pole,
             dirs,
-            s,
+            target: radii.clone(),
+            radii,
             mapped,
             splits: Vec::new(),
         }
     }
 
+    // Accessors used by `finish`.
     pub fn orig(&self) -> &[Point] {
         &self.mesh.orig
     }
 
     #[inline]
     fn is_free(&self, v: u32) -> bool {
-        v != self.pole && !self.mesh.is_boundary[v as usize]
+        v != self.guard && !self.mesh.is_boundary[v as usize]
     }
 
     fn recheck(&self, tets: &[u32], bad: &mut BTreeSet<u32>) {
@@ -155,66 +253,49 @@ impl State {
         }
     }
 
-    /// Number of non-positive tets around `v` (exact).
-    fn bad_around(&self, v: u32) -> usize {
-        self.mesh.vertex_tets[v as usize]
-            .iter()
-            .filter(|&&t| tet_sign(&self.mapped, &self.mesh.tets[t as usize]) != Sign::Positive)
-            .count()
-    }
-
-    /// Move `v` along its ray to inverse radius `s`.
-    fn set_s(&mut self, v: u32, s: f64) {
-        self.s[v as usize] = s;
-        self.mapped[v as usize] = scale(1.0 / s, &self.dirs[v as usize]);
-    }
-
-    /// Move `v` to the ball point `x` (`x ≠ 0`).
-    pub fn set_pos(&mut self, v: u32, x: Point) {
-        let r = norm(&x);
-        self.dirs[v as usize] = [x[0] / r, x[1] / r, x[2] / r];
-        self.s[v as usize] = 1.0 / r;
-        self.mapped[v as usize] = x;
-    }
-
-    /// Volume coefficients of tet `t` (see the module doc).
-    fn coefficients(&self, t: u32) -> [f64; 4] {
-        let tet = &self.mesh.tets[t as usize];
-        volume_coefficients([
-            &self.dirs[tet[0] as usize],
-            &self.dirs[tet[1] as usize],
-            &self.dirs[tet[2] as usize],
-            &self.dirs[tet[3] as usize],
-        ])
-    }
-
-    /// The inverse radius for `v` nearest to its current value inside the interval that
-    /// makes all its tets positive (with a relative margin), if one exists and differs.
-    fn interval_value(&self, v: u32) -> Option<f64> {
+    /// The new inverse radius for `v` that makes all its tets positive, if one exists and
+    /// differs from the current one.
+    fn repair_value(&self, v: u32) -> Option<f64> {
         const ETA: f64 = 1e-7;
         let mut lo = 1.0f64;
         let mut hi = f64::INFINITY;
         for &t in &self.mesh.vertex_tets[v as usize] {
             let tet = self.mesh.tets[t as usize];
-            if tet.contains(&self.pole) {
+            if tet.contains(&self.guard) {
                 continue;
             }
-            let c = self.coefficients(t);
+            let u: [&Point; 4] = [
+                &self.dirs[tet[0] as usize],
+                &self.dirs[tet[1] as usize],
+                &self.dirs[tet[2] as usize],
+                &self.dirs[tet[3] as usize],
+            ];
+            let s: [f64; 4] = [
+                1.0 / self.radii[tet[0] as usize],
+                1.0 / self.radii[tet[1] as usize],
+                1.0 / self.radii[tet[2] as usize],
+                1.0 / self.radii[tet[3] as usize],
+            ];
             let k = tet.iter().position(|&x| x == v)?;
-            let mut rest = 0.0;
+            let mut r = 0.0;
             let mut rabs = 0.0;
+            let mut ck = 0.0;
             for i in 0..4 {
-                if i != k {
-                    let x = self.s[tet[i] as usize] * c[i];
-                    rest += x;
-                    rabs += x.abs();
+                let o: Vec<usize> = (0..4).filter(|&j| j != i).collect();
+                let m = det3(u[o[0]], u[o[1]], u[o[2]]);
+                let c = if i % 2 == 0 { m } else { -m };
+                if i == k {
+                    ck = c;
+                } else {
+                    r += s[i] * c;
+                    rabs += (s[i] * c).abs();
                 }
             }
-            let need = -rest + ETA * rabs;
-            if c[k] > 0.0 {
-                lo = lo.max(need / c[k]);
-            } else if c[k] < 0.0 {
-                hi = hi.min(need / c[k]);
+            let need = -r + ETA * rabs;
+            if ck > 0.0 {
+                lo = lo.max(need / ck);
+            } else if ck < 0.0 {
+                hi = hi.min(need / ck);
             } else if need >= 0.0 {
                 return None;
             }
@@ -227,41 +308,75 @@ impl State {
         } else {
             (lo * 1.05, f64::INFINITY)
         };
-        let cur = self.s[v as usize];
-        let s_new = cur.clamp(a, b);
-        if s_new == cur || !s_new.is_finite() {
+        let t = self.target[v as usize];
+        let want = if t > 0.0 && t < 1.0 { 1.0 / t } else { a };
+        let s_new = want.clamp(a, b);
+        let s_cur = 1.0 / self.radii[v as usize];
+        if s_new == s_cur || !s_new.is_finite() {
             None
         } else {
             Some(s_new)
         }
     }
 
-    /// Gauss–Seidel sweeps of single-vertex radial moves over the vertices of bad tets.
-    /// Returns the number of distinct vertices moved.
-    fn radial_sweeps(&mut self, bad: &mut BTreeSet<u32>) -> usize {
+    fn set_radius(&mut self, v: u32, r: f64) {
+        self.radii[v as usize] = r;
+        self.mapped[v as usize] = scale(r, &self.dirs[v as usize]);
+    }
+
+    /// Gauss–Seidel sweeps of radial repair over the vertices of bad tets. Returns the number
+    /// of distinct vertices moved.
+    fn radial_repair(&mut self, bad: &mut BTreeSet<u32>) -> usize {
         let mut moved = BTreeSet::new();
         for _sweep in 0..8 {
             if bad.is_empty() {
                 break;
             }
             let mut progress = false;
-            for v in self.free_vertices_of(bad) {
-                let before = self.bad_around(v);
-                if before == 0 {
+            let list: Vec<u32> = bad.iter().copied().collect();
+            for t in list {
+                if !bad.contains(&t) {
                     continue;
                 }
-                let Some(s_new) = self.interval_value(v) else {
-                    continue;
-                };
-                let old = self.s[v as usize];
-                self.set_s(v, s_new);
-                if self.bad_around(v) < before {
-                    let around = self.mesh.vertex_tets[v as usize].clone();
-                    self.recheck(&around, bad);
-                    moved.insert(v);
-                    progress = true;
-                } else {
-                    self.set_s(v, old);
+                let tet = self.mesh.tets[t as usize];
+                for &v in &tet {
+                    if !self.is_free(v) {
+                        continue;
+                    }
+                    let Some(s_new) = self.repair_value(v) else {
+                        continue;
+                    };
+                    let old = self.radii[v as usize];
+                    let around = &self.mesh.vertex_tets[v as usize];
+                    let before = around.iter().filter(|x| bad.contains(x)).count();
+                    self.set_radius(v, 1.0 / s_new);
+                    let around = &self.mesh.vertex_tets[v as usize];
+                    let signs: Vec<(u32, bool)> = around
+                        .iter()
+                        .map(|&x| {
+                            let ok = tet_sign(&self.mapped, &self.mesh.tets[x as usize])
+                                == Sign::Positive;
+                            (x, ok)
+                        })
+                        .collect();
+                    let after = signs.iter().filter(|s| !s.1).count();
+                    let t_fixed = signs.iter().any(|&(x, ok)| x == t && ok);
+                    if after < before || (t_fixed && after <= before) {
+                        for (x, ok) in signs {
+                            if ok {
+                                bad.remove(&x);
+                            } else {
+                                bad.insert(x);
+                            }
+                        }
+                        moved.insert(v);
+                        progress = true;
+                    } else {
+                        self.set_radius(v, old);
+                    }
+                    if !bad.contains(&t) {
+                        break;
+                    }
                 }
             }
             if !progress {
@@ -271,27 +386,95 @@ impl State {
         moved.len()
     }
 
-    /// Free vertices of the listed tets, ascending.
-    fn free_vertices_of(&self, tets: &BTreeSet<u32>) -> Vec<u32> {
-        let mut vs: BTreeSet<u32> = BTreeSet::new();
-        for &t in tets {
-            for &v in &self.mesh.tets[t as usize] {
-                if self.is_free(v) {
-                    vs.insert(v);
+    /// Split the longest valid edge of each bad tet. Returns the number of edges split.
+    fn refine(
+        &mut self,
+        bad: &mut BTreeSet<u32>,
+        new_radius: &(dyn Fn(&Point, f64, f64) -> f64 + Sync),
+        budget: usize,
+    ) -> usize {
+        let list: Vec<u32> = bad.iter().copied().collect();
+        let mut done = 0;
+        for t in list {
+            if done >= budget {
+                break;
+            }
+            if !bad.contains(&t) {
+                continue;
+            }
+            let tet = self.mesh.tets[t as usize];
+            // Longest in ball space first; for a tet with all four vertices on the boundary
+            // (no radius to adjust), interior edges first (their midpoint gets a free radius).
+            let all_fixed = tet.iter().all(|&v| !self.is_free(v));
+            let mut edges: Vec<(bool, f64, u32, u32)> = Vec::with_capacity(6);
+            for i in 0..4 {
+                for j in i + 1..4 {
+                    let (a, b) = (tet[i].min(tet[j]), tet[i].max(tet[j]));
+                    let p = &self.mapped[a as usize];
+                    let q = &self.mapped[b as usize];
+                    let l = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
+                    let on_b = all_fixed && {
+                        let around = self.mesh.edge_tets(a, b);
+                        self.mesh.edge_on_boundary(a, b, &around)
+                    };
+                    edges.push((on_b, l, a, b));
                 }
             }
+            edges.sort_by(|x, y| {
+                x.0.cmp(&y.0)
+                    .then(y.1.total_cmp(&x.1))
+                    .then((x.2, x.3).cmp(&(y.2, y.3)))
+            });
+            for &(_, _, a, b) in &edges {
+                if !self.mesh.split_is_valid(a, b, Some(&self.pole)) {
+                    continue;
+                }
+                let Some(split) = self.mesh.split(a, b) else {
+                    continue;
+                };
+                let m = split.new_vertex;
+                let mp = self.mesh.orig[m as usize];
+                let u = direction(&mp, &self.pole);
+                let (ra, rb) = (self.radii[a as usize], self.radii[b as usize]);
+                let r = if self.mesh.is_boundary[m as usize] {
+                    1.0
+                } else {
+                    let r = new_radius(&mp, ra, rb);
+                    if r > 0.0 && r < 1.0 {
+                        r
+                    } else {
+                        (0.5 * (ra + rb)).min(1.0 - 1e-6)
+                    }
+                };
+                self.dirs.push(u);
+                self.radii.push(r);
+                self.target.push(r);
+                self.mapped.push(scale(r, &u));
+                self.splits.push([a, b]);
+                self.recheck(&split.tets, bad);
+                done += 1;
+                break;
+            }
         }
-        vs.into_iter().collect()
+        done
     }
 
-    /// The joint radial LP (see the module doc) over the free vertices of the bad tets and
-    /// `rings` rings around them. Kept only if the exact re-check shows fewer bad tets.
-    /// Returns the number of vertices moved.
-    fn radial_lp(&mut self, bad: &mut BTreeSet<u32>, rings: usize) -> usize {
+    /// Joint radial repair by linear programming (HiGHS): the inverse radii of the free
+    /// vertices of bad tets and `rings` rings around them are chosen together, as close as
+    /// possible (relative L1) to the harmonic values, subject to every tet around them being
+    /// positive with a margin (soft constraints with a large penalty, so the LP is always
+    /// feasible; tets whose constraint stays violated are left to refinement). Returns the
+    /// number of vertices moved.
+    fn lp_repair(&mut self, bad: &mut BTreeSet<u32>, rings: usize) -> usize {
         use highs::{HighsModelStatus, RowProblem, Sense};
-        let mut var: BTreeSet<u32> = self.free_vertices_of(bad).into_iter().collect();
-        if var.is_empty() {
-            return 0;
+        // Variable vertices.
+        let mut var: BTreeSet<u32> = BTreeSet::new();
+        for &t in bad.iter() {
+            for &v in &self.mesh.tets[t as usize] {
+                if self.is_free(v) {
+                    var.insert(v);
+                }
+            }
         }
         for _ in 0..rings {
             let mut next = var.clone();
@@ -306,47 +489,66 @@ impl State {
             }
             var = next;
         }
+        if var.is_empty() {
+            return 0;
+        }
         let vars: Vec<u32> = var.iter().copied().collect();
         let mut col_of = std::collections::HashMap::with_capacity(vars.len());
         let mut pb = RowProblem::default();
         let mut cols = Vec::with_capacity(vars.len());
         for (k, &v) in vars.iter().enumerate() {
-            let cur = self.s[v as usize];
-            let sv = pb.add_column(0.0, (1.0 + 1e-6)..=1e6);
-            let dp = pb.add_column(1.0 / cur, 0.0..);
-            let dm = pb.add_column(1.0 / cur, 0.0..);
-            pb.add_row(cur..=cur, [(sv, 1.0), (dp, -1.0), (dm, 1.0)]);
+            let t = self.target[v as usize];
+            let s_star = if t > 0.0 && t < 1.0 {
+                1.0 / t
+            } else {
+                1.0 / self.radii[v as usize]
+            };
+            let s_star = if s_star.is_finite() {
+                s_star.max(1.0 + 1e-3)
+            } else {
+                2.0
+            };
+            let sv = pb.add_column(0.0, (1.0 + 1e-6)..=1e9);
+            let dp = pb.add_column(1.0 / s_star, 0.0..);
+            let dm = pb.add_column(1.0 / s_star, 0.0..);
+            // s − d⁺ + d⁻ = s*
+            pb.add_row(s_star..=s_star, [(sv, 1.0), (dp, -1.0), (dm, 1.0)]);
             col_of.insert(v, k);
             cols.push(sv);
         }
+        // Constraints: every tet around a variable vertex (once), except the guard's.
         let mut tets: BTreeSet<u32> = BTreeSet::new();
         for &v in &vars {
             for &t in &self.mesh.vertex_tets[v as usize] {
-                if !self.mesh.tets[t as usize].contains(&self.pole) {
+                if !self.mesh.tets[t as usize].contains(&self.guard) {
                     tets.insert(t);
                 }
             }
         }
+        const MARGIN: f64 = 1e-7;
+        const PENALTY: f64 = 1e4;
         for &t in &tets {
             let tet = self.mesh.tets[t as usize];
-            let c = self.coefficients(t);
-            let n: f64 = (0..4).map(|i| (c[i] * self.s[tet[i] as usize]).abs()).sum();
-            if !(n > 0.0 && n.is_finite()) {
+            let u = [
+                &self.dirs[tet[0] as usize],
+                &self.dirs[tet[1] as usize],
+                &self.dirs[tet[2] as usize],
+                &self.dirs[tet[3] as usize],
+            ];
+            let c = volume_coefficients(u);
+            let scale: f64 = (0..4)
+                .map(|i| (c[i] / self.radii[tet[i] as usize]).abs())
+                .sum();
+            if !(scale > 0.0 && scale.is_finite()) {
                 continue;
             }
-            let nu: f64 = (0..4).map(|i| c[i] * self.s[tet[i] as usize]).sum::<f64>() / n;
-            let kappa = if bad.contains(&t) || nu.is_nan() || nu <= 0.0 {
-                KAPPA
-            } else {
-                KAPPA.min(nu)
-            };
             let mut row = Vec::with_capacity(5);
             let mut fixed = 0.0;
             for i in 0..4 {
                 let v = tet[i];
                 match col_of.get(&v) {
-                    Some(&k) => row.push((cols[k], c[i] / n)),
-                    None => fixed += c[i] / n * self.s[v as usize],
+                    Some(&k) => row.push((cols[k], c[i] / scale)),
+                    None => fixed += c[i] / scale / self.radii[v as usize],
                 }
             }
             if !fixed.is_finite() || row.iter().any(|r| !r.1.is_finite()) {
@@ -354,574 +556,118 @@ impl State {
             }
             let slack = pb.add_column(PENALTY, 0.0..);
             row.push((slack, 1.0));
-            pb.add_row((kappa - fixed).., row);
+            pb.add_row((MARGIN - fixed).., row);
         }
+        // HiGHS errors (never expected) mean no proposal, not a panic.
         let Ok(mut model) = pb.try_optimise(Sense::Minimise) else {
-            return Default::default();
+            return 0;
         };
         model.make_quiet();
-        // Sequential simplex: the same answer whatever the machine's thread count. The
-        // `threads` option is deliberately not set: HiGHS refuses to run (error status) when it
-        // differs from the global scheduler's, which the guard ILP initializes first in a
-        // pipeline run — every LP here then silently failed.
+        // Sequential simplex: the same answer whatever the machine's thread count.
         let _ = model.try_set_option("parallel", "off");
-        let _ = model.try_set_option("primal_feasibility_tolerance", 1e-9);
         let Ok(solved) = model.try_solve() else {
-            return Default::default();
+            return 0;
         };
         if solved.status() != HighsModelStatus::Optimal {
             return 0;
         }
-
         let sol = solved.get_solution();
         let x = sol.columns();
-        let old: Vec<f64> = vars.iter().map(|&v| self.s[v as usize]).collect();
-        let mut changed = Vec::new();
+        let mut moved = 0;
+        let old: Vec<f64> = vars.iter().map(|&v| self.radii[v as usize]).collect();
         for (k, &v) in vars.iter().enumerate() {
             let s = x[3 * k];
-            if s.is_finite() && s > 1.0 && (s - old[k]).abs() > 1e-12 * old[k] {
-                self.set_s(v, s);
-                changed.push(k);
+            if s.is_finite() && s > 1.0 {
+                self.set_radius(v, 1.0 / s);
             }
         }
-        if changed.is_empty() {
-            return 0;
-        }
-        let mut touched: BTreeSet<u32> = BTreeSet::new();
-        for &k in &changed {
-            touched.extend(self.mesh.vertex_tets[vars[k] as usize].iter().copied());
-        }
-        let touched: Vec<u32> = touched.into_iter().collect();
+        let all: Vec<u32> = tets.iter().copied().collect();
         let mut trial = bad.clone();
-        self.recheck(&touched, &mut trial);
+        self.recheck(&all, &mut trial);
         if trial.len() < bad.len() {
+            for (k, &v) in vars.iter().enumerate() {
+                if self.radii[v as usize] != old[k] {
+                    moved += 1;
+                }
+            }
             *bad = trial;
-            changed.len()
+            moved
         } else {
-            for &k in &changed {
-                self.set_s(vars[k], old[k]);
+            for (k, &v) in vars.iter().enumerate() {
+                self.set_radius(v, old[k]);
             }
             0
         }
     }
 
-    /// Chebyshev centre of the kernel of `v`'s link in the ball (the positions making all
-    /// its tets positive with its neighbours fixed), with its radius, when it has an
-    /// interior.
-    fn kernel_point(&self, v: u32) -> Option<(Point, f64)> {
-        let mut faces = Vec::with_capacity(self.mesh.vertex_tets[v as usize].len());
-        for &t in &self.mesh.vertex_tets[v as usize] {
-            let tet = self.mesh.tets[t as usize];
-            let k = tet.iter().position(|&w| w == v)?;
-            let f = TET_FACES[k];
-            faces.push([
-                self.mapped[tet[f[0]] as usize],
-                self.mapped[tet[f[1]] as usize],
-                self.mapped[tet[f[2]] as usize],
-            ]);
+    /// Radial repair, then rounds of refinement + repair, recording the fixes.
+    pub fn fix(
+        &mut self,
+        bad: Vec<u32>,
+        new_radius: &(dyn Fn(&Point, f64, f64) -> f64 + Sync),
+        rounds: usize,
+        max_added: usize,
+        fixes: &mut Vec<Fix>,
+    ) {
+        self.mesh.build_vertex_tets();
+        let mut bad: BTreeSet<u32> = bad.into_iter().collect();
+        let before = bad.len();
+        let moved = self.radial_repair(&mut bad);
+        if moved > 0 {
+            fixes.push(Fix::RadialRepair {
+                vertices_moved: moved,
+                bad_before: before,
+                bad_after: bad.len(),
+            });
         }
-        chebyshev_centre(&faces)
-    }
-
-    /// Sweeps of vertex relocation over the free vertices of bad tets. Returns the number of
-    /// distinct vertices moved.
-    fn relocation_sweeps(&mut self, bad: &mut BTreeSet<u32>) -> usize {
-        let mut moved = BTreeSet::new();
-        for _sweep in 0..4 {
-            if bad.is_empty() {
-                break;
-            }
-            let mut progress = false;
-            for v in self.free_vertices_of(bad) {
-                let before = self.bad_around(v);
-                if before == 0 {
-                    continue;
-                }
-                let Some((p, _)) = self.kernel_point(v) else {
-                    continue;
-                };
-                let old = (
-                    self.dirs[v as usize],
-                    self.s[v as usize],
-                    self.mapped[v as usize],
-                );
-                self.set_pos(v, p);
-                if self.bad_around(v) < before {
-                    let around = self.mesh.vertex_tets[v as usize].clone();
-                    self.recheck(&around, bad);
-                    moved.insert(v);
-                    progress = true;
-                } else {
-                    self.dirs[v as usize] = old.0;
-                    self.s[v as usize] = old.1;
-                    self.mapped[v as usize] = old.2;
-                }
-            }
-            if !progress {
-                break;
-            }
-        }
-        moved.len()
-    }
-
-    /// Radial sweeps, joint LP and relocation until none of them helps; records the fixes.
-    fn smooth(&mut self, bad: &mut BTreeSet<u32>, rings: usize, fixes: &mut Vec<Fix>) {
-        for _pass in 0..4 {
-            if bad.is_empty() {
-                return;
-            }
-            let start = bad.len();
+        if !bad.is_empty() {
             let before = bad.len();
-            let moved = self.radial_sweeps(bad);
+            let moved = self.lp_repair(&mut bad, 4);
             if moved > 0 {
-                fixes.push(Fix::RadialRepair {
+                fixes.push(Fix::JointRadialRepair {
                     vertices_moved: moved,
                     bad_before: before,
                     bad_after: bad.len(),
                 });
             }
-            if !bad.is_empty() {
-                let before = bad.len();
-                let moved = self.radial_lp(bad, rings);
-                if moved > 0 {
-                    fixes.push(Fix::JointRadialRepair {
-                        vertices_moved: moved,
-                        bad_before: before,
-                        bad_after: bad.len(),
-                    });
-                }
-            }
-            if !bad.is_empty() {
-                let before = bad.len();
-                let moved = self.relocation_sweeps(bad);
-                if moved > 0 {
-                    fixes.push(Fix::Relocate {
-                        vertices_moved: moved,
-                        bad_before: before,
-                        bad_after: bad.len(),
-                    });
-                }
-            }
-            if bad.len() >= start {
-                return;
-            }
         }
-    }
-
-    /// The edges of bad tet `t` in the order refinement tries them. A tet with four
-    /// boundary vertices: first the edges shared by two of its boundary faces (a ridge whose
-    /// chord dihedral is reflex — bisecting it makes the halves locally Delaunay-like), then
-    /// the other edges of its boundary faces, then interior edges; any other tet: interior
-    /// edges first (the midpoint is a free vertex), then boundary edges. Longest in ball
-    /// space first within each class, ties by vertex ids.
-    fn edge_order(&self, t: u32) -> Vec<(u32, u32)> {
-        let tet = self.mesh.tets[t as usize];
-        let flags = self.mesh.bflags[t as usize];
-        let all_fixed = tet.iter().all(|&v| !self.is_free(v));
-        let mut edges: Vec<(u8, f64, u32, u32)> = Vec::with_capacity(6);
-        for i in 0..4 {
-            for j in i + 1..4 {
-                let (a, b) = (tet[i].min(tet[j]), tet[i].max(tet[j]));
-                let d = sub(&self.mapped[a as usize], &self.mapped[b as usize]);
-                // Boundary faces of this tet containing the edge: local faces k ∉ {i, j}.
-                let in_faces = (0..4)
-                    .filter(|&k| k != i && k != j && flags & (1 << k) != 0)
-                    .count();
-                let class = if all_fixed {
-                    match in_faces {
-                        2 => 0,
-                        1 => 1,
-                        _ => {
-                            let around = self.mesh.edge_tets(a, b);
-                            if self.mesh.edge_on_boundary(a, b, &around) {
-                                3
-                            } else {
-                                2
-                            }
-                        }
-                    }
-                } else {
-                    let around = self.mesh.edge_tets(a, b);
-                    u8::from(self.mesh.edge_on_boundary(a, b, &around))
-                };
-                edges.push((class, dot(&d, &d), a, b));
-            }
-        }
-        edges.sort_by(|x, y| {
-            x.0.cmp(&y.0)
-                .then(y.1.total_cmp(&x.1))
-                .then((x.2, x.3).cmp(&(y.2, y.3)))
-        });
-        edges.into_iter().map(|e| (e.2, e.3)).collect()
-    }
-
-    /// Plan the bisection of edge `(a, b)` without applying it: `None` when the split is not
-    /// valid; otherwise the image of the new vertex and the number of non-positive tets
-    /// around it. A boundary midpoint is radially projected; an interior one goes to the
-    /// best of its harmonic image, the ball-space midpoint of the edge (which keeps every
-    /// positive tet around the edge positive) and the Chebyshev centre of the kernel of its
-    /// link (see the module doc).
-    fn plan_split(
-        &self,
-        a: u32,
-        b: u32,
-        new_radius: &(dyn Fn(&Point, f64, f64) -> f64 + Sync),
-    ) -> Option<Plan> {
-        if !self.mesh.split_is_valid(a, b, Some(&self.pole_pos)) {
-            return None;
-        }
-        let around = self.mesh.edge_tets(a, b);
-        let on_boundary = self.mesh.edge_on_boundary(a, b, &around);
-        let mp = self.mesh.midpoint(a, b);
-        let u = direction(&mp, &self.pole_pos);
-        // Children of the tets around the edge: (tet, replaced vertex).
-        let bad_children = |x: &Point| {
-            let mut n = 0;
-            for &t in &around {
-                let old = self.mesh.tets[t as usize];
-                for rep in [a, b] {
-                    let p = |i: usize| {
-                        if old[i] == rep {
-                            x
-                        } else {
-                            &self.mapped[old[i] as usize]
-                        }
-                    };
-                    if orient3d(p(0), p(1), p(2), p(3)) != Sign::Positive {
-                        n += 1;
-                    }
-                }
-            }
-            n
-        };
-        if on_boundary {
-            return Some(Plan {
-                a,
-                b,
-                pos: u,
-                boundary: true,
-                bad: bad_children(&u),
-            });
-        }
-        let (ra, rb) = (1.0 / self.s[a as usize], 1.0 / self.s[b as usize]);
-        let r = new_radius(&mp, ra, rb);
-        let r = if r > 0.0 && r < 1.0 {
-            r
-        } else {
-            (0.5 * (ra + rb)).clamp(1e-6, 1.0 - 1e-6)
-        };
-        let mut best = Plan {
-            a,
-            b,
-            pos: scale(r, &u),
-            boundary: false,
-            bad: 0,
-        };
-        best.bad = bad_children(&best.pos);
-        if best.bad == 0 {
-            return Some(best);
-        }
-        let (xa, xb) = (self.mapped[a as usize], self.mapped[b as usize]);
-        let mid = [
-            0.5 * (xa[0] + xb[0]),
-            0.5 * (xa[1] + xb[1]),
-            0.5 * (xa[2] + xb[2]),
-        ];
-        if norm(&mid) > 0.0 && norm(&mid) < 1.0 {
-            let n = bad_children(&mid);
-            if n < best.bad {
-                best.pos = mid;
-                best.bad = n;
-            }
-        }
-        if best.bad > 0 {
-            let mut faces = Vec::with_capacity(2 * around.len());
-            for &t in &around {
-                let old = self.mesh.tets[t as usize];
-                for rep in [a, b] {
-                    let k = old.iter().position(|&x| x == rep).unwrap_or(0);
-                    let f = TET_FACES[k];
-                    faces.push([
-                        self.mapped[old[f[0]] as usize],
-                        self.mapped[old[f[1]] as usize],
-                        self.mapped[old[f[2]] as usize],
-                    ]);
-                }
-            }
-            if let Some((p, _)) = chebyshev_centre(&faces) {
-                let n = bad_children(&p);
-                if n < best.bad {
-                    best.pos = p;
-                    best.bad = n;
-                }
-            }
-        }
-        Some(best)
-    }
-
-    /// Apply a planned split.
-    fn apply(&mut self, plan: &Plan) -> Option<Split> {
-        let split = self.mesh.split(plan.a, plan.b)?;
-        self.splits.push([plan.a, plan.b]);
-        let x = plan.pos;
-        let r = norm(&x);
-        self.dirs.push([x[0] / r, x[1] / r, x[2] / r]);
-        self.s.push(if plan.boundary { 1.0 } else { 1.0 / r });
-        self.mapped.push(x);
-        Some(split)
-    }
-
-    /// Bisect one edge of every bad tet (see the module doc). Returns the numbers of
-    /// interior and boundary edges split.
-    fn refine_pass(
-        &mut self,
-        bad: &mut BTreeSet<u32>,
-        new_radius: &(dyn Fn(&Point, f64, f64) -> f64 + Sync),
-        budget: usize,
-        slack: i64,
-        by_gain: bool,
-    ) -> (usize, usize) {
-        let list: Vec<u32> = bad.iter().copied().collect();
-        let (mut interior, mut boundary) = (0, 0);
-        for t in list {
-            if interior + boundary >= budget {
-                break;
-            }
-            if !bad.contains(&t) {
-                continue;
-            }
-            // Every valid split of the tet's edges, planned; the one with the smallest change
-            // in bad tets around the edge wins (ties: the order of `edge_order`); it is made
-            // only if that change is below `slack` (0: strictly fewer bad tets; MAX: any).
-            let mut best: Option<(i64, Plan)> = None;
-            for (a, b) in self.edge_order(t) {
-                if let Some(p) = self.plan_split(a, b, new_radius) {
-                    let before = self
-                        .mesh
-                        .edge_tets(a, b)
-                        .iter()
-                        .filter(|x| bad.contains(x))
-                        .count();
-                    let gain = p.bad as i64 - before as i64;
-                    // `by_gain`: the smallest change wins; otherwise the fewest bad left.
-                    let key = if by_gain { gain } else { p.bad as i64 };
-                    if best.as_ref().map_or(true, |q| key < q.0) {
-                        best = Some((key, p));
-                    }
-                    if best.as_ref().is_some_and(|q| q.1.bad == 0) {
-                        break;
-                    }
-                }
-            }
-            let Some((key, plan)) = best else {
-                continue;
-            };
-            if slack != i64::MAX && key >= slack {
-                continue;
-            }
-            let Some(split) = self.apply(&plan) else {
-                continue;
-            };
-            if plan.boundary {
-                boundary += 1;
-            } else {
-                interior += 1;
-            }
-            self.recheck(&split.tets, bad);
-        }
-        (interior, boundary)
-    }
-
-    /// Moves, then rounds of refinement + moves, recording the fixes (see the module doc).
-    pub fn fix(
-        &mut self,
-        bad: Vec<u32>,
-        new_radius: &(dyn Fn(&Point, f64, f64) -> f64 + Sync),
-        limits: Limits,
-        fixes: &mut Vec<Fix>,
-    ) {
-        self.mesh.build_vertex_tets();
-        let mut bad: BTreeSet<u32> = bad.into_iter().collect();
-        self.smooth(&mut bad, limits.lp_rings, fixes);
-        if bad.is_empty() {
-            return;
-        }
-        // Refinement is a greedy search whose outcome is sensitive to its choices: a fixed
-        // portfolio of strategies is tried in order from the same start, stopping at the
-        // first that leaves no bad tet, keeping the best (first on ties) otherwise.
-        // A strategy is a list of phases `(slacks, by_gain)`, each run from the best state
-        // of the previous one (see `refine_rounds`).
-        const ANY: i64 = i64::MAX;
-        let strategies: [&[(&[i64], bool)]; 3] = [
-            // Aggressive rounds (one split per bad tet), then careful ones.
-            &[(&[ANY], false), (&[0, 1, ANY], true)],
-            // Careful rounds only.
-            &[(&[0, 1, ANY], true)],
-            // Aggressive rounds choosing by local gain, then careful ones.
-            &[(&[ANY], true), (&[0, 1, ANY], true)],
-        ];
-        let start = (self.clone(), bad.clone());
-        let mut best: Option<(State, BTreeSet<u32>, Vec<Fix>)> = None;
-        for strategy in strategies {
-            let (mut state, mut set) = (start.0.clone(), start.1.clone());
-            let mut log = fixes.clone();
-            let (mut added, mut round) = (0, 0);
-            for &(slacks, by_gain) in strategy {
-                if set.is_empty() {
-                    break;
-                }
-                state.refine_rounds(
-                    &mut set, new_radius, limits, slacks, by_gain, &mut added, &mut round, &mut log,
-                );
-            }
-            let done = set.is_empty();
-            if best.as_ref().map_or(true, |b| set.len() < b.1.len()) {
-                best = Some((state, set, log));
-            }
-            if done {
-                break;
-            }
-        }
-        if let Some((state, _, log)) = best {
-            *self = state;
-            *fixes = log;
-        }
-    }
-
-    /// Rounds of refinement + moves (at most `limits.max_rounds`), ending in the best state
-    /// reached. In each round the first slack of `slacks` that allows a split is used (see
-    /// [`State::refine_pass`]).
-    #[allow(clippy::too_many_arguments)]
-    fn refine_rounds(
-        &mut self,
-        bad: &mut BTreeSet<u32>,
-        new_radius: &(dyn Fn(&Point, f64, f64) -> f64 + Sync),
-        limits: Limits,
-        slacks: &[i64],
-        by_gain: bool,
-        added: &mut usize,
-        round: &mut usize,
-        fixes: &mut Vec<Fix>,
-    ) {
+        let mut added = 0;
         let mut best = bad.len();
-        // The state with the fewest bad tets so far (with its bad set and the length of the
-        // fix log then): a refinement round can make things worse, and the result is the
-        // best state reached, not the last one.
-        let mut snapshot: Option<(State, BTreeSet<u32>, usize)> = None;
         let mut stalled = 0;
-        for _ in 0..limits.max_rounds {
-            if bad.is_empty() || *added >= limits.max_added || stalled >= STALL_ROUNDS {
+        for round in 1..=rounds {
+            if bad.is_empty() || added >= max_added || stalled >= 6 {
                 break;
             }
-            if snapshot.as_ref().map_or(true, |s| bad.len() < s.1.len()) {
-                snapshot = Some((self.clone(), bad.clone(), fixes.len()));
-            }
-            *round += 1;
             let before = bad.len();
-            let mut done = (0, 0);
-            for &slack in slacks {
-                done = self.refine_pass(bad, new_radius, limits.max_added - *added, slack, by_gain);
-                if done.0 + done.1 > 0 {
-                    break;
-                }
-            }
-            let (interior, boundary) = done;
-            *added += interior + boundary;
-            if interior + boundary == 0 {
+            let split = self.refine(&mut bad, new_radius, max_added - added);
+            added += split;
+            if split == 0 {
                 break;
             }
-            let after_split = bad.len();
-            self.smooth(bad, limits.lp_rings, fixes);
-            fixes.push(Fix::Refine {
-                round: *round,
-                edges_split: interior + boundary,
-                boundary_edges_split: boundary,
-                bad_before: before,
-                bad_after_split: after_split,
-                bad_after: bad.len(),
-            });
+            self.radial_repair(&mut bad);
+            if !bad.is_empty() {
+                self.lp_repair(&mut bad, 4);
+            }
             if bad.len() < best {
                 best = bad.len();
                 stalled = 0;
             } else {
                 stalled += 1;
-                if bad.len() > 2 * best + DIVERGE_SLACK {
-                    // Diverging (every split adding bad tets): more rounds only cost time.
-                    break;
-                }
             }
-        }
-        if let Some((state, set, nfix)) = snapshot {
-            if set.len() < bad.len() {
-                *self = state;
-                fixes.truncate(nfix);
-                fixes.push(Fix::Rollback {
-                    bad_before: bad.len(),
-                    bad_after: set.len(),
-                });
-                *bad = set;
-            }
+            fixes.push(Fix::Refine {
+                round,
+                edges_split: split,
+                bad_before: before,
+                bad_after: bad.len(),
+            });
         }
     }
-}
-
-/// A planned edge bisection: the new vertex's image and the bad tets it leaves around it.
-struct Plan {
-    a: u32,
-    b: u32,
-    pos: Point,
-    boundary: bool,
-    bad: usize,
-}
-
-/// Chebyshev centre (and radius) of `{x : x strictly on the inner side of every face}`
-/// (faces outward-oriented, right-hand rule), inside the unit ball, when that set has an
-/// interior: one LP in `(x, ρ)` (HiGHS, sequential).
-fn chebyshev_centre(faces: &[[Point; 3]]) -> Option<(Point, f64)> {
-    use highs::{HighsModelStatus, RowProblem, Sense};
-    let mut pb = RowProblem::default();
-    let x = pb.add_column(0.0, -1.0..=1.0);
-    let y = pb.add_column(0.0, -1.0..=1.0);
-    let z = pb.add_column(0.0, -1.0..=1.0);
-    let r = pb.add_column(-1.0, -1.0..=1.0);
-    for q in faces {
-        let n = cross(&sub(&q[1], &q[0]), &sub(&q[2], &q[0]));
-        let l = norm(&n);
-        if !(l > 0.0 && l.is_finite()) {
-            return None;
-        }
-        let n = [n[0] / l, n[1] / l, n[2] / l];
-        // n·p + ρ ≤ n·q0
-        pb.add_row(
-            ..=dot(&n, &q[0]),
-            [(x, n[0]), (y, n[1]), (z, n[2]), (r, 1.0)],
-        );
-    }
-    let Ok(mut model) = pb.try_optimise(Sense::Minimise) else {
-        return Default::default();
-    };
-    model.make_quiet();
-    let _ = model.try_set_option("parallel", "off");
-    let Ok(solved) = model.try_solve() else {
-        return Default::default();
-    };
-    if solved.status() != HighsModelStatus::Optimal {
-        return None;
-    }
-    let sol = solved.get_solution();
-    let c = sol.columns();
-    let p = [c[0], c[1], c[2]];
-    let rp = norm(&p);
-    if c[3].is_nan() || c[3] <= 0.0 || !(rp > 0.0 && rp < 1.0) {
-        return None;
-    }
-    Some((p, c[3]))
 }
 
 /// Coefficients `cᵢ = (−1)ⁱ det(u_j, u_k, u_l)`: the mapped tet is positive iff
 /// `Σ cᵢ sᵢ > 0` (`sᵢ` inverse radii).
 #[inline]
-pub(crate) fn volume_coefficients(u: [&Point; 4]) -> [f64; 4] {
+fn volume_coefficients(u: [&Point; 4]) -> [f64; 4] {
     let mut c = [0.0; 4];
     for i in 0..4 {
         let o: [usize; 3] = match i {
@@ -960,14 +706,56 @@ mod tests {
         let p: Vec<Point> = (0..4).map(|i| scale(r[i], &u[i])).collect();
         let vol = tet_volume(&p[0], &p[1], &p[2], &p[3]);
         let s: Vec<f64> = r.iter().map(|x| 1.0 / x).collect();
-        let c = volume_coefficients([&u[0], &u[1], &u[2], &u[3]]);
-        let f: f64 = (0..4).map(|i| s[i] * c[i]).sum();
+        let mut f = 0.0;
+        for i in 0..4 {
+            let o: Vec<usize> = (0..4).filter(|&j| j != i).collect();
+            let m = det3(&u[o[0]], &u[o[1]], &u[o[2]]);
+            f += s[i] * if i % 2 == 0 { m } else { -m };
+        }
         let lhs = vol * s.iter().product::<f64>() * 6.0;
         assert!((lhs - f).abs() < 1e-12 * f.abs().max(1.0), "{lhs} vs {f}");
-        // Σ cᵢ uᵢ = 0: adding a linear function of the direction to s keeps every sign.
-        for k in 0..3 {
-            let z: f64 = (0..4).map(|i| c[i] * u[i][k]).sum();
-            assert!(z.abs() < 1e-12, "{z}");
+    }
+
+    #[test]
+    fn split_keeps_conformity_and_volume() {
+        // Two tets sharing face (1,2,3); split the shared edge (1,2).
+        let m = TetMesh {
+            positions: vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [0.0, 0.0, 1.0],
+                [1.0, 1.0, 1.0],
+            ],
+            tets: vec![[0, 1, 2, 3], [1, 2, 3, 4]],
+            labels: None,
+        };
+        let adj = m.adjacency().unwrap();
+        let mut is_b = vec![true; 5];
+        is_b[0] = true;
+        let mut r = Refiner::new(&m, &adj.boundary_faces, is_b);
+        r.build_vertex_tets();
+        assert!(r.split_is_valid(1, 2, None));
+        let s = r.split(1, 2).unwrap();
+        assert_eq!(s.new_vertex, 5);
+        assert_eq!(r.tets.len(), 4);
+        let refined = TetMesh {
+            positions: r.orig.clone(),
+            tets: r.tets.clone(),
+            labels: None,
+        };
+        assert!((refined.volume() - m.volume()).abs() < 1e-15);
+        let adj2 = refined.adjacency().unwrap();
+        // The boundary of the refined mesh = 6 original faces, 4 of which contain edge (1,2)?
+        // Faces containing edge 1-2: (0,1,2) [tet 0] and (1,2,4) [tet 1]: each split in two.
+        assert_eq!(adj2.boundary_faces.len(), 8);
+        assert!(r.is_boundary[5]);
+        // Boundary flags agree with the recomputed adjacency.
+        let mut flags = vec![0u8; r.tets.len()];
+        for &(t, i) in &adj2.boundary_faces {
+            flags[t as usize] |= 1 << i;
         }
+        assert_eq!(flags, r.bflags);
+        assert_eq!(r.parent, vec![0, 1, 0, 1]);
     }
 }

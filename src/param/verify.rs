@@ -1,9 +1,7 @@
 //! Independent re-verification of a ball map from the part and the map alone.
 //!
 //! What it checks (trusting none of the numbers stored in the [`BallMap`]; the guard at
-//! [`BallMap::guard_position`] if a fix moved it, or that point inserted as the pole when
-//! [`BallMap::pole_site`] says it was — the insertion is replayed and must land at the
-//! recorded site and vertex id): the part is a
+//! [`BallMap::guard_position`] if a fix moved it): the part is a
 //! valid star part for the guard (same validation as [`super::ball_map`], exact star
 //! certificate); the recorded edge bisections replay to exactly the stored tets, each split
 //! valid (children positive in the original space, boundary halves still facing away from the
@@ -22,8 +20,7 @@
 //!
 //! Cost: O(n log n) for `n` tets (adjacency), O(n) exact predicates, O(k·d) for `k` splits.
 
-use super::pole::{insert_pole, PoleSite};
-use super::refine::Refiner;
+use super::repair::Refiner;
 use super::{classify, prepare, BallMap, SPHERE_TOLERANCE};
 use crate::geometry::predicates::{orient3d, Sign};
 use crate::mesh::{Point, TetMesh, TET_FACES};
@@ -57,8 +54,6 @@ pub struct VerifyReport {
     /// The map was made with the guard moved (checked with the guard at its recorded
     /// position, which must be strictly inside the kernel and keep its tets positive).
     pub guard_moved: bool,
-    /// The pole was inserted into the part (replayed from its recorded position).
-    pub pole_inserted: bool,
     /// Structural problems (invalid part, bad split list, stored tets differ, ...).
     pub problems: Vec<String>,
 }
@@ -67,51 +62,24 @@ pub struct VerifyReport {
 pub fn verify(part: &TetMesh, map: &BallMap) -> VerifyReport {
     let mut rep = VerifyReport::default();
     let g = map.guard_vertex as usize;
-    let inserted;
+    if g >= part.positions.len() {
+        rep.problems.push(format!(
+            "guard vertex {g} is out of range ({} vertices)",
+            part.positions.len()
+        ));
+        return rep;
+    }
+    // A map made after moving the guard (Fix::MoveGuard) is checked on the part with the
+    // guard at the recorded position — which must itself pass every check below.
     let moved;
-    let mut parent: Option<Vec<u32>> = None;
-    let part = match map.pole_site {
-        PoleSite::Vertex(v) => {
-            if v as usize != g || g >= part.positions.len() {
-                rep.problems.push(format!(
-                    "pole vertex {v} / guard vertex {g} is not a vertex of the part ({} vertices)",
-                    part.positions.len()
-                ));
-                return rep;
-            }
-            // A map made after moving the guard (Fix::MoveGuard) is checked on the part with
-            // the guard at the recorded position — which must itself pass every check below.
-            if map.guard_position != part.positions[g] {
-                rep.guard_moved = true;
-                let mut m = part.clone();
-                m.positions[g] = map.guard_position;
-                moved = m;
-                &moved
-            } else {
-                part
-            }
-        }
-        site => {
-            rep.pole_inserted = true;
-            match insert_pole(part, &map.guard_position) {
-                Ok(w) if w.site == site && w.pole as usize == g => {
-                    parent = Some(w.parent);
-                    inserted = w.mesh;
-                    &inserted
-                }
-                Ok(w) => {
-                    rep.problems.push(format!(
-                        "the pole inserts at {:?} as vertex {}, not at the recorded {site:?} as vertex {g}",
-                        w.site, w.pole
-                    ));
-                    return rep;
-                }
-                Err(e) => {
-                    rep.problems.push(e.to_string());
-                    return rep;
-                }
-            }
-        }
+    let part = if map.guard_position != part.positions[g] {
+        rep.guard_moved = true;
+        let mut m = part.clone();
+        m.positions[g] = map.guard_position;
+        moved = m;
+        &moved
+    } else {
+        part
     };
     let prep = match prepare(part, map.guard_vertex) {
         Ok(p) => p,
@@ -120,9 +88,7 @@ pub fn verify(part: &TetMesh, map: &BallMap) -> VerifyReport {
             return rep;
         }
     };
-    let parent = parent.unwrap_or_else(|| (0..part.tets.len() as u32).collect());
-    let mut mesh =
-        Refiner::with_parent(part, &prep.boundary_faces, prep.is_boundary.clone(), parent);
+    let mut mesh = Refiner::new(part, &prep.boundary_faces, prep.is_boundary.clone());
     mesh.build_vertex_tets();
     for (k, &[a, b]) in map.splits.iter().enumerate() {
         let n = mesh.orig.len() as u32;
@@ -242,7 +208,6 @@ pub fn verify_meshes(part: &TetMesh, ball: &[Point], guard_vertex: u32) -> Verif
         method: super::Method::Mfs,
         guard_vertex,
         guard_position,
-        pole_site: PoleSite::Vertex(guard_vertex),
         positions: ball.to_vec(),
         splits: Vec::new(),
         tets: part.tets.clone(),
