@@ -20,6 +20,20 @@
 use crate::mesh::{cross, dot, sub, Aabb, Point, TetMesh};
 use highs::{HighsModelStatus, RowProblem, Sense};
 
+/// The Chebyshev centre of the part made of `tets` with outward boundary faces `faces`,
+/// accepted only when the exact tests put it strictly on the inner side of every face and
+/// inside one of the tets (the LP only proposes); with its LP radius.
+pub(crate) fn verified_centre(
+    mesh: &TetMesh,
+    faces: &[[u32; 3]],
+    tets: &[u32],
+) -> Option<(Point, f64)> {
+    chebyshev_centre(mesh, faces).filter(|(x, _)| {
+        super::certify::strictly_inside_faces(mesh, faces, x)
+            && super::certify::point_in_tets(mesh, tets.iter().copied(), x)
+    })
+}
+
 /// Proposed Chebyshev centre and radius of the polyhedron `{x : x on the inner side of every
 /// face}` for outward faces `faces`, or `None` when the LP fails or the radius is not
 /// positive.

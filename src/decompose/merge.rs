@@ -13,9 +13,9 @@
 //! Cost: per tried pair O(size of the union) exact tests plus one LP; O(n) to rebuild the
 //! part adjacency after each merge.
 
-use super::certify::{boundary_faces, point_in_tets, strictly_inside_faces};
+use super::certify::{boundary_faces, strictly_inside_faces};
 use super::insert::MeshEditor;
-use super::kernel::chebyshev_centre;
+use super::kernel::verified_centre;
 use crate::error::Result;
 use crate::mesh::{Point, NONE};
 use std::collections::{BTreeMap, HashSet};
@@ -117,11 +117,7 @@ pub(crate) fn merge_parts(
             } else if strictly_inside_faces(&ed.mesh, &faces, &guards[small as usize]) {
                 Some(NewGuard::Keep(small))
             } else if use_lp {
-                chebyshev_centre(&ed.mesh, &faces).and_then(|(c, r)| {
-                    (strictly_inside_faces(&ed.mesh, &faces, &c)
-                        && point_in_tets(&ed.mesh, union.iter().copied(), &c))
-                    .then_some(NewGuard::Insert(c, r))
-                })
+                verified_centre(&ed.mesh, &faces, &union).map(|(c, r)| NewGuard::Insert(c, r))
             } else {
                 None
             };

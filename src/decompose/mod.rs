@@ -442,11 +442,8 @@ fn recentre(
             let faces = certify::boundary_faces(&ed.mesh, &ed.neighbors, tets, |t| {
                 colour[t as usize] == k as u32
             });
-            let (x, _) = kernel::chebyshev_centre(&ed.mesh, &faces)?;
-            (x != metas[k].position
-                && certify::strictly_inside_faces(&ed.mesh, &faces, &x)
-                && certify::point_in_tets(&ed.mesh, tets.iter().copied(), &x))
-            .then_some((k, x))
+            let (x, _) = kernel::verified_centre(&ed.mesh, &faces, tets)?;
+            (x != metas[k].position).then_some((k, x))
         })
         .collect();
     if moved.is_empty() {
@@ -493,10 +490,7 @@ fn certify_and_repair(
             let faces =
                 certify::boundary_faces(&ed.mesh, &ed.neighbors, &tets, |t| col[t as usize] == p);
             let found = if opts.chebyshev {
-                kernel::chebyshev_centre(&ed.mesh, &faces).filter(|(x, _)| {
-                    certify::strictly_inside_faces(&ed.mesh, &faces, x)
-                        && certify::point_in_tets(&ed.mesh, tets.iter().copied(), x)
-                })
+                kernel::verified_centre(&ed.mesh, &faces, &tets)
             } else {
                 None
             };
@@ -945,10 +939,7 @@ fn finish(
                 part_of_tet[tt as usize] == p as u32
             });
             let lp = if opts.chebyshev {
-                kernel::chebyshev_centre(&ed.mesh, &faces).filter(|(x, _)| {
-                    certify::strictly_inside_faces(&ed.mesh, &faces, x)
-                        && certify::point_in_tets(&ed.mesh, tets_of[p].iter().copied(), x)
-                })
+                kernel::verified_centre(&ed.mesh, &faces, &tets_of[p])
             } else {
                 None
             };
