@@ -55,19 +55,15 @@ pub fn prepare_with_progress(
     progress: &Progress,
 ) -> Result<Prepared> {
     let t0 = Instant::now();
-    let spin = progress.spinner("validate");
     match input {
         Input::Surface(mut s) => {
-            let report = validate::surface(&mut s);
-            spin.finish();
-            let report = report?;
+            let report = progress.spin("validate", || validate::surface(&mut s))?;
             let mut warnings = report.warnings.clone();
             let seconds_validate = t0.elapsed().as_secs_f64();
             let t1 = Instant::now();
-            let spin = progress.spinner("tetrahedralize");
-            let mesh = tetrahedralize::tetrahedralize(&s, tet_options);
-            spin.finish();
-            let mut mesh = mesh?;
+            let mut mesh = progress.spin("tetrahedralize", || {
+                tetrahedralize::tetrahedralize(&s, tet_options)
+            })?;
             let seconds_tetrahedralize = t1.elapsed().as_secs_f64();
             let t2 = Instant::now();
             let tet_report = validate::tet_mesh_with(
@@ -91,9 +87,7 @@ pub fn prepare_with_progress(
             })
         }
         Input::Tets(mut mesh) => {
-            let tet_report = validate::tet_mesh(&mut mesh);
-            spin.finish();
-            let tet_report = tet_report?;
+            let tet_report = progress.spin("validate", || validate::tet_mesh(&mut mesh))?;
             Ok(Prepared {
                 kind: InputKind::TetMesh,
                 input_vertices: mesh.positions.len(),
@@ -287,7 +281,31 @@ impl Run {
 pub fn run(input: Input, opts: &RunOptions, progress: &Progress) -> Result<Run> {
     let until = opts.until.unwrap_or(Stage::Param);
     let wants = |s: Stage| s <= until;
-    let mut stages = Vec::new();
+    // Validation and tetrahedralization both run in `prepare`: one peak measurement for both.
+    crate::memory::reset_peak();
+    let prepared = prepare_with_progress(input, &opts.tetrahedralize, progress)?;
+    let peak_prepare = crate::memory::peak_rss();
+    let surface_input = prepared.kind == InputKind::Surface;
+    let mut stages = vec![
+        StageRecord {
+            stage: Stage::Validate,
+            status: StageStatus::Done,
+            seconds: prepared.seconds_validate,
+            peak_rss_bytes: peak_prepare,
+        },
+        StageRecord {
+            stage: Stage::Tetrahedralize,
+            status: if surface_input {
+                StageStatus::Done
+            } else {
+                StageStatus::Skipped
+            },
+            seconds: prepared.seconds_tetrahedralize,
+            peak_rss_bytes: peak_prepare.filter(|_| surface_input),
+        },
+    ];
+    crate::memory::reset_peak();
+    // Every later stage: its time and the peak since the previous record.
     let mut record = |stage: Stage, status: StageStatus, seconds: f64| {
         let peak_rss_bytes = if status == StageStatus::Done {
             crate::memory::peak_rss()
@@ -302,23 +320,6 @@ pub fn run(input: Input, opts: &RunOptions, progress: &Progress) -> Result<Run> 
         });
         crate::memory::reset_peak();
     };
-    crate::memory::reset_peak();
-
-    let prepared = prepare_with_progress(input, &opts.tetrahedralize, progress)?;
-    record(
-        Stage::Validate,
-        StageStatus::Done,
-        prepared.seconds_validate,
-    );
-    record(
-        Stage::Tetrahedralize,
-        if prepared.kind == InputKind::Surface {
-            StageStatus::Done
-        } else {
-            StageStatus::Skipped
-        },
-        prepared.seconds_tetrahedralize,
-    );
     let adjacency = prepared.mesh.adjacency()?;
     let boundary = prepared.mesh.boundary(&adjacency);
     let mut out = Run {
@@ -489,14 +490,6 @@ pub fn run(input: Input, opts: &RunOptions, progress: &Progress) -> Result<Run> 
         record(Stage::Param, StageStatus::Done, t.elapsed().as_secs_f64());
     } else {
         record(Stage::Param, StageStatus::NotRun, 0.0);
-    }
-    // Validation and tetrahedralization both ran in `prepare`: one measurement for both.
-    let peak_prepare = stages.first().and_then(|r| r.peak_rss_bytes);
-    if let Some(r) = stages
-        .iter_mut()
-        .find(|r| r.stage == Stage::Tetrahedralize && r.status == StageStatus::Done)
-    {
-        r.peak_rss_bytes = peak_prepare;
     }
     out.stages = stages;
     Ok(out)

@@ -46,14 +46,13 @@ impl Progress {
         pb.set_prefix(name.to_string());
         Bar(pb)
     }
-}
 
-impl Progress {
-    /// A spinner for a stage done in one call whose progress cannot be observed (TetGen,
-    /// validation): it shows the stage's name and elapsed time, ticking on its own thread.
-    pub fn spinner(&self, name: &str) -> Bar {
+    /// Run `f`, a stage done in one call whose progress cannot be observed (TetGen,
+    /// validation), under a spinner showing the stage's name and elapsed time (ticking on its
+    /// own thread); the spinner is cleared when `f` returns.
+    pub fn spin<T>(&self, name: &str, f: impl FnOnce() -> T) -> T {
         if !self.enabled {
-            return Bar(ProgressBar::hidden());
+            return f();
         }
         let pb = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
         let style = ProgressStyle::with_template("{prefix:>14.bold} {spinner} {elapsed_precise}")
@@ -61,7 +60,9 @@ impl Progress {
         pb.set_style(style);
         pb.set_prefix(name.to_string());
         pb.enable_steady_tick(std::time::Duration::from_millis(120));
-        Bar(pb)
+        let out = f();
+        pb.finish_and_clear();
+        out
     }
 }
 
