@@ -1,35 +1,9 @@
 //! The `stardec` binary on good and bad inputs: exit codes, messages that name the file and
 //! the fault, and no output file left behind when a command fails.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod cli_common;
 
-fn shared(rel: &str) -> PathBuf {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared")
-        .join(rel);
-    assert!(
-        p.exists(),
-        "shared test data missing: {} (tests need ../shared next to the checkout)",
-        p.display()
-    );
-    p
-}
-
-fn stardec(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_stardec"))
-        .args(args)
-        .output()
-        .expect("run stardec")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
+use cli_common::{shared, stardec, text};
 
 #[test]
 fn info_on_bad_models_names_the_fault() {

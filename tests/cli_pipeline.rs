@@ -2,38 +2,26 @@
 //! `check`, known answers on built-in solids, determinism across thread counts and runs,
 //! batch runs (resume, shards, failures isolated), and atomic result directories.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod cli_common;
 
-fn stardec(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_stardec"))
-        .args(args)
-        .output()
-        .expect("run stardec")
-}
+use cli_common::{shared, stardec, text};
+use std::path::Path;
 
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
+/// `stardec run SPEC -o OUT --no-html --no-png`, which must succeed.
+fn run_quick(spec: &str, out: &Path) {
+    let o = stardec(&[
+        "run",
+        spec,
+        "-o",
+        out.to_str().unwrap(),
+        "--no-html",
+        "--no-png",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
 }
 
 fn result(dir: &Path) -> serde_json::Value {
     serde_json::from_slice(&std::fs::read(dir.join("result.json")).unwrap()).unwrap()
-}
-
-fn shared(rel: &str) -> PathBuf {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared")
-        .join(rel);
-    assert!(
-        p.exists(),
-        "shared test data missing: {} (tests need ../shared next to the checkout)",
-        p.display()
-    );
-    p
 }
 
 #[test]
@@ -100,15 +88,7 @@ fn run_writes_a_complete_result_that_check_reverifies() {
 fn check_detects_a_tampered_result() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("l");
-    let o = stardec(&[
-        "run",
-        "builtin:l-block",
-        "-o",
-        out.to_str().unwrap(),
-        "--no-html",
-        "--no-png",
-    ]);
-    assert!(o.status.success(), "{}", text(&o));
+    run_quick("builtin:l-block", &out);
     // Move the guard far outside its part: the certificate must fail.
     let mut r = result(&out);
     r["parts"][0]["guard_position"] = serde_json::json!([100.0, 100.0, 100.0]);
@@ -117,15 +97,7 @@ fn check_detects_a_tampered_result() {
     assert!(!c.status.success(), "{}", text(&c));
     assert!(text(&c).contains("NOT star-shaped"), "{}", text(&c));
     // Pull one ball vertex off the sphere: the ball map check must fail.
-    let o = stardec(&[
-        "run",
-        "builtin:l-block",
-        "-o",
-        out.to_str().unwrap(),
-        "--no-html",
-        "--no-png",
-    ]);
-    assert!(o.status.success(), "{}", text(&o));
+    run_quick("builtin:l-block", &out);
     let bp = out.join("param/part-0.ball.mesh");
     let mut ball = stardec::io::read_tet_mesh(&bp).unwrap();
     let far = ball.positions.len() - 1;
@@ -276,15 +248,7 @@ fn batch_isolates_failures_resumes_and_shards() {
 fn failed_run_leaves_no_result_directory_and_keeps_an_old_one() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("res");
-    let o = stardec(&[
-        "run",
-        "builtin:cube",
-        "-o",
-        out.to_str().unwrap(),
-        "--no-html",
-        "--no-png",
-    ]);
-    assert!(o.status.success(), "{}", text(&o));
+    run_quick("builtin:cube", &out);
     let before = std::fs::read(out.join("result.json")).unwrap();
     // A failing run into the same directory leaves the old result untouched.
     let o = stardec(&[
