@@ -14,7 +14,7 @@
 
 use stardec::guard::{self, GuardGeometry, Method};
 use stardec::io::Input;
-use stardec::mesh::{Point, Surface};
+use stardec::mesh::{Aabb, Point, Surface};
 use stardec::pipeline::{self, RunOptions, Stage};
 use stardec::progress::Progress;
 
@@ -26,15 +26,7 @@ fn norm(a: &Point) -> f64 {
 }
 
 fn bumped(s: &Surface) -> (Surface, f64) {
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in &s.positions {
-        for k in 0..3 {
-            lo[k] = lo[k].min(p[k]);
-            hi[k] = hi[k].max(p[k]);
-        }
-    }
-    let diag = norm(&sub(&hi, &lo));
+    let diag = Aabb::of_points(&s.positions).diagonal();
     let mut normal = vec![[0.0f64; 3]; s.positions.len()];
     for t in &s.triangles {
         let [a, b, c] = t.map(|i| s.positions[i as usize]);
