@@ -37,7 +37,8 @@ pub(crate) struct Merge {
     pub vertex: Option<u32>,
 }
 
-fn part_tets(colour: &[u32], np: usize) -> Vec<Vec<u32>> {
+/// The tets of each part `0..np` (ascending ids); tets with colour `NONE` are skipped.
+pub(crate) fn part_tets(colour: &[u32], np: usize) -> Vec<Vec<u32>> {
     let mut tets = vec![Vec::new(); np];
     for (t, &p) in colour.iter().enumerate() {
         if p != NONE {

@@ -105,9 +105,9 @@ pub struct Options {
     pub leftover_candidates: usize,
     /// Give up (error) after this many local leftover rounds (default 64).
     pub max_rounds: usize,
-    /// Recentring steps after the first growth: each moves every part's guard to the
-    /// Chebyshev centre of its kernel and regrows, kept while fewer tets are left over
-    /// (default 2; needs `chebyshev`).
+    /// Recentring steps after each growth (the first and every global round): each moves
+    /// every part's guard to the Chebyshev centre of its kernel and regrows, kept while fewer
+    /// tets are left over (default 2 per growth; needs `chebyshev`).
     pub recentre_rounds: usize,
 }
 
@@ -213,10 +213,10 @@ pub struct Stats {
     pub parts_before_merge: usize,
     /// Merges performed.
     pub merges: usize,
-    /// Recentring steps kept after the first growth, and guards they moved in total.
+    /// Recentring steps kept (over all growths), and guards they moved in total.
     pub recentre_rounds: usize,
     pub recentred_guards: usize,
-    /// Tets left uncoloured after the recentring steps.
+    /// Tets left uncoloured after the first growth and its recentring steps.
     pub recentred_leftover_tets: usize,
 }
 
@@ -426,12 +426,7 @@ fn recentre(
     graphs: &[dependency::Graph],
     opts: &Options,
 ) -> Option<Recentred> {
-    let mut tets_of: Vec<Vec<u32>> = vec![Vec::new(); metas.len()];
-    for (t, &c) in colour.iter().enumerate() {
-        if c != NONE {
-            tets_of[c as usize].push(t as u32);
-        }
-    }
+    let tets_of = merge::part_tets(colour, metas.len());
     let moved: Vec<(usize, Point)> = tets_of
         .par_iter()
         .enumerate()
@@ -929,10 +924,7 @@ fn finish(
     let part_of_tet: Vec<u32> = colour.iter().map(|&c| new_id[c as usize]).collect();
     let positions: Vec<Point> = order.iter().map(|&k| metas[k].position).collect();
     let pre = certify::audit(&ed.mesh, &ed.neighbors, &part_of_tet, &positions, None);
-    let mut tets_of: Vec<Vec<u32>> = vec![Vec::new(); order.len()];
-    for (tt, &p) in part_of_tet.iter().enumerate() {
-        tets_of[p as usize].push(tt as u32);
-    }
+    let tets_of = merge::part_tets(&part_of_tet, order.len());
     let centre_list: Vec<Option<(Point, CentreSource, f64)>> = (0..order.len())
         .map(|p| {
             let faces = certify::boundary_faces(&ed.mesh, &ed.neighbors, &tets_of[p], |tt| {
