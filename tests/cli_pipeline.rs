@@ -288,3 +288,29 @@ fn failed_run_leaves_no_result_directory_and_keeps_an_old_one() {
     assert!(text(&o).contains("refusing"), "{}", text(&o));
     assert_eq!(std::fs::read(other.join("notes.txt")).unwrap(), b"keep me");
 }
+
+/// The README's first command: `stardec demo` (torus-cone, 188k tets) exits 0, which needs
+/// every part certified and every ball map bijective; `check` re-verifies the directory from
+/// its files. Three of its parts have thin kernels (grazing boundary faces) and needed the
+/// refinement portfolio of `param` to map without inverted tets.
+#[test]
+fn demo_passes_every_check() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("demo");
+    let o = stardec(&["demo", "-o", out.to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let r = result(&out);
+    let parts = r["parts"].as_array().unwrap();
+    let maps = r["param"].as_array().unwrap();
+    assert!(parts.len() > 1, "the torus-cone needs several parts");
+    assert_eq!(maps.len(), parts.len());
+    for (p, m) in parts.iter().zip(maps) {
+        assert_eq!(p["certified"], true, "part {}", p["id"]);
+        assert_eq!(m["success"], true, "ball map of part {}", m["part"]);
+        assert_eq!(m["inverted"], 0, "ball map of part {}", m["part"]);
+        assert_eq!(m["flat"], 0, "ball map of part {}", m["part"]);
+    }
+    let c = stardec(&["check", out.to_str().unwrap()]);
+    assert!(c.status.success(), "{}", text(&c));
+    assert!(text(&c).contains("every check passed"), "{}", text(&c));
+}

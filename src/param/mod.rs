@@ -17,9 +17,13 @@
 //! linear in the inverse radii (see `repair`), so the radii of the offending vertices are moved
 //! one at a time inside the interval that makes all their tets positive, then jointly by a
 //! linear program (closest to the harmonic radii); tets that no radius can save are refined by
-//! conforming edge bisection and re-mapped, round after round; if tets are still bad (or the
-//! guard is on the kernel's boundary) the guard vertex is moved to the Chebyshev centre of the
-//! kernel and everything is redone, keeping the better map. Nothing is dropped or hidden: the
+//! conforming edge bisection and re-mapped, round after round. This runs as a portfolio
+//! (first with every interior edge between two boundary vertices bisected beforehand, then
+//! without; each with three rules for the edge to split, [`EdgeRule`]), stopping at the first
+//! map without bad tets and else keeping the best. If tets are still bad (or the guard is on
+//! the kernel's boundary) the guard vertex is moved to the Chebyshev centre of the kernel,
+//! then to points between the guard and the centre, and everything is redone, keeping the
+//! best map. Nothing is dropped or hidden: the
 //! result counts the tets still inverted or flat ([`BallMap::inverted`], [`BallMap::flat`]) and
 //! [`BallMap::success`] is false when any remain. [`verify()`] re-checks a map from the part
 //! and the map alone.
@@ -40,6 +44,7 @@ mod repair;
 pub mod verify;
 
 pub use mfs::{MfsField, Residuals};
+pub use repair::EdgeRule;
 pub use verify::{verify, verify_meshes, VerifyReport};
 
 use crate::error::{Error, Result};
@@ -68,7 +73,7 @@ pub struct Options {
     /// returned as computed, with its defects counted.
     pub repair: bool,
     /// Rounds of refinement (each splits one edge of every tet still bad, then repairs
-    /// radii); stops early after 6 rounds without progress.
+    /// radii); stops early after 10 rounds without a new best, keeping the best map.
     pub max_refine_rounds: usize,
     /// Cap on vertices added by refinement; 0 means automatic (`vertices/10 + 1000`).
     pub max_added_vertices: usize,
@@ -121,8 +126,27 @@ pub enum Fix {
         bad_after: usize,
     },
     /// The guard vertex moved to the Chebyshev centre of the part's kernel (intersected with
-    /// the region keeping the guard's tets positive); `margin` is that ball's radius.
+    /// the region keeping the guard's tets positive; `margin` is that ball's radius) or, when
+    /// that map is defective too, to a point between the guard and the centre (`margin` is
+    /// then its distance to the nearest boundary-face plane).
     MoveGuard { from: Point, to: Point, margin: f64 },
+    /// Refinement ended worse than after round `to_round`; the map of that round (its
+    /// mesh, splits and radii) is the one kept.
+    Rollback {
+        to_round: usize,
+        bad_before: usize,
+        bad_after: usize,
+    },
+    /// Every interior edge between two boundary vertices bisected before the repairs (a
+    /// member of the portfolio).
+    SplitBoundaryPairs {
+        edges_split: usize,
+        bad_after: usize,
+    },
+    /// The refinement rule used (`attempt` counts from 0), recorded when the earlier rules
+    /// of the portfolio left tets bad; the fixes that follow are this attempt's, restarted
+    /// from the harmonic radii.
+    OtherEdgeRule { rule: EdgeRule, attempt: usize },
     /// Conforming edge bisection of tets no radius could fix, then re-mapping (followed by
     /// radial repairs).
     Refine {
@@ -452,26 +476,68 @@ fn run(part: &TetMesh, guard: u32, options: &Options, method: Method) -> Result<
     };
     let first = first.expect("set above");
     let mut best = first;
-    if let Some((moved_part, margin)) = moved_guard(&prep) {
-        if let Ok(mprep) = prepare(&moved_part, guard) {
-            if let Ok(mut m) = map_once(&mprep, options, method) {
-                if m.inverted + m.flat < best.inverted + best.flat || (m.success && !best.success) {
-                    let mut fixes = best.fixes.clone();
-                    fixes.push(Fix::MoveGuard {
-                        from: prep.pole,
-                        to: mprep.pole,
-                        margin,
-                    });
-                    fixes.append(&mut m.fixes);
-                    m.fixes = fixes;
-                    m.guard_position = mprep.pole;
-                    best = m;
-                }
+    // Other poles, while the map stays defective: the kernel's Chebyshev centre `c`, then
+    // points between the guard `g` and `c` (inside the kernel, which is convex; each is
+    // re-certified exactly). A different pole changes every direction, and with them the
+    // configurations that no radius or split could fix.
+    if let Some((centre_part, margin)) = moved_guard(&prep) {
+        let c = centre_part.positions[guard as usize];
+        let g = prep.pole;
+        for t in [1.0, 0.5, 0.25, 0.75] {
+            if best.success {
+                break;
+            }
+            let mut moved_part = centre_part.clone();
+            moved_part.positions[guard as usize] = if t == 1.0 {
+                c
+            } else {
+                [
+                    g[0] + t * (c[0] - g[0]),
+                    g[1] + t * (c[1] - g[1]),
+                    g[2] + t * (c[2] - g[2]),
+                ]
+            };
+            let Ok(mprep) = prepare(&moved_part, guard) else {
+                continue;
+            };
+            let Ok(mut m) = map_once(&mprep, options, method) else {
+                continue;
+            };
+            if m.inverted + m.flat < best.inverted + best.flat || (m.success && !best.success) {
+                let mut fixes = best.fixes.clone();
+                fixes.push(Fix::MoveGuard {
+                    from: prep.pole,
+                    to: mprep.pole,
+                    margin: if t == 1.0 {
+                        margin
+                    } else {
+                        plane_margin(&mprep)
+                    },
+                });
+                fixes.append(&mut m.fixes);
+                m.fixes = fixes;
+                m.guard_position = mprep.pole;
+                best = m;
             }
         }
     }
     best.seconds = start.elapsed().as_secs_f64();
     Ok(best)
+}
+
+/// Distance from the pole to the nearest plane of a boundary face (a measurement, not a
+/// decision: the exact star certificate decides).
+fn plane_margin(prep: &Prepared<'_>) -> f64 {
+    let pos = &prep.part.positions;
+    prep.boundary_triangles
+        .iter()
+        .map(|f| {
+            let a = &pos[f[0] as usize];
+            let n = crate::mesh::cross(&sub(&pos[f[1] as usize], a), &sub(&pos[f[2] as usize], a));
+            let len = crate::mesh::dot(&n, &n).sqrt();
+            (crate::mesh::dot(&n, &sub(&prep.pole, a)) / len).abs()
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// The part with its guard moved to the Chebyshev centre of its feasible region, and the
@@ -605,7 +671,7 @@ fn finish(
             v as u32 != prep.guard && !prep.is_boundary[v] && !(radii[v] > 0.0 && radii[v] < 1.0)
         })
         .count();
-    let mut state = repair::State::new(prep, radii);
+    let mut state = repair::State::new(prep, radii.clone());
     let (initial_inverted, initial_flat, bad) = classify(&state.mapped, &state.mesh.tets);
     if options.repair && !bad.is_empty() {
         let max_added = if options.max_added_vertices == 0 {
@@ -613,13 +679,51 @@ fn finish(
         } else {
             options.max_added_vertices
         };
-        state.fix(
-            bad,
-            new_radius,
-            options.max_refine_rounds,
-            max_added,
-            &mut fixes,
-        );
+        // The refinement rules are a portfolio: each fixes parts the others do not, so the
+        // next is tried (from the harmonic radii again) while tets stay bad; the map with the
+        // fewest bad tets is kept (the earlier rule on ties).
+        let mut first = Some(state);
+        let mut best: Option<(repair::State, Vec<Fix>, usize)> = None;
+        let attempts: Vec<(repair::EdgeRule, bool)> = [true, false]
+            .into_iter()
+            .flat_map(|pre| repair::EdgeRule::ALL.into_iter().map(move |r| (r, pre)))
+            .collect();
+        for (attempt, &(rule, presplit)) in attempts.iter().enumerate() {
+            let mut trial = first
+                .take()
+                .unwrap_or_else(|| repair::State::new(prep, radii.clone()));
+            trial.edge_rule = rule;
+            let mut trial_fixes = Vec::new();
+            if attempt > 0 {
+                trial_fixes.push(Fix::OtherEdgeRule { rule, attempt });
+            }
+            let mut bad = bad.clone();
+            if presplit {
+                let n = trial.split_fixed_pairs(new_radius);
+                bad = classify(&trial.mapped, &trial.mesh.tets).2;
+                trial_fixes.push(Fix::SplitBoundaryPairs {
+                    edges_split: n,
+                    bad_after: bad.len(),
+                });
+            }
+            trial.fix(
+                bad,
+                new_radius,
+                options.max_refine_rounds,
+                max_added,
+                &mut trial_fixes,
+            );
+            let (i, f, _) = classify(&trial.mapped, &trial.mesh.tets);
+            if best.as_ref().map_or(true, |b| i + f < b.2) {
+                best = Some((trial, trial_fixes, i + f));
+            }
+            if i + f == 0 {
+                break;
+            }
+        }
+        let (s, mut f, _) = best.expect("at least one attempt");
+        state = s;
+        fixes.append(&mut f);
     }
     let (inverted, flat, bad_tets) = classify(&state.mapped, &state.mesh.tets);
     let stats = distortion(state.orig(), &state.mapped, &state.mesh.tets);

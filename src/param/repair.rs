@@ -11,17 +11,28 @@
 //! left to refinement, as are tets with all vertices on the boundary (radius fixed to 1).
 //! When single-vertex moves are not enough (neighbouring vertices must move together), a
 //! linear program (HiGHS, sequential) chooses the inverse radii of the vertices of the bad
-//! tets and four rings around them jointly: minimize the relative L1 distance to the harmonic
-//! values subject to `Σ cᵢsᵢ ≥ 1e-7·Σ|cᵢ|sᵢ` for every tet around them (soft, with a large
-//! penalty, so the LP is always feasible) and `sᵢ > 1`. The result is kept only if the exact
-//! re-check shows fewer bad tets.
+//! tets and rings around them jointly (four rings at first, one in the refinement rounds):
+//! minimize the relative L1 distance to the harmonic values subject to
+//! `Σ cᵢsᵢ ≥ 1e-7·Σ|cᵢ|sᵢ` for every tet around them (soft, with a large penalty, so the LP is
+//! always feasible) and `sᵢ > 1`. The variables split into regions that share no tet; each
+//! region is its own LP, and its result is kept only if the exact re-check shows fewer bad
+//! tets there.
 //!
-//! Refinement. The longest (in ball space) edge of a tet still bad is bisected; every tet
-//! around the edge is split in two, so the mesh stays conforming. A split is made only if both
-//! children are positively oriented in the original space and the halves of boundary faces
-//! keep the guard strictly on their inner side (exact checks); the new vertex is a boundary
-//! vertex (radius 1) iff the edge is on the boundary, otherwise its radius is the radial
-//! coordinate at the midpoint. Splits are recorded so that [`super::verify()`] can replay them.
+//! Refinement. One edge of each tet still bad is bisected, chosen by an [`EdgeRule`]; every
+//! tet around the edge is split in two, so the mesh stays conforming. A split is made only if
+//! both children are positively oriented in the original space and the halves of boundary
+//! faces keep the guard strictly on their inner side (exact checks); the new vertex is a
+//! boundary vertex (radius 1) iff the edge is on the boundary, otherwise its radius is the
+//! radial coordinate at the midpoint. Splits are recorded so that [`super::verify()`] can
+//! replay them. Before the repairs, [`State::split_fixed_pairs`] can bisect every interior
+//! edge whose two ends are on the boundary: a tet with four boundary vertices has a fixed
+//! image, and three boundary vertices that are not a boundary face can demand a radius no
+//! free vertex can take; after the split both are rare. Rounds of refinement + repair stop
+//! after [`STALL_ROUNDS`] without a new best, and the best state seen is kept
+//! ([`super::Fix::Rollback`]).
+//!
+//! Why this is hand-written: no crate untangles a tet mesh under a fixed-direction
+//! constraint; the LP itself is HiGHS.
 //!
 //! Cost: O(k · d) for `k` bad tets and vertex degree `d` per sweep; one LP over the O(k·d⁴)
 //! vertices and tets of the neighbourhood per round; refinement O(d) per split plus O(n) to
@@ -30,9 +41,11 @@
 use super::{direction, tet_sign, Fix, Prepared};
 use crate::geometry::predicates::{orient3d, Sign};
 use crate::mesh::{Point, TetMesh, TET_FACES};
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
 
 /// A tet mesh under conforming edge bisection (shared by the fixer and the verifier).
+#[derive(Clone)]
 pub(crate) struct Refiner {
     pub orig: Vec<Point>,
     pub tets: Vec<[u32; 4]>,
@@ -194,8 +207,40 @@ impl Refiner {
     }
 }
 
+/// Which edge of a bad tet refinement splits (the first valid one in this order; ties by
+/// length in ball space, longest first). The rules are tried in turn (a portfolio, see
+/// `finish` in the module root) because each fixes parts the others do not.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum EdgeRule {
+    /// An interior edge between two fixed (boundary) vertices, whose midpoint becomes a free
+    /// vertex; then an edge of the tet's own boundary faces (a boundary face seen edge-on from
+    /// the guard maps to a chord plane tilted towards the centre, and halving its edges
+    /// flattens it by 4); then any other edge; last a boundary edge of a tet whose four
+    /// vertices are fixed.
+    BoundaryFaceFirst,
+    /// An interior edge between two fixed vertices; then any edge; boundary edges of an
+    /// all-fixed tet last.
+    FixedPairFirst,
+    /// The longest edge; for an all-fixed tet, interior edges first.
+    Longest,
+}
+
+impl EdgeRule {
+    /// The portfolio, in the order tried.
+    pub const ALL: [EdgeRule; 3] = [
+        EdgeRule::BoundaryFaceFirst,
+        EdgeRule::FixedPairFirst,
+        EdgeRule::Longest,
+    ];
+}
+
+/// Refinement stops after this many rounds without a new best (and keeps the best map).
+const STALL_ROUNDS: usize = 10;
+
 /// The map under construction.
+#[derive(Clone)]
 pub(crate) struct State {
+    pub edge_rule: EdgeRule,
     pub mesh: Refiner,
     pub guard: u32,
     pub pole: Point,
@@ -222,6 +267,7 @@ impl State {
             .collect();
         let mapped = dirs.iter().zip(&radii).map(|(u, &r)| scale(r, u)).collect();
         State {
+            edge_rule: EdgeRule::BoundaryFaceFirst,
             mesh: Refiner::new(part, &prep.boundary_faces, prep.is_boundary.clone()),
             guard: prep.guard,
             pole: prep.pole,
@@ -403,21 +449,44 @@ impl State {
                 continue;
             }
             let tet = self.mesh.tets[t as usize];
-            // Longest in ball space first; for a tet with all four vertices on the boundary
-            // (no radius to adjust), interior edges first (their midpoint gets a free radius).
+            // Which edge to split: see [`EdgeRule`].
             let all_fixed = tet.iter().all(|&v| !self.is_free(v));
-            let mut edges: Vec<(bool, f64, u32, u32)> = Vec::with_capacity(6);
+            let mut edges: Vec<(u8, f64, u32, u32)> = Vec::with_capacity(6);
             for i in 0..4 {
                 for j in i + 1..4 {
                     let (a, b) = (tet[i].min(tet[j]), tet[i].max(tet[j]));
                     let p = &self.mapped[a as usize];
                     let q = &self.mapped[b as usize];
                     let l = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
-                    let on_b = all_fixed && {
+                    let both_fixed = !self.is_free(a) && !self.is_free(b);
+                    let on_b = both_fixed && {
                         let around = self.mesh.edge_tets(a, b);
                         self.mesh.edge_on_boundary(a, b, &around)
                     };
-                    edges.push((on_b, l, a, b));
+                    let in_boundary_face = (0..4)
+                        .any(|f| self.mesh.bflags[t as usize] & (1 << f) != 0 && i != f && j != f);
+                    let rank = match self.edge_rule {
+                        EdgeRule::Longest => u8::from(all_fixed && on_b),
+                        EdgeRule::FixedPairFirst => {
+                            match (both_fixed && !on_b, all_fixed && on_b) {
+                                (true, _) => 0,
+                                (false, false) => 1,
+                                (false, true) => 2,
+                            }
+                        }
+                        EdgeRule::BoundaryFaceFirst => {
+                            if both_fixed && !on_b {
+                                0
+                            } else if in_boundary_face {
+                                1
+                            } else if all_fixed && on_b {
+                                3
+                            } else {
+                                2
+                            }
+                        }
+                    };
+                    edges.push((rank, l, a, b));
                 }
             }
             edges.sort_by(|x, y| {
@@ -429,31 +498,83 @@ impl State {
                 if !self.mesh.split_is_valid(a, b, Some(&self.pole)) {
                     continue;
                 }
-                let Some(split) = self.mesh.split(a, b) else {
+                let Some(split) = self.split_edge(a, b, new_radius) else {
                     continue;
                 };
-                let m = split.new_vertex;
-                let mp = self.mesh.orig[m as usize];
-                let u = direction(&mp, &self.pole);
-                let (ra, rb) = (self.radii[a as usize], self.radii[b as usize]);
-                let r = if self.mesh.is_boundary[m as usize] {
-                    1.0
-                } else {
-                    let r = new_radius(&mp, ra, rb);
-                    if r > 0.0 && r < 1.0 {
-                        r
-                    } else {
-                        (0.5 * (ra + rb)).min(1.0 - 1e-6)
-                    }
-                };
-                self.dirs.push(u);
-                self.radii.push(r);
-                self.target.push(r);
-                self.mapped.push(scale(r, &u));
-                self.splits.push([a, b]);
                 self.recheck(&split.tets, bad);
                 done += 1;
                 break;
+            }
+        }
+        done
+    }
+
+    /// Split edge `(a, b)` (already checked valid) and map its midpoint: radius 1 on the
+    /// boundary, else the radial coordinate there (the mean of the ends' radii when that is
+    /// not inside `(0, 1)`). The split is recorded for the verifier.
+    fn split_edge(
+        &mut self,
+        a: u32,
+        b: u32,
+        new_radius: &(dyn Fn(&Point, f64, f64) -> f64 + Sync),
+    ) -> Option<Split> {
+        let split = self.mesh.split(a, b)?;
+        let m = split.new_vertex;
+        let mp = self.mesh.orig[m as usize];
+        let u = direction(&mp, &self.pole);
+        let (ra, rb) = (self.radii[a as usize], self.radii[b as usize]);
+        let r = if self.mesh.is_boundary[m as usize] {
+            1.0
+        } else {
+            let r = new_radius(&mp, ra, rb);
+            if r > 0.0 && r < 1.0 {
+                r
+            } else {
+                (0.5 * (ra + rb)).min(1.0 - 1e-6)
+            }
+        };
+        self.dirs.push(u);
+        self.radii.push(r);
+        self.target.push(r);
+        self.mapped.push(scale(r, &u));
+        self.splits.push([a, b]);
+        Some(split)
+    }
+
+    /// Split every interior edge whose two ends are on the boundary (where valid), so that
+    /// every tet has a free vertex and three boundary vertices of a tet are, as a rule, a
+    /// boundary face (whose constraint on the free vertex, "below the chord plane", can
+    /// always be met alone). Returns the number of edges split.
+    pub fn split_fixed_pairs(
+        &mut self,
+        new_radius: &(dyn Fn(&Point, f64, f64) -> f64 + Sync),
+    ) -> usize {
+        self.mesh.build_vertex_tets();
+        let mut edges: BTreeSet<(u32, u32)> = BTreeSet::new();
+        for tet in &self.mesh.tets {
+            for i in 0..4 {
+                for j in i + 1..4 {
+                    let (a, b) = (tet[i].min(tet[j]), tet[i].max(tet[j]));
+                    if !self.is_free(a) && !self.is_free(b) {
+                        edges.insert((a, b));
+                    }
+                }
+            }
+        }
+        let mut done = 0;
+        for (a, b) in edges {
+            let around = self.mesh.edge_tets(a, b);
+            if around.is_empty() || self.mesh.edge_on_boundary(a, b, &around) {
+                continue;
+            }
+            if a == self.guard || b == self.guard {
+                continue;
+            }
+            if !self.mesh.split_is_valid(a, b, Some(&self.pole)) {
+                continue;
+            }
+            if self.split_edge(a, b, new_radius).is_some() {
+                done += 1;
             }
         }
         done
@@ -466,7 +587,6 @@ impl State {
     /// feasible; tets whose constraint stays violated are left to refinement). Returns the
     /// number of vertices moved.
     fn lp_repair(&mut self, bad: &mut BTreeSet<u32>, rings: usize) -> usize {
-        use highs::{HighsModelStatus, RowProblem, Sense};
         // Variable vertices.
         let mut var: BTreeSet<u32> = BTreeSet::new();
         for &t in bad.iter() {
@@ -492,7 +612,52 @@ impl State {
         if var.is_empty() {
             return 0;
         }
+        // One LP per connected region: variable vertices are linked by the tets (the guard's
+        // excepted) that contain both, so the regions share no constraint and their LPs are
+        // independent; many small LPs are far cheaper than one large one, and each region's
+        // proposal is accepted or rejected on its own.
         let vars: Vec<u32> = var.iter().copied().collect();
+        let index: std::collections::HashMap<u32, usize> =
+            vars.iter().enumerate().map(|(k, &v)| (v, k)).collect();
+        let mut parent: Vec<usize> = (0..vars.len()).collect();
+        fn root(parent: &mut [usize], mut x: usize) -> usize {
+            while parent[x] != x {
+                parent[x] = parent[parent[x]];
+                x = parent[x];
+            }
+            x
+        }
+        for (k, &v) in vars.iter().enumerate() {
+            for &t in &self.mesh.vertex_tets[v as usize] {
+                let tet = self.mesh.tets[t as usize];
+                if tet.contains(&self.guard) {
+                    continue;
+                }
+                for w in tet {
+                    if let Some(&j) = index.get(&w) {
+                        let (a, b) = (root(&mut parent, k), root(&mut parent, j));
+                        if a != b {
+                            parent[a.max(b)] = a.min(b);
+                        }
+                    }
+                }
+            }
+        }
+        let mut regions: std::collections::BTreeMap<usize, Vec<u32>> = Default::default();
+        for (k, &v) in vars.iter().enumerate() {
+            let r = root(&mut parent, k);
+            regions.entry(r).or_default().push(v);
+        }
+        let mut moved = 0;
+        for (_, region) in regions {
+            moved += self.lp_region(region, bad);
+        }
+        moved
+    }
+
+    /// The LP of [`Self::lp_repair`] over one region of variable vertices (sorted ids).
+    fn lp_region(&mut self, vars: Vec<u32>, bad: &mut BTreeSet<u32>) -> usize {
+        use highs::{HighsModelStatus, RowProblem, Sense};
         let mut col_of = std::collections::HashMap::with_capacity(vars.len());
         let mut pb = RowProblem::default();
         let mut cols = Vec::with_capacity(vars.len());
@@ -633,9 +798,12 @@ impl State {
         }
         let mut added = 0;
         let mut best = bad.len();
+        // The state with the fewest bad tets so far (refinement can make things worse before
+        // it makes them better; the map returned is never worse than the best one seen).
+        let mut best_state: Option<(usize, State, BTreeSet<u32>)> = None;
         let mut stalled = 0;
         for round in 1..=rounds {
-            if bad.is_empty() || added >= max_added || stalled >= 6 {
+            if bad.is_empty() || added >= max_added || stalled >= STALL_ROUNDS {
                 break;
             }
             let before = bad.len();
@@ -646,13 +814,9 @@ impl State {
             }
             self.radial_repair(&mut bad);
             if !bad.is_empty() {
-                self.lp_repair(&mut bad, 4);
-            }
-            if bad.len() < best {
-                best = bad.len();
-                stalled = 0;
-            } else {
-                stalled += 1;
+                // One ring in the rounds: the bad tets are few and local by then, and four rings
+                // merge them into LPs that cost seconds each (fandisk: 21 s instead of 583 s).
+                self.lp_repair(&mut bad, 1);
             }
             fixes.push(Fix::Refine {
                 round,
@@ -660,6 +824,27 @@ impl State {
                 bad_before: before,
                 bad_after: bad.len(),
             });
+            if bad.len() < best {
+                best = bad.len();
+                stalled = 0;
+                best_state = if bad.is_empty() {
+                    None
+                } else {
+                    Some((round, self.clone(), bad.clone()))
+                };
+            } else {
+                stalled += 1;
+            }
+        }
+        if let Some((round, state, best_bad)) = best_state {
+            if best_bad.len() < bad.len() {
+                fixes.push(Fix::Rollback {
+                    to_round: round,
+                    bad_before: bad.len(),
+                    bad_after: best_bad.len(),
+                });
+                *self = state;
+            }
         }
     }
 }
@@ -757,5 +942,65 @@ mod tests {
         }
         assert_eq!(flags, r.bflags);
         assert_eq!(r.parent, vec![0, 1, 0, 1]);
+    }
+
+    #[test]
+    fn split_fixed_pairs_leaves_no_interior_edge_between_boundary_vertices() {
+        let (part, g) = crate::param::grid::plus_block(2).unwrap();
+        let prep = crate::param::prepare(&part, g).unwrap();
+        let radii: Vec<f64> = (0..part.positions.len())
+            .map(|v| {
+                if v as u32 == g {
+                    0.0
+                } else if prep.is_boundary[v] {
+                    1.0
+                } else {
+                    0.5
+                }
+            })
+            .collect();
+        let mut st = State::new(&prep, radii);
+        let n = st.split_fixed_pairs(&|_, a, b| 0.5 * (a + b));
+        assert!(n > 0, "a plus block of Kuhn cells has such edges");
+        assert_eq!(st.splits.len(), n);
+        let refined = TetMesh {
+            positions: st.mesh.orig.clone(),
+            tets: st.mesh.tets.clone(),
+            labels: None,
+        };
+        assert!((refined.volume() - part.volume()).abs() <= 1e-12 * part.volume());
+        for t in &refined.tets {
+            let c = |i: usize| &refined.positions[t[i] as usize];
+            assert_eq!(orient3d(c(0), c(1), c(2), c(3)), Sign::Positive);
+        }
+        // Every interior edge now has a free end (the guard's edges excepted).
+        let adj = refined.adjacency().unwrap();
+        let mut boundary_edges = BTreeSet::new();
+        for &(t, i) in &adj.boundary_faces {
+            let f = refined.face(t as usize, i as usize);
+            for k in 0..3 {
+                let (a, b) = (f[k], f[(k + 1) % 3]);
+                boundary_edges.insert((a.min(b), a.max(b)));
+            }
+        }
+        for t in &refined.tets {
+            for i in 0..4 {
+                for j in i + 1..4 {
+                    let (a, b) = (t[i].min(t[j]), t[i].max(t[j]));
+                    if a == g || b == g || boundary_edges.contains(&(a, b)) {
+                        continue;
+                    }
+                    assert!(
+                        !st.mesh.is_boundary[a as usize] || !st.mesh.is_boundary[b as usize],
+                        "interior edge {a}-{b} joins two boundary vertices"
+                    );
+                }
+            }
+        }
+        // New vertices are interior and mapped strictly inside the ball.
+        for v in part.positions.len()..st.mapped.len() {
+            assert!(!st.mesh.is_boundary[v]);
+            assert!(st.radii[v] > 0.0 && st.radii[v] < 1.0);
+        }
     }
 }
