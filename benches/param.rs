@@ -1,6 +1,11 @@
 //! Ball-map throughput on a 130k-tet model (target: all parts ≤ 5 s on 2 cores).
 //!
-//! Meshes are built here (Kuhn grids, no shared data needed): (a) one star part, the blob
+//! (c) comes first and is the real case: the shared models rocker-arm (125k tets) and bunny
+//! (146k tets) run through the pipeline up to the decomposition (untimed), then the ball maps
+//! of all their parts are timed, against a baseline measured in the same run (one exact
+//! orientation pass over every tet of the decomposition mesh).
+//!
+//! Synthetic meshes (Kuhn grids, no shared data needed): (a) one star part, the blob
 //! deformed 28³-cell cube (131,712 tets); (b) the same volume as 8 parts (octants of the
 //! cube, 14³ cells each, guard at each octant's centre), mapped in parallel over parts as the
 //! pipeline will. Baselines measured in the same run: the FEM variant on the same mesh, and a
@@ -17,9 +22,68 @@ fn time<T>(f: impl FnOnce() -> T) -> (T, f64) {
     (r, t.elapsed().as_secs_f64())
 }
 
+/// (c) Every part of a shared model, mapped as `stardec run` maps them.
+fn real_model(name: &str, opt: &Options) {
+    use stardec::geometry::predicates::{orient3d, Sign};
+    use stardec::pipeline::{self, RunOptions, Stage};
+    let path = format!("{}/../shared/models/{name}.obj", env!("CARGO_MANIFEST_DIR"));
+    assert!(
+        std::path::Path::new(&path).exists(),
+        "benchmark data missing: {path} (the shared test data must be present)"
+    );
+    let input = stardec::io::read(std::path::Path::new(&path)).expect("read model");
+    let run_opts = RunOptions {
+        until: Some(Stage::Decompose),
+        ..RunOptions::default()
+    };
+    let progress = stardec::progress::Progress::hidden();
+    let run = pipeline::run(input, &run_opts, &progress).expect("pipeline");
+    let d = run.decomposition.as_ref().expect("decomposition");
+    let guard_vertex: Vec<u32> = d.parts.iter().map(|p| p.guard_vertex).collect();
+    let (positive, t_base) = time(|| {
+        d.mesh
+            .tets
+            .par_iter()
+            .filter(|t| {
+                let c = |i: usize| &d.mesh.positions[t[i] as usize];
+                orient3d(c(0), c(1), c(2), c(3)) == Sign::Positive
+            })
+            .count()
+    });
+    assert_eq!(positive, d.mesh.tets.len());
+    let (maps, t_maps) = time(|| {
+        pipeline::ball_maps(&d.mesh, &d.part_of_tet, &guard_vertex, opt, &progress)
+            .expect("ball maps")
+    });
+    let ok = maps.iter().filter(|m| m.map.success).count();
+    let inv0: usize = maps.iter().map(|m| m.map.initial_inverted).sum();
+    let splits: usize = maps.iter().map(|m| m.map.splits.len()).sum();
+    let slowest = maps
+        .iter()
+        .max_by(|a, b| a.map.seconds.total_cmp(&b.map.seconds))
+        .expect("parts");
+    println!(
+        "{name}: {} tets, {} parts: ball maps {t_maps:.2} s ({ok}/{} bijective, {inv0} inverted before fixes, {splits} edges split; slowest part {} with {} tets, {:.2} s); orientation pass {t_base:.4} s; ratio {:.0}; target ≤ 5 s {}",
+        d.mesh.tets.len(),
+        maps.len(),
+        maps.len(),
+        slowest.part,
+        slowest.mesh.tets.len(),
+        slowest.map.seconds,
+        t_maps / t_base,
+        if t_maps <= 5.0 { "met" } else { "NOT met" }
+    );
+    assert_eq!(ok, maps.len(), "{name}: a part map failed");
+}
+
 fn main() {
     let opt = Options::default();
     println!("threads: {}", rayon::current_num_threads());
+
+    // (c) real models.
+    for name in ["rocker-arm", "bunny"] {
+        real_model(name, &opt);
+    }
 
     // (a) one 130k-tet star part.
     let (part, g) = grid::star_blob(28, 0.15).expect("blob");

@@ -158,7 +158,9 @@ fn l_block_guard_in_kernel() {
 #[test]
 fn plus_block_guard_at_centre() {
     let (part, g) = grid::plus_block(4).unwrap();
-    check_shape("plus", &part, g, 0.3);
+    // 0.30 measured with the default single source round (the bound was 0.3 with three
+    // rounds driven by the largest error; the rounds now follow the mean, 0.013 here).
+    check_shape("plus", &part, g, 0.35);
 }
 
 #[test]

@@ -19,8 +19,10 @@
 //! contains it (exact `orient3d` tests; O(F) per source with a direction-box reject). The offset `d` (in units of the source spacing)
 //! is chosen among [`super::Options::offsets`] by the error on held-out boundary points of a
 //! pilot fit (half the sources and fit points), and
-//! sources are added near the worst held-out points while the error exceeds
-//! [`super::Options::target_residual`].
+//! sources are added near the worst held-out points while the mean error exceeds
+//! [`super::Options::target_residual`] (at most [`super::Options::source_rounds`] times). These decisions score on a spread subset of the
+//! held-out points (at most as many as the fit points); the reported held-out residuals use
+//! all of them.
 //!
 //! Conditioning: coordinates are translated to `g` and scaled by the largest boundary
 //! distance, columns are scaled to unit norm and a tiny Tikhonov term (`1e-10`) keeps the
@@ -150,6 +152,7 @@ pub(crate) struct FitSettings {
     pub fit_ratio: usize,
     pub offsets: Vec<f64>,
     pub target_residual: f64,
+    pub source_rounds: usize,
 }
 
 /// Result of [`fit`].
@@ -247,6 +250,17 @@ pub(crate) fn fit(
         .filter(|&i| !is_fit[i])
         .map(|i| samples.normals[i])
         .collect();
+    // The decisions below (offset, added sources) score fits on a spread subset of the
+    // held-out points, at most as many as the fit points: every score is a pass over
+    // points × sources, and the full held-out set (up to ~20k points) is evaluated once, for
+    // the reported residuals.
+    let (check, check_normals): (Vec<Point>, Vec<Point>) = {
+        let idx = voxel_subsample(&held, m_fit.min(held.len()));
+        (
+            idx.iter().map(|&i| held[i]).collect(),
+            idx.iter().map(|&i| held_normals[i]).collect(),
+        )
+    };
     let mut fit_pts: Vec<Point> = fit_idx.iter().map(|&i| cand[i]).collect();
     // At least two fit points per unknown (sources + 4 affine terms).
     let n_src = n_src.min((fit_pts.len() / 2).saturating_sub(4)).max(1);
@@ -300,7 +314,7 @@ pub(crate) fn fit(
                 scale,
                 pole,
             )?;
-            let err = max_error(&field, &held).max(max_error(&field, &fit_pts));
+            let err = max_error(&field, &check).max(max_error(&field, &fit_pts));
             if best.map_or(true, |b| err < b.0) {
                 best = Some((err, alpha));
             }
@@ -314,28 +328,30 @@ pub(crate) fn fit(
         scale,
         pole,
     )?;
-    let mut err = max_error(&field, &held).max(max_error(&field, &fit_pts));
     let initial_sources = field.sources.len();
 
-    // Adaptive refinement of the source set near the worst held-out points.
+    // Adaptive refinement of the source set near the worst held-out points, while the mean
+    // error on the check points exceeds the target (the largest error is set by a few points
+    // at sharp features and stays above any target; the mean says whether the fit is poor).
+    let mut err = max_mean(&field, &check).1;
     let mut rounds = 0;
     while err > settings.target_residual
         && field.sources.len() < settings.max_sources
-        && !held.is_empty()
-        && rounds < 3
+        && !check.is_empty()
+        && rounds < settings.source_rounds
     {
         rounds += 1;
         let add = (field.sources.len() / 3)
             .min(settings.max_sources - field.sources.len())
             .max(1);
-        let errs: Vec<f64> = held.par_iter().map(|x| field.boundary_error(x)).collect();
-        let mut order: Vec<usize> = (0..held.len()).collect();
+        let errs: Vec<f64> = check.par_iter().map(|x| field.boundary_error(x)).collect();
+        let mut order: Vec<usize> = (0..check.len()).collect();
         order.sort_by(|&a, &b| errs[b].total_cmp(&errs[a]).then(a.cmp(&b)));
-        let worst: Vec<Point> = order.iter().take(4 * add).map(|&i| held[i]).collect();
+        let worst: Vec<Point> = order.iter().take(4 * add).map(|&i| check[i]).collect();
         let worst_n: Vec<Point> = order
             .iter()
             .take(4 * add)
-            .map(|&i| held_normals[i])
+            .map(|&i| check_normals[i])
             .collect();
         let chosen = voxel_subsample(&worst, add);
         let mut sources = field.sources.clone();
@@ -347,7 +363,7 @@ pub(crate) fn fit(
         let mut trial_fit = fit_pts.clone();
         trial_fit.extend(worst.iter().take(2 * add).copied());
         let trial = solve(&trial_fit, sources, rho, scale, pole)?;
-        let trial_err = max_error(&trial, &held).max(max_error(&trial, &trial_fit));
+        let trial_err = max_mean(&trial, &check).1;
         if trial_err < err {
             err = trial_err;
             field = trial;
@@ -817,6 +833,7 @@ mod tests {
             fit_ratio: 4,
             offsets: vec![1.0, 2.0, 4.0],
             target_residual: 1e-4,
+            source_rounds: 3,
         }
     }
 

@@ -69,6 +69,14 @@ pub struct Options {
     pub offsets: Vec<f64>,
     /// Largest acceptable boundary error `|w − 1|`; above it sources are added.
     pub target_residual: f64,
+    /// Rounds of adding sources near the worst-fitted boundary points (each a new, larger
+    /// least-squares fit), run while the mean held-out error exceeds `target_residual` and
+    /// kept only if it drops. Default 1, measured on the shared models (all parts; CPU
+    /// seconds / mean held-out `|w − 1|`, 0 rounds → 1 round): cheburashka 2.2 / 0.151 →
+    /// 2.6 / 0.041, armadillo 10.0 / 0.0122 → 12.3 / 0.0105, horse 4.4 / 0.021 → 4.5 / 0.019,
+    /// rocker-arm 3.5 / 0.0139 → 4.2 / 0.0150. More rounds cost more and gained nothing.
+    #[serde(default = "one_round")]
+    pub source_rounds: usize,
     /// Fix inverted or flat tets (radial repair, then refinement). When false, the map is
     /// returned as computed, with its defects counted.
     pub repair: bool,
@@ -82,6 +90,10 @@ pub struct Options {
     pub move_guard: bool,
 }
 
+fn one_round() -> usize {
+    1
+}
+
 impl Default for Options {
     fn default() -> Self {
         Options {
@@ -90,6 +102,7 @@ impl Default for Options {
             fit_ratio: 4,
             offsets: vec![0.5, 1.0],
             target_residual: 1e-2,
+            source_rounds: 1,
             repair: true,
             max_refine_rounds: 40,
             max_added_vertices: 0,
@@ -569,6 +582,7 @@ fn map_once_mfs(prep: &Prepared<'_>, options: &Options) -> Result<BallMap> {
         fit_ratio: options.fit_ratio,
         offsets: options.offsets.clone(),
         target_residual: options.target_residual,
+        source_rounds: options.source_rounds,
     };
     let fit = mfs::fit(
         &part.positions,
