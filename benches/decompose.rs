@@ -8,6 +8,9 @@
 //! as a ratio to a baseline measured in the same run: one pass of `TetMesh::adjacency()` over
 //! the same mesh (median of 5), so the numbers survive a noisy shared machine.
 //!
+//! Also timed (median of 3): the fast setting, `recentre_later_rounds = 0` (recentring only
+//! after the first growth).
+//!
 //! Run: `cargo bench --bench decompose` (`STARDEC_BENCH_QUICK=1` skips the variants).
 
 #[path = "../tests/decompose_common/mod.rs"]
@@ -96,6 +99,30 @@ fn main() {
     );
     println!("  stats {:?}", d.stats);
     println!("  timings {:?}", d.timings);
+    // The fast setting: recentring only after the first growth (target ≤ 2 s).
+    let fast = Options {
+        recentre_later_rounds: 0,
+        ..Options::default()
+    };
+    let mut times = Vec::new();
+    let mut last = None;
+    for _ in 0..3 {
+        let (s, d) = run(&fast);
+        times.push(s);
+        last = Some(d);
+    }
+    let d = last.expect("ran");
+    let tf = median(times);
+    assert!(d.parts.iter().all(|p| p.certificate.certified));
+    println!(
+        "fast (recentre_later_rounds 0): {:.3} s (median of 3) = {:.1}x adjacency, {:.2}x default; {} parts ({:.2}x guards), all certified; target ≤ 2 s {}",
+        tf,
+        tf / base,
+        tf / t,
+        d.parts.len(),
+        d.parts.len() as f64 / guards.len() as f64,
+        if tf <= 2.0 { "met" } else { "NOT met" }
+    );
     if std::env::var("STARDEC_BENCH_QUICK").is_ok() {
         return;
     }

@@ -151,6 +151,14 @@ struct PipelineArgs {
     /// Wanted number of skeleton candidates.
     #[arg(long, default_value_t = 1000)]
     candidate_count: usize,
+    /// Decomposition: recentring steps after the first growth (guards move to their part's
+    /// kernel centre and everything regrows while fewer tets are left over).
+    #[arg(long, default_value_t = 2)]
+    recentre_rounds: usize,
+    /// Decomposition: recentring steps after each global round's growth; 0 roughly halves
+    /// the decomposition time for somewhat more parts.
+    #[arg(long, default_value_t = 2)]
+    recentre_later_rounds: usize,
     /// Write OUT/visibility.mtx (rows: tet-mesh vertices, columns: candidates).
     #[arg(long)]
     export_visibility: bool,
@@ -506,6 +514,8 @@ fn run_options(pipe: &PipelineArgs, method: Option<&str>) -> Result<(RunOptions,
         )));
     }
     o.guard.time_limit = Some(pipe.time_limit);
+    o.decompose.recentre_rounds = pipe.recentre_rounds;
+    o.decompose.recentre_later_rounds = pipe.recentre_later_rounds;
     o.candidates.source = match pipe.candidates.as_str() {
         "skeleton" => skeleton::CandidateSource::Skeleton,
         "tet-vertices" => skeleton::CandidateSource::TetVertices,

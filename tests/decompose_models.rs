@@ -105,6 +105,18 @@ fn tetgen_torus_cone_from_stand_in_guards() {
     );
     assert!(d.parts.len() >= 2, "genus 1: not star-shaped");
     check_decomposition(&m, &d, 30);
+    // The fast setting recentres after the first growth only, and stays certified.
+    let fast = Options {
+        recentre_later_rounds: 0,
+        ..Options::default()
+    };
+    let df = run(&m, &guards, &fast);
+    assert!(
+        df.stats.recentre_rounds <= fast.recentre_rounds,
+        "{:?}",
+        df.stats
+    );
+    check_decomposition(&m, &df, 30);
     // Deterministic whatever the thread count.
     let go = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()

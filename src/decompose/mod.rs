@@ -16,7 +16,9 @@
 //!    **Recentre** (beyond the paper): a part is star-shaped w.r.t. every point of its
 //!    kernel, and a guard near its kernel's boundary casts long shadows; so every part's guard
 //!    moves to the Chebyshev centre of its kernel (exactly verified) and all parts regrow,
-//!    kept while fewer tets are left over (`recentre_rounds` per round). The effect is
+//!    kept while fewer tets are left over (`recentre_rounds` steps after the first growth,
+//!    `recentre_later_rounds` after each global round's; the later steps are half the
+//!    decomposition time, see [`Options::recentre_later_rounds`]). The effect is
 //!    real but erratic (a moved guard can also lose ground to its neighbours). Measured parts
 //!    for 0 / 1 / 2 / 4 recentring steps per round: fandisk 66 / 32 / 16 / 22, bunny
 //!    49 / 34 / 40 / 46, rocker-arm 38 / 36 / 38 / 41, torus-cone demo 64 / 40 / 35 / 26;
@@ -105,10 +107,20 @@ pub struct Options {
     pub leftover_candidates: usize,
     /// Give up (error) after this many local leftover rounds (default 64).
     pub max_rounds: usize,
-    /// Recentring steps after each growth (the first and every global round): each moves
-    /// every part's guard to the Chebyshev centre of its kernel and regrows, kept while fewer
-    /// tets are left over (default 2 per growth; needs `chebyshev`).
+    /// Recentring steps after the first growth: each moves every part's guard to the
+    /// Chebyshev centre of its kernel and regrows, kept while fewer tets are left over
+    /// (default 2; needs `chebyshev`).
     pub recentre_rounds: usize,
+    /// Recentring steps after the growth of every global round (default 2). 0 halves the
+    /// decomposition time for some more parts, measured on the 8 shared models
+    /// (2 → 0): rocker-arm 2.56 → 1.63 s, 38 → 42 parts; bunny 4.88 → 2.29 s, 40 → 42;
+    /// spot 4.56 → 2.44 s, 29 → 39; all models 369 → 403 parts.
+    #[serde(default = "two_steps")]
+    pub recentre_later_rounds: usize,
+}
+
+fn two_steps() -> usize {
+    2
 }
 
 impl Default for Options {
@@ -124,6 +136,7 @@ impl Default for Options {
             leftover_candidates: 16,
             max_rounds: 64,
             recentre_rounds: 2,
+            recentre_later_rounds: 2,
         }
     }
 }
@@ -651,9 +664,14 @@ pub fn decompose(
         timings.grow += t.elapsed().as_secs_f64();
         let mut left = colour.iter().filter(|&&c| c == NONE).count();
         let left_before_recentre = left;
+        let steps = if round == 0 {
+            opts.recentre_rounds
+        } else {
+            opts.recentre_later_rounds
+        };
         if left > 0 && opts.chebyshev {
             let t = Instant::now();
-            for _ in 0..opts.recentre_rounds {
+            for _ in 0..steps {
                 let Some((moved, g2, c2)) =
                     recentre(&ed, &ctx, &region, &colour, &metas, &graphs, opts)
                 else {
