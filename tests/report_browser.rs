@@ -599,9 +599,13 @@ fn viewer_draws_the_parts_in_firefox() {
     .unwrap();
     // Firefox's --screenshot has no virtual-time budget: on a loaded machine it can capture
     // the page before the first WebGL frame is composited (a blank canvas, no error), so a
-    // blank capture is retried; three blank captures fail the test.
+    // blank capture is retried, after a pause that grows (load spikes pass); five blank
+    // captures fail the test.
     let mut counts = Vec::new();
-    for attempt in 0..3 {
+    for attempt in 0..5u64 {
+        if attempt > 0 {
+            std::thread::sleep(std::time::Duration::from_secs(2 * attempt));
+        }
         let shot = dir.path().join(format!("firefox{attempt}.png"));
         let mut cmd = Command::new(&xvfb);
         cmd.args(["-a", "-s", "-screen 0 1280x900x24"])

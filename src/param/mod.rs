@@ -143,8 +143,8 @@ pub enum Fix {
     /// that map is defective too, to a point between the guard and the centre (`margin` is
     /// then its distance to the nearest boundary-face plane).
     MoveGuard { from: Point, to: Point, margin: f64 },
-    /// Refinement ended worse than after round `to_round`; the map of that round (its
-    /// mesh, splits and radii) is the one kept.
+    /// Refinement ended worse than after round `to_round` (0: before any refinement); the
+    /// map of that round (its mesh, splits and radii) is the one kept.
     Rollback {
         to_round: usize,
         bad_before: usize,

@@ -800,7 +800,8 @@ impl State {
         let mut best = bad.len();
         // The state with the fewest bad tets so far (refinement can make things worse before
         // it makes them better; the map returned is never worse than the best one seen).
-        let mut best_state: Option<(usize, State, BTreeSet<u32>)> = None;
+        let mut best_state: Option<(usize, State, BTreeSet<u32>)> =
+            (!bad.is_empty()).then(|| (0, self.clone(), bad.clone()));
         let mut stalled = 0;
         for round in 1..=rounds {
             if bad.is_empty() || added >= max_added || stalled >= STALL_ROUNDS {
