@@ -19,7 +19,8 @@
 //! linear program (closest to the harmonic radii); tets that no radius can save are refined by
 //! conforming edge bisection and re-mapped, round after round. This runs as a portfolio
 //! (first with every interior edge between two boundary vertices bisected beforehand, then
-//! without; each with three rules for the edge to split, [`EdgeRule`]), stopping at the first
+//! without; each with three rules for the edge to split, [`EdgeRule`]; last, for coarse
+//! meshes, with every interior edge that has a boundary end bisected), stopping at the first
 //! map without bad tets and else keeping the best. If tets are still bad (or the guard is on
 //! the kernel's boundary) the guard vertex is moved to the Chebyshev centre of the kernel,
 //! then to points between the guard and the centre, and everything is redone, keeping the
@@ -150,8 +151,8 @@ pub enum Fix {
         bad_before: usize,
         bad_after: usize,
     },
-    /// Every interior edge between two boundary vertices bisected before the repairs (a
-    /// member of the portfolio).
+    /// Every interior edge between two boundary vertices (the portfolio's last member: every
+    /// interior edge with a boundary end) bisected before the repairs.
     SplitBoundaryPairs {
         edges_split: usize,
         bad_after: usize,
@@ -698,10 +699,11 @@ fn finish(
         // fewest bad tets is kept (the earlier rule on ties).
         let mut first = Some(state);
         let mut best: Option<(repair::State, Vec<Fix>, usize)> = None;
-        let attempts: Vec<(repair::EdgeRule, bool)> = [true, false]
+        let mut attempts: Vec<(repair::EdgeRule, u8)> = [1u8, 0]
             .into_iter()
             .flat_map(|pre| repair::EdgeRule::ALL.into_iter().map(move |r| (r, pre)))
             .collect();
+        attempts.push((repair::EdgeRule::BoundaryFaceFirst, 2));
         for (attempt, &(rule, presplit)) in attempts.iter().enumerate() {
             let mut trial = first
                 .take()
@@ -712,8 +714,11 @@ fn finish(
                 trial_fixes.push(Fix::OtherEdgeRule { rule, attempt });
             }
             let mut bad = bad.clone();
-            if presplit {
-                let n = trial.split_fixed_pairs(new_radius);
+            if presplit > 0 {
+                let mut n = trial.split_fixed_pairs(new_radius);
+                if presplit > 1 {
+                    n += trial.split_boundary_adjacent(new_radius);
+                }
                 bad = classify(&trial.mapped, &trial.mesh.tets).2;
                 trial_fixes.push(Fix::SplitBoundaryPairs {
                     edges_split: n,

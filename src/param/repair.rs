@@ -580,6 +580,44 @@ impl State {
         done
     }
 
+    /// Split every interior edge with a boundary end (where valid): on coarse meshes, where
+    /// most tets have three or four boundary vertices, this gives every boundary vertex free
+    /// neighbours halfway in. Returns the number of edges split.
+    pub fn split_boundary_adjacent(
+        &mut self,
+        new_radius: &(dyn Fn(&Point, f64, f64) -> f64 + Sync),
+    ) -> usize {
+        self.mesh.build_vertex_tets();
+        let mut edges: BTreeSet<(u32, u32)> = BTreeSet::new();
+        for tet in &self.mesh.tets {
+            for i in 0..4 {
+                for j in i + 1..4 {
+                    let (a, b) = (tet[i].min(tet[j]), tet[i].max(tet[j]));
+                    if a != self.guard
+                        && b != self.guard
+                        && (self.mesh.is_boundary[a as usize] || self.mesh.is_boundary[b as usize])
+                    {
+                        edges.insert((a, b));
+                    }
+                }
+            }
+        }
+        let mut done = 0;
+        for (a, b) in edges {
+            let around = self.mesh.edge_tets(a, b);
+            if around.is_empty() || self.mesh.edge_on_boundary(a, b, &around) {
+                continue;
+            }
+            if !self.mesh.split_is_valid(a, b, Some(&self.pole)) {
+                continue;
+            }
+            if self.split_edge(a, b, new_radius).is_some() {
+                done += 1;
+            }
+        }
+        done
+    }
+
     /// Joint radial repair by linear programming (HiGHS): the inverse radii of the free
     /// vertices of bad tets and `rings` rings around them are chosen together, as close as
     /// possible (relative L1) to the harmonic values, subject to every tet around them being
