@@ -549,35 +549,7 @@ impl State {
         &mut self,
         new_radius: &(dyn Fn(&Point, f64, f64) -> f64 + Sync),
     ) -> usize {
-        self.mesh.build_vertex_tets();
-        let mut edges: BTreeSet<(u32, u32)> = BTreeSet::new();
-        for tet in &self.mesh.tets {
-            for i in 0..4 {
-                for j in i + 1..4 {
-                    let (a, b) = (tet[i].min(tet[j]), tet[i].max(tet[j]));
-                    if !self.is_free(a) && !self.is_free(b) {
-                        edges.insert((a, b));
-                    }
-                }
-            }
-        }
-        let mut done = 0;
-        for (a, b) in edges {
-            let around = self.mesh.edge_tets(a, b);
-            if around.is_empty() || self.mesh.edge_on_boundary(a, b, &around) {
-                continue;
-            }
-            if a == self.guard || b == self.guard {
-                continue;
-            }
-            if !self.mesh.split_is_valid(a, b, Some(&self.pole)) {
-                continue;
-            }
-            if self.split_edge(a, b, new_radius).is_some() {
-                done += 1;
-            }
-        }
-        done
+        self.split_interior_edges(|st, a, b| !st.is_free(a) && !st.is_free(b), new_radius)
     }
 
     /// Split every interior edge with a boundary end (where valid): on coarse meshes, where
@@ -587,16 +559,26 @@ impl State {
         &mut self,
         new_radius: &(dyn Fn(&Point, f64, f64) -> f64 + Sync),
     ) -> usize {
+        self.split_interior_edges(
+            |st, a, b| st.mesh.is_boundary[a as usize] || st.mesh.is_boundary[b as usize],
+            new_radius,
+        )
+    }
+
+    /// Split, in increasing order, every edge of the current mesh that `select` picks, is not
+    /// on the boundary, does not touch the guard and passes [`Refiner::split_is_valid`].
+    fn split_interior_edges(
+        &mut self,
+        select: impl Fn(&State, u32, u32) -> bool,
+        new_radius: &(dyn Fn(&Point, f64, f64) -> f64 + Sync),
+    ) -> usize {
         self.mesh.build_vertex_tets();
         let mut edges: BTreeSet<(u32, u32)> = BTreeSet::new();
         for tet in &self.mesh.tets {
             for i in 0..4 {
                 for j in i + 1..4 {
                     let (a, b) = (tet[i].min(tet[j]), tet[i].max(tet[j]));
-                    if a != self.guard
-                        && b != self.guard
-                        && (self.mesh.is_boundary[a as usize] || self.mesh.is_boundary[b as usize])
-                    {
+                    if a != self.guard && b != self.guard && select(self, a, b) {
                         edges.insert((a, b));
                     }
                 }
