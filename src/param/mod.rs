@@ -699,11 +699,16 @@ fn finish(
         // fewest bad tets is kept (the earlier rule on ties).
         let mut first = Some(state);
         let mut best: Option<(repair::State, Vec<Fix>, usize)> = None;
-        let mut attempts: Vec<(repair::EdgeRule, u8)> = [1u8, 0]
-            .into_iter()
-            .flat_map(|pre| repair::EdgeRule::ALL.into_iter().map(move |r| (r, pre)))
-            .collect();
-        attempts.push((repair::EdgeRule::BoundaryFaceFirst, 2));
+        use repair::PreSplit;
+        let mut attempts: Vec<(repair::EdgeRule, PreSplit)> =
+            [PreSplit::FixedPairs, PreSplit::None]
+                .into_iter()
+                .flat_map(|pre| repair::EdgeRule::ALL.into_iter().map(move |r| (r, pre)))
+                .collect();
+        attempts.push((
+            repair::EdgeRule::BoundaryFaceFirst,
+            PreSplit::BoundaryAdjacent,
+        ));
         for (attempt, &(rule, presplit)) in attempts.iter().enumerate() {
             let mut trial = first
                 .take()
@@ -714,11 +719,8 @@ fn finish(
                 trial_fixes.push(Fix::OtherEdgeRule { rule, attempt });
             }
             let mut bad = bad.clone();
-            if presplit > 0 {
-                let mut n = trial.split_fixed_pairs(new_radius);
-                if presplit > 1 {
-                    n += trial.split_boundary_adjacent(new_radius);
-                }
+            if presplit != PreSplit::None {
+                let n = trial.presplit(presplit, new_radius);
                 bad = classify(&trial.mapped, &trial.mesh.tets).2;
                 trial_fixes.push(Fix::SplitBoundaryPairs {
                     edges_split: n,

@@ -234,6 +234,17 @@ impl EdgeRule {
     ];
 }
 
+/// Which edges are bisected before the repairs (a dimension of the portfolio).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum PreSplit {
+    None,
+    /// Interior edges between two boundary vertices ([`State::split_fixed_pairs`]).
+    FixedPairs,
+    /// Those, then every interior edge with a boundary end
+    /// ([`State::split_boundary_adjacent`]; for coarse meshes).
+    BoundaryAdjacent,
+}
+
 /// Refinement stops after this many rounds without a new best (and keeps the best map).
 const STALL_ROUNDS: usize = 10;
 
@@ -539,6 +550,21 @@ impl State {
         self.mapped.push(scale(r, &u));
         self.splits.push([a, b]);
         Some(split)
+    }
+
+    /// Bisect edges before the repairs, as `level` says. Returns the number of edges split.
+    pub fn presplit(
+        &mut self,
+        level: PreSplit,
+        new_radius: &(dyn Fn(&Point, f64, f64) -> f64 + Sync),
+    ) -> usize {
+        match level {
+            PreSplit::None => 0,
+            PreSplit::FixedPairs => self.split_fixed_pairs(new_radius),
+            PreSplit::BoundaryAdjacent => {
+                self.split_fixed_pairs(new_radius) + self.split_boundary_adjacent(new_radius)
+            }
+        }
     }
 
     /// Split every interior edge whose two ends are on the boundary (where valid), so that
