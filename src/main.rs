@@ -159,6 +159,10 @@ struct PipelineArgs {
     /// the decomposition time for somewhat more parts.
     #[arg(long, default_value_t = 2)]
     recentre_later_rounds: usize,
+    /// Decomposition: do not offer leftover tets to the parts around them (whole or split
+    /// 1 → 4 among them) before they get guards of their own; gives more small parts.
+    #[arg(long)]
+    no_absorb: bool,
     /// Write OUT/visibility.mtx (rows: tet-mesh vertices, columns: candidates).
     #[arg(long)]
     export_visibility: bool,
@@ -516,6 +520,7 @@ fn run_options(pipe: &PipelineArgs, method: Option<&str>) -> Result<(RunOptions,
     o.guard.time_limit = Some(pipe.time_limit);
     o.decompose.recentre_rounds = pipe.recentre_rounds;
     o.decompose.recentre_later_rounds = pipe.recentre_later_rounds;
+    o.decompose.absorb = !pipe.no_absorb;
     o.candidates.source = match pipe.candidates.as_str() {
         "skeleton" => skeleton::CandidateSource::Skeleton,
         "tet-vertices" => skeleton::CandidateSource::TetVertices,

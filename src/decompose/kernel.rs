@@ -127,7 +127,7 @@ const ADD_ROWS: usize = 64;
 const MAX_ITERATIONS: usize = 64;
 
 /// Solve max r s.t. u·x + r <= b over the rows `idx`; returns (x, y, z, r).
-fn solve(rows: &[([f64; 3], f64)], idx: &[usize]) -> Option<[f64; 4]> {
+pub(crate) fn solve(rows: &[([f64; 3], f64)], idx: &[usize]) -> Option<[f64; 4]> {
     let mut pb = RowProblem::default();
     let x = pb.add_column(0.0, -2.0..=2.0);
     let y = pb.add_column(0.0, -2.0..=2.0);

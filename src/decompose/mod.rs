@@ -33,12 +33,16 @@
 //!    strictly inside its kernel — is *repaired*: reduced to its largest subset closed under
 //!    the strict face rule; the removed tets return to the leftovers. Never reported as
 //!    certified unless it is.
-//! 6. **Local leftover rounds** (the paper's iteration): each remaining leftover component
+//! 6. **Absorb** (beyond the paper, module `absorb`): before each local round, every leftover tet
+//!    is offered to the parts around it, whole or split 1 → 4 at an LP-chosen point with its
+//!    children shared among those parts, accepted only when every new outward face keeps the
+//!    part's guard and centre strictly inside (exact).
+//! 7. **Local leftover rounds** (the paper's iteration): each remaining leftover component
 //!    gets its own guard(s), grown inside it only, until every tet has a part.
-//! 7. **Merge** (beyond the paper, optional): adjacent parts whose union is still star-shaped
+//! 8. **Merge** (beyond the paper, optional): adjacent parts whose union is still star-shaped
 //!    with a kernel that has interior are merged (exact test; the new guard is an old guard or
 //!    the union's Chebyshev centre, inserted).
-//! 8. **Centres**: the Chebyshev centre of each part's kernel (LP, HiGHS), accepted only when
+//! 9. **Centres**: the Chebyshev centre of each part's kernel (LP, HiGHS), accepted only when
 //!    strictly inside every boundary face and inside the part (exact); otherwise the guard when
 //!    it is strict. The ball map needs such a point.
 //!
@@ -57,6 +61,7 @@
 //! O(N log N) for the priority queue over all N (guard, tet) options, one small LP per
 //! part and per merge attempt; see each submodule.
 
+mod absorb;
 pub mod certify;
 mod dependency;
 mod grow;
@@ -117,6 +122,14 @@ pub struct Options {
     /// spot 4.56 → 2.44 s, 29 → 39; all models 369 → 403 parts.
     #[serde(default = "two_steps")]
     pub recentre_later_rounds: usize,
+    /// Before each local leftover round, offer the leftover tets to the parts around them,
+    /// whole or split 1 → 4 among them (default true; the module doc, step 6).
+    #[serde(default = "yes")]
+    pub absorb: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 fn two_steps() -> usize {
@@ -137,6 +150,7 @@ impl Default for Options {
             max_rounds: 64,
             recentre_rounds: 2,
             recentre_later_rounds: 2,
+            absorb: true,
         }
     }
 }
@@ -231,6 +245,14 @@ pub struct Stats {
     pub recentred_guards: usize,
     /// Tets left uncoloured after the first growth and its recentring steps.
     pub recentred_leftover_tets: usize,
+    /// Leftover tets absorbed whole by a neighbouring part, and split 1 → 4 among parts.
+    #[serde(default)]
+    pub absorbed_whole: usize,
+    #[serde(default)]
+    pub absorbed_split: usize,
+    /// Small parts of leftover guards whose tets all went to their neighbours.
+    #[serde(default)]
+    pub dissolved_parts: usize,
 }
 
 /// Wall-clock seconds per stage.
@@ -555,6 +577,28 @@ fn choose_leftover_guards(
     choices.into_iter().flatten().collect()
 }
 
+/// Parts of leftover guards with at most this many tets are offered to their neighbours
+/// before merging (module `absorb`, `dissolve`).
+const DISSOLVE_MAX_TETS: usize = 64;
+
+/// The points each part must keep strictly inside its outward faces when it takes tets: its
+/// inserted guard and, when known, its verified centre (none for merged or unplaced guards).
+fn witnesses_of(metas: &[GuardMeta]) -> Vec<Vec<Point>> {
+    metas
+        .iter()
+        .map(|m| {
+            if m.merged_into.is_some() || m.vertex == NONE {
+                return Vec::new();
+            }
+            let mut w = vec![m.position];
+            if let Some((c, _, _)) = m.centre {
+                w.push(c);
+            }
+            w
+        })
+        .collect()
+}
+
 /// Insert the guard of `meta` if it is not a mesh vertex yet, keeping `colour` per tet.
 fn insert_guard(
     ed: &mut MeshEditor,
@@ -788,6 +832,15 @@ pub fn decompose(
     let bar = progress.stage("leftovers", first_local_left as u64);
     let mut local_rounds = 0usize;
     loop {
+        if opts.absorb && colour.contains(&NONE) {
+            let t = Instant::now();
+            let witnesses = witnesses_of(&metas);
+            let done = absorb::absorb(&mut ed, &mut colour, &witnesses)?;
+            stats.absorbed_whole += done.whole;
+            stats.absorbed_split += done.split;
+            stats.inserted_vertices += done.split;
+            timings.leftovers += t.elapsed().as_secs_f64();
+        }
         let left = colour.iter().filter(|&&c| c == NONE).count();
         bar.set(first_local_left.saturating_sub(left) as u64);
         if left == 0 {
@@ -902,6 +955,34 @@ fn finish(
     let mut sizes = vec![0usize; metas.len()];
     for &c in &colour {
         sizes[c as usize] += 1;
+    }
+    if opts.absorb {
+        // Small parts of leftover guards: try to share their tets among their neighbours.
+        let t = Instant::now();
+        let witnesses = witnesses_of(&metas);
+        let mut small: Vec<(usize, u32)> = (0..metas.len())
+            .filter(|&k| {
+                sizes[k] > 0
+                    && sizes[k] <= DISSOLVE_MAX_TETS
+                    && !matches!(metas[k].origin, GuardOrigin::Input { .. })
+            })
+            .map(|k| (sizes[k], k as u32))
+            .collect();
+        small.sort_unstable();
+        let mut done = absorb::Absorbed::default();
+        for &(_, k) in &small {
+            if absorb::dissolve(&mut ed, &mut colour, &witnesses, k, &mut done)? {
+                stats.dissolved_parts += 1;
+            }
+        }
+        stats.absorbed_whole += done.whole;
+        stats.absorbed_split += done.split;
+        stats.inserted_vertices += done.split;
+        sizes = vec![0usize; metas.len()];
+        for &c in &colour {
+            sizes[c as usize] += 1;
+        }
+        timings.leftovers += t.elapsed().as_secs_f64();
     }
     stats.parts_before_merge = sizes.iter().filter(|&&s| s > 0).count();
     if opts.merge {
