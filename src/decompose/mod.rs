@@ -118,8 +118,9 @@ pub struct Options {
     pub recentre_rounds: usize,
     /// Recentring steps after the growth of every global round (default 2). 0 halves the
     /// decomposition time for some more parts, measured on the 8 shared models
-    /// (2 → 0): rocker-arm 2.56 → 1.63 s, 38 → 42 parts; bunny 4.88 → 2.29 s, 40 → 42;
-    /// spot 4.56 → 2.44 s, 29 → 39; all models 369 → 403 parts.
+    /// (2 → 0, with absorption): rocker-arm 3.17 → 1.96 s, 34 → 39 parts; bunny 5.76 →
+    /// 2.89 s, 38 → 40; spot 6.14 → 2.67 s, 25 → 39; all models 359 → 394 parts. 1 step is
+    /// not a compromise: 391 parts in all (fandisk 17 → 47, bunny 38 → 32).
     #[serde(default = "two_steps")]
     pub recentre_later_rounds: usize,
     /// Before each local leftover round, offer the leftover tets to the parts around them,
