@@ -426,3 +426,64 @@ fn json_round_trip_reverifies() {
     let rep = verify(&part, &back);
     assert!(rep.ok, "{rep:?}");
 }
+
+/// The hard part of the shared tet mesh `cheburashka.msh` (part 8 today): decomposed by the
+/// default pipeline, the part whose guard is nearest to where that part's guard is. Read
+/// from `../shared/` (never copied into the repository); panics when it is missing.
+fn cheburashka_msh_part() -> (TetMesh, u32) {
+    use stardec::pipeline::{self, RunOptions, Stage};
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/tetmeshes/cheburashka.msh"
+    );
+    let path = std::path::Path::new(path);
+    assert!(
+        path.exists(),
+        "shared test data missing: {}",
+        path.display()
+    );
+    let mesh = stardec::io::read_tet_mesh(path).unwrap();
+    let opts = RunOptions {
+        until: Some(Stage::Decompose),
+        ..Default::default()
+    };
+    let run = pipeline::run(
+        stardec::io::Input::Tets(mesh),
+        &opts,
+        &stardec::progress::Progress::hidden(),
+    )
+    .unwrap();
+    let d = run.decomposition.unwrap();
+    let want = [0.3495, 0.3346, 0.4944];
+    let dist = |p: &Point| (0..3).map(|k| (p[k] - want[k]).powi(2)).sum::<f64>();
+    let k = (0..d.parts.len())
+        .min_by(|&a, &b| {
+            dist(&d.parts[a].guard_position).total_cmp(&dist(&d.parts[b].guard_position))
+        })
+        .unwrap();
+    let (part, global) = pipeline::part_mesh(&d.mesh, &d.part_of_tet, k as u32);
+    let g = global
+        .iter()
+        .position(|&v| v == d.parts[k].guard_vertex)
+        .unwrap() as u32;
+    (part, g)
+}
+
+#[test]
+fn coarse_thin_part_is_bijective_with_firm_lp() {
+    // Part 8 of cheburashka.msh: 2923 vertices, most on the boundary, poor MFS fit (held-out
+    // mean |w - 1| ~ 0.46). The default portfolio members leave tets inverted; a firm-LP
+    // member must leave none, and verify must agree.
+    let (part, g) = cheburashka_msh_part();
+    let m = ball_map(&part, g, &Options::default()).unwrap();
+    summary("cheburashka.msh part 8", &m);
+    assert!(m.initial_inverted > 0);
+    assert!(
+        m.fixes
+            .iter()
+            .any(|f| matches!(f, stardec::param::Fix::FirmLp { .. })),
+        "expected a firm-LP attempt: {:?}",
+        m.fixes
+    );
+    assert_bijective(&part, g, &m);
+}

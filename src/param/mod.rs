@@ -19,9 +19,14 @@
 //! linear program (closest to the harmonic radii); tets that no radius can save are refined by
 //! conforming edge bisection and re-mapped, round after round. This runs as a portfolio
 //! (first with every interior edge between two boundary vertices bisected beforehand, then
-//! without; each with three rules for the edge to split, [`EdgeRule`]; last, for coarse
-//! meshes, with every interior edge that has a boundary end bisected), stopping at the first
-//! map without bad tets and else keeping the best. If tets are still bad (or the guard is on
+//! without; each with three rules for the edge to split, [`EdgeRule`]; last two members with
+//! *firm* LPs, [`Fix::FirmLp`], whose penalty on a violated tet constraint is 1e7 instead of
+//! 1e4: the first pre-split again, then, for coarse meshes, every interior edge that has a
+//! boundary end bisected), stopping at the first map without bad tets and else keeping the
+//! best. The firm members exist for coarse, thin parts (cheburashka.msh parts 8 and 20:
+//! 8 and 24 inverted tets left by the others, none by a firm member; parts 12 and 13 too)
+//! and are reached only when the others fail: the firm first LP is up to 4× slower on large
+//! parts. If tets are still bad (or the guard is on
 //! the kernel's boundary) the guard vertex is moved to the Chebyshev centre of the kernel,
 //! then to points between the guard and the centre, and everything is redone, keeping the
 //! best map. Nothing is dropped or hidden: the
@@ -161,6 +166,10 @@ pub enum Fix {
     /// of the portfolio left tets bad; the fixes that follow are this attempt's, restarted
     /// from the harmonic radii.
     OtherEdgeRule { rule: EdgeRule, attempt: usize },
+    /// The joint LPs of this attempt (a last member of the portfolio) penalize violated tet
+    /// constraints by `penalty` instead of the default 1e4, so that near-flat tets are not
+    /// left inverted to save radius moves.
+    FirmLp { penalty: f64 },
     /// Conforming edge bisection of tets no radius could fix, then re-mapping (followed by
     /// radial repairs).
     Refine {
@@ -699,24 +708,33 @@ fn finish(
         // fewest bad tets is kept (the earlier rule on ties).
         let mut first = Some(state);
         let mut best: Option<(repair::State, Vec<Fix>, usize)> = None;
-        use repair::PreSplit;
-        let mut attempts: Vec<(repair::EdgeRule, PreSplit)> =
+        use repair::{PreSplit, FIRM_LP_PENALTY, LP_PENALTY};
+        let mut attempts: Vec<(repair::EdgeRule, PreSplit, f64)> =
             [PreSplit::FixedPairs, PreSplit::None]
                 .into_iter()
-                .flat_map(|pre| repair::EdgeRule::ALL.into_iter().map(move |r| (r, pre)))
+                .flat_map(|pre| {
+                    repair::EdgeRule::ALL
+                        .into_iter()
+                        .map(move |r| (r, pre, LP_PENALTY))
+                })
                 .collect();
-        attempts.push((
-            repair::EdgeRule::BoundaryFaceFirst,
-            PreSplit::BoundaryAdjacent,
-        ));
-        for (attempt, &(rule, presplit)) in attempts.iter().enumerate() {
+        // Last, with firm LPs (slower, see `FIRM_LP_PENALTY`): the first pre-split, then, for
+        // coarse meshes, every interior edge with a boundary end bisected.
+        for pre in [PreSplit::FixedPairs, PreSplit::BoundaryAdjacent] {
+            attempts.push((repair::EdgeRule::BoundaryFaceFirst, pre, FIRM_LP_PENALTY));
+        }
+        for (attempt, &(rule, presplit, penalty)) in attempts.iter().enumerate() {
             let mut trial = first
                 .take()
                 .unwrap_or_else(|| repair::State::new(prep, radii.clone()));
             trial.edge_rule = rule;
+            trial.lp_penalty = penalty;
             let mut trial_fixes = Vec::new();
             if attempt > 0 {
                 trial_fixes.push(Fix::OtherEdgeRule { rule, attempt });
+            }
+            if penalty != LP_PENALTY {
+                trial_fixes.push(Fix::FirmLp { penalty });
             }
             let mut bad = bad.clone();
             if presplit != PreSplit::None {

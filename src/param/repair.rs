@@ -13,8 +13,14 @@
 //! linear program (HiGHS, sequential) chooses the inverse radii of the vertices of the bad
 //! tets and rings around them jointly (four rings at first, one in the refinement rounds):
 //! minimize the relative L1 distance to the harmonic values subject to
-//! `Σ cᵢsᵢ ≥ 1e-7·Σ|cᵢ|sᵢ` for every tet around them (soft, with a large penalty, so the LP is
-//! always feasible) and `sᵢ > 1`. The variables split into regions that share no tet; each
+//! `Σ cᵢsᵢ ≥ 1e-7·Σ|cᵢ|sᵢ` for every tet around them (soft, with a penalty, so the LP is
+//! always feasible) and `sᵢ > 1`. The penalty per unit of violation (rows normalized by
+//! `Σ|cᵢ|sᵢ`) is [`LP_PENALTY`] = 1e4; the portfolio's last members use
+//! [`FIRM_LP_PENALTY`] = 1e7, because on coarse, thin parts the radii near the sphere differ
+//! by ~1e-3 and a near-flat tet left inverted costs less at 1e4 than the moves that fix it
+//! (cheburashka.msh part 8: 10 tets left by the first LP at 1e4, none at 1e7); the firm LP is
+//! slower (the first LP of fandisk part 0: 21 s at 1e4, 89 s at 1e7), so it is not the
+//! default. The variables split into regions that share no tet; each
 //! region is its own LP, and its result is kept only if the exact re-check shows fewer bad
 //! tets there.
 //!
@@ -248,10 +254,26 @@ pub(crate) enum PreSplit {
 /// Refinement stops after this many rounds without a new best (and keeps the best map).
 const STALL_ROUNDS: usize = 10;
 
+/// Cost per unit of violation of a soft tet constraint in the joint LP (rows are normalized
+/// by `Σ|cᵢ|sᵢ`, the objective is the relative L1 distance to the harmonic inverse radii).
+/// The default: higher penalties make the large first LP slower (fandisk part 0, one LP over
+/// 7300 vertices: 21 s at 1e4, 47 s at 1e5, 80 s at 1e6, 89 s at 1e7) for the same result.
+pub(crate) const LP_PENALTY: f64 = 1e4;
+
+/// The penalty of the portfolio's last members ([`super::Fix::FirmLp`]). Near the sphere of
+/// a coarse, thin part, radii differ by ~1e-3 and a tet's normalized volume is of that order
+/// or far less, so leaving a near-flat tet inverted costs less at [`LP_PENALTY`] than the
+/// radius moves that fix it: cheburashka.msh part 8 keeps 8 inverted tets at 1e4 and has
+/// none at 1e6 or 1e7 (part 20: 24 → 0 at 1e7).
+pub(crate) const FIRM_LP_PENALTY: f64 = 1e7;
+
 /// The map under construction.
 #[derive(Clone)]
 pub(crate) struct State {
     pub edge_rule: EdgeRule,
+    /// Penalty of the soft constraints of the joint LP ([`LP_PENALTY`] unless the portfolio
+    /// says otherwise).
+    pub lp_penalty: f64,
     pub mesh: Refiner,
     pub guard: u32,
     pub pole: Point,
@@ -279,6 +301,7 @@ impl State {
         let mapped = dirs.iter().zip(&radii).map(|(u, &r)| scale(r, u)).collect();
         State {
             edge_rule: EdgeRule::BoundaryFaceFirst,
+            lp_penalty: LP_PENALTY,
             mesh: Refiner::new(part, &prep.boundary_faces, prep.is_boundary.clone()),
             guard: prep.guard,
             pole: prep.pole,
@@ -737,7 +760,6 @@ impl State {
             }
         }
         const MARGIN: f64 = 1e-7;
-        const PENALTY: f64 = 1e4;
         for &t in &tets {
             let tet = self.mesh.tets[t as usize];
             let u = [
@@ -765,7 +787,7 @@ impl State {
             if !fixed.is_finite() || row.iter().any(|r| !r.1.is_finite()) {
                 continue;
             }
-            let slack = pb.add_column(PENALTY, 0.0..);
+            let slack = pb.add_column(self.lp_penalty, 0.0..);
             row.push((slack, 1.0));
             pb.add_row((MARGIN - fixed).., row);
         }
@@ -946,6 +968,105 @@ mod tests {
         }
         let lhs = vol * s.iter().product::<f64>() * 6.0;
         assert!((lhs - f).abs() < 1e-12 * f.abs().max(1.0), "{lhs} vs {f}");
+    }
+
+    /// The hard part of the shared tet mesh `cheburashka.msh` (part 8 today): decomposed by
+    /// the default pipeline, the part whose guard is nearest to where that part's guard is.
+    /// Read from `../shared/` (never copied into the repository); panics when it is missing.
+    fn cheburashka_msh_part() -> (TetMesh, u32) {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../shared/tetmeshes/cheburashka.msh"
+        );
+        let path = std::path::Path::new(path);
+        assert!(
+            path.exists(),
+            "shared test data missing: {}",
+            path.display()
+        );
+        let mesh = crate::io::read_tet_mesh(path).unwrap();
+        let opts = crate::pipeline::RunOptions {
+            until: Some(crate::pipeline::Stage::Decompose),
+            ..Default::default()
+        };
+        let run = crate::pipeline::run(
+            crate::io::Input::Tets(mesh),
+            &opts,
+            &crate::progress::Progress::hidden(),
+        )
+        .unwrap();
+        let d = run.decomposition.unwrap();
+        let want = [0.3495, 0.3346, 0.4944];
+        let dist = |p: &Point| (0..3).map(|k| (p[k] - want[k]).powi(2)).sum::<f64>();
+        let k = (0..d.parts.len())
+            .min_by(|&a, &b| {
+                dist(&d.parts[a].guard_position).total_cmp(&dist(&d.parts[b].guard_position))
+            })
+            .unwrap();
+        let (part, global) = crate::pipeline::part_mesh(&d.mesh, &d.part_of_tet, k as u32);
+        let g = global
+            .iter()
+            .position(|&v| v == d.parts[k].guard_vertex)
+            .unwrap() as u32;
+        (part, g)
+    }
+
+    #[test]
+    fn firm_lp_fixes_near_flat_tets_that_the_default_penalty_leaves_inverted() {
+        // Part 8 of cheburashka.msh (coarse and thin: most vertices on the boundary, a poor
+        // MFS fit). After the first pre-split and the single-vertex repairs, the joint LP at
+        // the default penalty leaves tets inverted (leaving them costs less than the radius
+        // moves); at the firm penalty the same LP leaves none (exact check).
+        let (part, g) = cheburashka_msh_part();
+        let prep = crate::param::prepare(&part, g).unwrap();
+        let o = crate::param::Options::default();
+        let settings = crate::param::mfs::FitSettings {
+            sources: o.sources,
+            max_sources: o.max_sources,
+            fit_ratio: o.fit_ratio,
+            offsets: o.offsets.clone(),
+            target_residual: o.target_residual,
+            source_rounds: o.source_rounds,
+        };
+        let fit = crate::param::mfs::fit(
+            &part.positions,
+            &prep.boundary_triangles,
+            &prep.pole,
+            &settings,
+        )
+        .unwrap();
+        let field = fit.field;
+        let radii: Vec<f64> = (0..part.positions.len())
+            .map(|v| {
+                if v as u32 == g {
+                    0.0
+                } else if prep.is_boundary[v] {
+                    1.0
+                } else {
+                    field.w(&part.positions[v])
+                }
+            })
+            .collect();
+        let bad_after_lp = |penalty: f64| {
+            let mut st = State::new(&prep, radii.clone());
+            st.lp_penalty = penalty;
+            st.split_fixed_pairs(&|p: &Point, _, _| field.w(p));
+            let (_, _, bad) = crate::param::classify(&st.mapped, &st.mesh.tets);
+            let mut bad: BTreeSet<u32> = bad.into_iter().collect();
+            assert!(!bad.is_empty());
+            st.radial_repair(&mut bad);
+            st.lp_repair(&mut bad, 4);
+            let (inv, flat, list) = crate::param::classify(&st.mapped, &st.mesh.tets);
+            assert_eq!(list.len(), bad.len(), "the tracked bad set is exact");
+            inv + flat
+        };
+        let default = bad_after_lp(LP_PENALTY);
+        let firm = bad_after_lp(FIRM_LP_PENALTY);
+        assert!(
+            default > 0,
+            "the default penalty fixes this part ({default})"
+        );
+        assert_eq!(firm, 0, "the firm LP leaves {firm} bad tets");
     }
 
     #[test]
