@@ -260,6 +260,23 @@ pub const SPHERE_TOLERANCE: f64 = 1e-9;
 
 /// Validate a part and its guard, including the exact star certificate. Errors name the
 /// element at fault.
+/// Radii before any repair: 0 at the guard, 1 on the part's boundary, `interior(v)` at every
+/// other vertex `v` (in parallel).
+pub(crate) fn initial_radii(prep: &Prepared, interior: impl Fn(usize) -> f64 + Sync) -> Vec<f64> {
+    (0..prep.part.positions.len())
+        .into_par_iter()
+        .map(|v| {
+            if v as u32 == prep.guard {
+                0.0
+            } else if prep.is_boundary[v] {
+                1.0
+            } else {
+                interior(v)
+            }
+        })
+        .collect()
+}
+
 pub(crate) fn prepare(part: &TetMesh, guard_vertex: u32) -> Result<Prepared<'_>> {
     let prep = validate_part(part, guard_vertex)?;
     star_certificate(&prep)?;
@@ -608,18 +625,7 @@ fn map_once_mfs(prep: &Prepared<'_>, options: &Options) -> Result<BallMap> {
             to: field.sources.len(),
         });
     }
-    let radii: Vec<f64> = (0..part.positions.len())
-        .into_par_iter()
-        .map(|v| {
-            if v as u32 == guard_vertex {
-                0.0
-            } else if prep.is_boundary[v] {
-                1.0
-            } else {
-                field.w(&part.positions[v])
-            }
-        })
-        .collect();
+    let radii = initial_radii(prep, |v| field.w(&part.positions[v]));
     let nonmonotone = (0..part.positions.len())
         .into_par_iter()
         .filter(|&v| {

@@ -1036,17 +1036,7 @@ mod tests {
         )
         .unwrap();
         let field = fit.field;
-        let radii: Vec<f64> = (0..part.positions.len())
-            .map(|v| {
-                if v as u32 == g {
-                    0.0
-                } else if prep.is_boundary[v] {
-                    1.0
-                } else {
-                    field.w(&part.positions[v])
-                }
-            })
-            .collect();
+        let radii = crate::param::initial_radii(&prep, |v| field.w(&part.positions[v]));
         let bad_after_lp = |penalty: f64| {
             let mut st = State::new(&prep, radii.clone());
             st.lp_penalty = penalty;
@@ -1116,17 +1106,7 @@ mod tests {
     fn split_fixed_pairs_leaves_no_interior_edge_between_boundary_vertices() {
         let (part, g) = crate::param::grid::plus_block(2).unwrap();
         let prep = crate::param::prepare(&part, g).unwrap();
-        let radii: Vec<f64> = (0..part.positions.len())
-            .map(|v| {
-                if v as u32 == g {
-                    0.0
-                } else if prep.is_boundary[v] {
-                    1.0
-                } else {
-                    0.5
-                }
-            })
-            .collect();
+        let radii = crate::param::initial_radii(&prep, |_| 0.5);
         let mut st = State::new(&prep, radii);
         let n = st.split_fixed_pairs(&|_, a, b| 0.5 * (a + b));
         assert!(n > 0, "a plus block of Kuhn cells has such edges");
