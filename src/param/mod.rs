@@ -258,8 +258,6 @@ pub(crate) struct Prepared<'a> {
 /// Tolerance on `||F| − 1|` for boundary vertices and on `|F| ≤ 1` for all vertices.
 pub const SPHERE_TOLERANCE: f64 = 1e-9;
 
-/// Validate a part and its guard, including the exact star certificate. Errors name the
-/// element at fault.
 /// Radii before any repair: 0 at the guard, 1 on the part's boundary, `interior(v)` at every
 /// other vertex `v` (in parallel).
 pub(crate) fn initial_radii(prep: &Prepared, interior: impl Fn(usize) -> f64 + Sync) -> Vec<f64> {
@@ -277,6 +275,8 @@ pub(crate) fn initial_radii(prep: &Prepared, interior: impl Fn(usize) -> f64 + S
         .collect()
 }
 
+/// Validate a part and its guard, including the exact star certificate. Errors name the
+/// element at fault.
 pub(crate) fn prepare(part: &TetMesh, guard_vertex: u32) -> Result<Prepared<'_>> {
     let prep = validate_part(part, guard_vertex)?;
     star_certificate(&prep)?;
@@ -600,22 +600,26 @@ fn map_once(prep: &Prepared<'_>, options: &Options, method: Method) -> Result<Ba
     }
 }
 
-fn map_once_mfs(prep: &Prepared<'_>, options: &Options) -> Result<BallMap> {
-    let part = prep.part;
-    let guard_vertex = prep.guard;
-    let settings = mfs::FitSettings {
+/// The MFS fit settings that `options` ask for.
+pub(crate) fn fit_settings(options: &Options) -> mfs::FitSettings {
+    mfs::FitSettings {
         sources: options.sources,
         max_sources: options.max_sources,
         fit_ratio: options.fit_ratio,
         offsets: options.offsets.clone(),
         target_residual: options.target_residual,
         source_rounds: options.source_rounds,
-    };
+    }
+}
+
+fn map_once_mfs(prep: &Prepared<'_>, options: &Options) -> Result<BallMap> {
+    let part = prep.part;
+    let guard_vertex = prep.guard;
     let fit = mfs::fit(
         &part.positions,
         &prep.boundary_triangles,
         &prep.pole,
-        &settings,
+        &fit_settings(options),
     )?;
     let field = fit.field;
     let mut fixes = Vec::new();

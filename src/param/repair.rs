@@ -1019,15 +1019,7 @@ mod tests {
         // moves); at the firm penalty the same LP leaves none (exact check).
         let (part, g) = cheburashka_msh_part();
         let prep = crate::param::prepare(&part, g).unwrap();
-        let o = crate::param::Options::default();
-        let settings = crate::param::mfs::FitSettings {
-            sources: o.sources,
-            max_sources: o.max_sources,
-            fit_ratio: o.fit_ratio,
-            offsets: o.offsets.clone(),
-            target_residual: o.target_residual,
-            source_rounds: o.source_rounds,
-        };
+        let settings = crate::param::fit_settings(&crate::param::Options::default());
         let fit = crate::param::mfs::fit(
             &part.positions,
             &prep.boundary_triangles,
