@@ -39,7 +39,7 @@ use super::insert::MeshEditor;
 use super::kernel;
 use crate::error::Result;
 use crate::geometry::predicates::{orient3d, Sign};
-use crate::mesh::{Point, NONE, TET_FACES};
+use crate::mesh::{cross, dot, sub, Point, NONE, TET_FACES};
 
 /// LPs tried per leftover tet and pass (labellings beyond the first few rarely succeed).
 pub(crate) const MAX_LPS: usize = 24;
@@ -98,12 +98,9 @@ impl Requirement {
                 f[self.slot] = *x;
                 sc(&self.q)
             };
-            let (a, b, c) = (f[0], f[1], f[2]);
-            let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-            let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-            let w = [d[0] - a[0], d[1] - a[1], d[2] - a[2]];
-            u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0])
-                + u[2] * (v[0] * w[1] - v[1] * w[0])
+            // orient3d(a, b, c, d) = (b − a) · ((c − a) × (d − a)).
+            let a = &f[0];
+            dot(&sub(&f[1], a), &cross(&sub(&f[2], a), &sub(&d, a)))
         };
         let d0 = det(&[0.0, 0.0, 0.0]);
         let n = [
@@ -225,7 +222,7 @@ pub(crate) fn absorb(
 }
 
 /// Try to dissolve part `part`: its tets become leftovers and are offered to the parts
-/// around them ([`absorb`], with `part` holding no witness). If every tet finds a part, the
+/// around them ([`absorb`]; `part` then has no tet, so it is never offered one). If every tet finds a part, the
 /// part is gone and `true` is returned. Otherwise every tet that was in `part`, and every
 /// child split off one, returns to it: a split at an interior point keeps the original faces
 /// whole, so the part's outward faces, and its certificate, are what they were. (The split
@@ -245,11 +242,7 @@ pub(crate) fn dissolve(
     for &t in &members {
         colour[t] = NONE;
     }
-    let mut w = witnesses.to_vec();
-    if let Some(x) = w.get_mut(part as usize) {
-        x.clear();
-    }
-    let got = absorb(ed, colour, &w)?;
+    let got = absorb(ed, colour, witnesses)?;
     if !colour.contains(&NONE) {
         done.whole += got.whole;
         done.split += got.split;

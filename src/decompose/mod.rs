@@ -578,6 +578,15 @@ fn choose_leftover_guards(
     choices.into_iter().flatten().collect()
 }
 
+/// Tets per part `0..np` (every tet coloured).
+fn part_sizes(colour: &[u32], np: usize) -> Vec<usize> {
+    let mut sizes = vec![0usize; np];
+    for &c in colour {
+        sizes[c as usize] += 1;
+    }
+    sizes
+}
+
 /// Parts of leftover guards with at most this many tets are offered to their neighbours
 /// before merging (module `absorb`, `dissolve`).
 const DISSOLVE_MAX_TETS: usize = 64;
@@ -953,10 +962,7 @@ fn finish(
 ) -> Result<Decomposition> {
     let input_vertices = ed.input_vertices();
     // 5. Merging.
-    let mut sizes = vec![0usize; metas.len()];
-    for &c in &colour {
-        sizes[c as usize] += 1;
-    }
+    let mut sizes = part_sizes(&colour, metas.len());
     if opts.absorb {
         // Small parts of leftover guards: try to share their tets among their neighbours.
         let t = Instant::now();
@@ -979,10 +985,7 @@ fn finish(
         stats.absorbed_whole += done.whole;
         stats.absorbed_split += done.split;
         stats.inserted_vertices += done.split;
-        sizes = vec![0usize; metas.len()];
-        for &c in &colour {
-            sizes[c as usize] += 1;
-        }
+        sizes = part_sizes(&colour, metas.len());
         timings.leftovers += t.elapsed().as_secs_f64();
     }
     stats.parts_before_merge = sizes.iter().filter(|&&s| s > 0).count();
@@ -1009,10 +1012,7 @@ fn finish(
 
     // 6. Compact parts, centres, final audit.
     let t = Instant::now();
-    let mut sizes = vec![0usize; metas.len()];
-    for &c in &colour {
-        sizes[c as usize] += 1;
-    }
+    let sizes = part_sizes(&colour, metas.len());
     let mut new_id = vec![NONE; metas.len()];
     let mut order: Vec<usize> = Vec::new();
     for k in 0..metas.len() {
