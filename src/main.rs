@@ -163,6 +163,10 @@ struct PipelineArgs {
     /// 1 → 4 among them) before they get guards of their own; gives more small parts.
     #[arg(long)]
     no_absorb: bool,
+    /// Decomposition: do not dissolve small parts by relabelling a window of their
+    /// neighbours' tets around them (a 0/1 program, exactly verified); gives more parts.
+    #[arg(long)]
+    no_relabel: bool,
     /// Write OUT/visibility.mtx (rows: tet-mesh vertices, columns: candidates).
     #[arg(long)]
     export_visibility: bool,
@@ -521,6 +525,7 @@ fn run_options(pipe: &PipelineArgs, method: Option<&str>) -> Result<(RunOptions,
     o.decompose.recentre_rounds = pipe.recentre_rounds;
     o.decompose.recentre_later_rounds = pipe.recentre_later_rounds;
     o.decompose.absorb = !pipe.no_absorb;
+    o.decompose.relabel = !pipe.no_relabel;
     o.candidates.source = match pipe.candidates.as_str() {
         "skeleton" => skeleton::CandidateSource::Skeleton,
         "tet-vertices" => skeleton::CandidateSource::TetVertices,

@@ -39,12 +39,19 @@
 //!    part's guard and centre strictly inside (exact).
 //! 7. **Local leftover rounds** (the paper's iteration): each remaining leftover component
 //!    gets its own guard(s), grown inside it only, until every tet has a part.
-//! 8. **Merge** (beyond the paper, optional): adjacent parts whose union is still star-shaped
+//! 8. **Dissolve small parts** (beyond the paper): each part of a leftover guard with at most
+//!    64 tets is offered to its neighbours by absorption (module `absorb`); then each one with
+//!    at most 256 tets that is still there is dissolved, if it can be, by *relabelling* a
+//!    window of its neighbours' tets around it (module `relabel`: a 0/1 program over the
+//!    window, every interface face separating the two witnesses, exactly verified). On the 8
+//!    shared models this takes 359 parts to 270 (with a second pass after merging) for
+//!    +0.2–3.8 s per model (see `relabel`).
+//! 9. **Merge** (beyond the paper, optional): adjacent parts whose union is still star-shaped
 //!    with a kernel that has interior are merged (exact test; the new guard is an old guard or
 //!    the union's Chebyshev centre, inserted).
-//! 9. **Centres**: the Chebyshev centre of each part's kernel (LP, HiGHS), accepted only when
-//!    strictly inside every boundary face and inside the part (exact); otherwise the guard when
-//!    it is strict. The ball map needs such a point.
+//! 10. **Centres**: the Chebyshev centre of each part's kernel (LP, HiGHS), accepted only when
+//!     strictly inside every boundary face and inside the part (exact); otherwise the guard when
+//!     it is strict. The ball map needs such a point.
 //!
 //! Guarantees: every tet has exactly one part; every part is face-connected, certified
 //! star-shaped w.r.t. its guard, and has a centre strictly inside its kernel — all checked by
@@ -69,6 +76,7 @@ pub mod insert;
 mod kernel;
 mod leftovers;
 mod merge;
+mod relabel;
 
 pub use certify::{certify, certify_with_centres, Certificate};
 pub use dependency::Rule;
@@ -127,6 +135,11 @@ pub struct Options {
     /// whole or split 1 → 4 among them (default true; the module doc, step 6).
     #[serde(default = "yes")]
     pub absorb: bool,
+    /// Before merging, try to dissolve each small part of a leftover guard by relabelling a
+    /// window of its neighbours' tets around it (a 0/1 program, exactly verified; module doc,
+    /// step 8; default true).
+    #[serde(default = "yes")]
+    pub relabel: bool,
 }
 
 fn yes() -> bool {
@@ -152,6 +165,7 @@ impl Default for Options {
             recentre_rounds: 2,
             recentre_later_rounds: 2,
             absorb: true,
+            relabel: true,
         }
     }
 }
@@ -254,6 +268,11 @@ pub struct Stats {
     /// Small parts of leftover guards whose tets all went to their neighbours.
     #[serde(default)]
     pub dissolved_parts: usize,
+    /// Small parts dissolved by relabelling a window around them, and the tets relabelled.
+    #[serde(default)]
+    pub relabelled_parts: usize,
+    #[serde(default)]
+    pub relabelled_tets: usize,
 }
 
 /// Wall-clock seconds per stage.
@@ -267,6 +286,8 @@ pub struct Timings {
     pub merge: f64,
     pub recentre: f64,
     pub centres: f64,
+    #[serde(default)]
+    pub relabel: f64,
     pub total: f64,
 }
 
@@ -591,6 +612,10 @@ fn part_sizes(colour: &[u32], np: usize) -> Vec<usize> {
 /// before merging (module `absorb`, `dissolve`).
 const DISSOLVE_MAX_TETS: usize = 64;
 
+/// Parts of leftover guards with at most this many tets are offered to relabelling before
+/// merging (module `relabel`).
+const RELABEL_MAX_TETS: usize = 256;
+
 /// The points each part must keep strictly inside its outward faces when it takes tets: its
 /// inserted guard and, when known, its verified centre (none for merged or unplaced guards).
 fn witnesses_of(metas: &[GuardMeta]) -> Vec<Vec<Point>> {
@@ -607,6 +632,34 @@ fn witnesses_of(metas: &[GuardMeta]) -> Vec<Vec<Point>> {
             w
         })
         .collect()
+}
+
+/// Dissolve, smallest first, the parts of non-input guards with at most [`RELABEL_MAX_TETS`]
+/// tets by relabelling a window around each (module `relabel`).
+fn relabel_small_parts(
+    ed: &MeshEditor,
+    colour: &mut [u32],
+    metas: &[GuardMeta],
+    stats: &mut Stats,
+) -> Result<()> {
+    let sizes = part_sizes(colour, metas.len());
+    let witnesses = witnesses_of(metas);
+    let mut small: Vec<(usize, u32)> = (0..metas.len())
+        .filter(|&k| {
+            sizes[k] > 0
+                && sizes[k] <= RELABEL_MAX_TETS
+                && !matches!(metas[k].origin, GuardOrigin::Input { .. })
+        })
+        .map(|k| (sizes[k], k as u32))
+        .collect();
+    small.sort_unstable();
+    for &(_, k) in &small {
+        if let Some(changed) = relabel::dissolve(ed, colour, &witnesses, k)? {
+            stats.relabelled_parts += 1;
+            stats.relabelled_tets += changed;
+        }
+    }
+    Ok(())
 }
 
 /// Insert the guard of `meta` if it is not a mesh vertex yet, keeping `colour` per tet.
@@ -988,6 +1041,12 @@ fn finish(
         sizes = part_sizes(&colour, metas.len());
         timings.leftovers += t.elapsed().as_secs_f64();
     }
+    if opts.relabel {
+        let t = Instant::now();
+        relabel_small_parts(&ed, &mut colour, &metas, &mut stats)?;
+        sizes = part_sizes(&colour, metas.len());
+        timings.relabel += t.elapsed().as_secs_f64();
+    }
     stats.parts_before_merge = sizes.iter().filter(|&&s| s > 0).count();
     if opts.merge {
         let t = Instant::now();
@@ -1008,6 +1067,12 @@ fn finish(
             }
         }
         timings.merge = t.elapsed().as_secs_f64();
+        if opts.relabel && !merges.is_empty() {
+            // Merged parts have new witnesses and shapes: a second chance for the rest.
+            let t = Instant::now();
+            relabel_small_parts(&ed, &mut colour, &metas, &mut stats)?;
+            timings.relabel += t.elapsed().as_secs_f64();
+        }
     }
 
     // 6. Compact parts, centres, final audit.

@@ -1,0 +1,457 @@
+//! Dissolving a small part by redrawing the interfaces around it (beyond the paper).
+//!
+//! After absorption, most remaining small parts are pockets at a junction of two or three
+//! large parts' interfaces: every neighbour has a witness behind some face of the pocket, so
+//! no neighbour can take the pocket's tets as they are (module `absorb`). But the neighbours'
+//! interfaces near the pocket are staircases that could run differently: [`dissolve`] lets
+//! the tets of a *window* (the pocket and a few face rings of its neighbours' tets around it)
+//! change hands among those neighbours, and asks a 0/1 program for a labelling in which the
+//! pocket is gone and every part keeps its witnesses strictly inside its outward faces.
+//!
+//! The program (HiGHS MIP): a column `x[t, p]` per window tet `t` and neighbour label `p`;
+//! `Σ_p x[t, p] = 1`; a column is fixed to 0 when a face of `t` on the solid's boundary, or
+//! shared with a tet that keeps its label `q ≠ p`, would not separate the witnesses of `p` and
+//! `q` (each strictly on its own side, or `p`'s strictly inside a boundary face); for two window
+//! tets `t, u` sharing a face, `x[t, p] + x[u, q] ≤ 1` for every pair `p ≠ q` that face does not
+//! separate. The objective counts tets that change label (the fewest changes are preferred).
+//! Every separation test is an exact `orient3d` sign on every witness; the solver only
+//! searches. Its answer is rounded and then *re-verified* exactly, face by face, and every
+//! part whose tets changed must still be face-connected; otherwise nothing changes. Windows
+//! grow ([`RINGS`]) until one works or the largest fails.
+//!
+//! Guarantees: the mesh is not touched (no vertex is added, no tet split); each part keeps its
+//! witnesses (guard and verified centre) strictly inside every outward face, so a part that
+//! was certified and strict stays so (the final audit re-checks every part). Deterministic:
+//! the window, columns and rows are built in index order, HiGHS runs single-threaded, seeded,
+//! with a node limit (never a time limit).
+//!
+//! Measured on the 8 shared models (`stardec batch ../shared/models`, parts with ≤ 256 tets
+//! offered, after absorption and again after merging; every part certified and mapped
+//! bijectively): parts before → after, parts dissolved, relabelling seconds:
+//!
+//! | model | parts | dissolved | s |
+//! |---|---|---|---|
+//! | armadillo | 131 → 101 | 50 | 3.3 |
+//! | bunny | 38 → 31 | 13 | 1.3 |
+//! | cheburashka | 24 → 20 | 7 | 0.2 |
+//! | fandisk | 17 → 13 | 5 | 0.7 |
+//! | homer | 41 → 34 | 15 | 0.7 |
+//! | horse | 49 → 29 | 30 | 2.0 |
+//! | rocker-arm | 34 → 25 | 11 | 1.0 |
+//! | spot | 25 → 17 | 15 | 0.6 |
+//!
+//! (More parts dissolve than the count drops by: the parts around a dissolved one change, and
+//! the merges after it find fewer pairs.) Medium parts (800–8,000 tets, from the global rounds)
+//! almost never dissolve this way: on rocker-arm 1 of 16, for 2 minutes of MIPs; hence the
+//! size limit.
+//!
+//! Cost: per attempt O(w) exact tests for a window of `w` tets (times labels² per face), and
+//! one MIP with ≤ 3–4 columns per tet; a few milliseconds to a second per small part.
+
+use super::certify::face_sign;
+use super::insert::MeshEditor;
+use crate::error::{Error, Result};
+use crate::geometry::predicates::Sign;
+use crate::mesh::{Point, NONE};
+use highs::{HighsModelStatus, RowProblem, Sense};
+use std::collections::BTreeMap;
+
+/// Window sizes tried in turn: face rings of neighbour tets around the part.
+pub(crate) const RINGS: [usize; 3] = [4, 8, 12];
+/// Largest program handed to the MIP: window tets × labels (beyond it a feasible labelling
+/// can take HiGHS seconds to find; horse: 10 s for 2187 tets × 7 labels).
+const MAX_COLUMNS: usize = 8_000;
+/// Branch-and-bound node limit per MIP (a work limit, so the answer is deterministic).
+const MAX_NODES: i32 = 2_000;
+
+/// Whether every witness in `w` is strictly on the inner side of face `i` of tet `t`
+/// (`false` for an empty list: nothing can be verified).
+fn sees(ed: &MeshEditor, t: usize, i: usize, w: &[Point]) -> bool {
+    !w.is_empty()
+        && w.iter()
+            .all(|q| face_sign(&ed.mesh, t, i, q) == Sign::Negative)
+}
+
+/// Index of `t` among the neighbours of `u`.
+fn slot_of(ed: &MeshEditor, u: usize, t: usize) -> usize {
+    ed.neighbors[u]
+        .iter()
+        .position(|&x| x as usize == t)
+        .unwrap_or(0)
+}
+
+/// Try to dissolve part `part` by relabelling a window around it among its neighbours (see
+/// the module doc). On success `colour` is updated and the number of tets that changed label
+/// is returned; otherwise `colour` is unchanged and `None` is returned.
+pub(crate) fn dissolve(
+    ed: &MeshEditor,
+    colour: &mut [u32],
+    witnesses: &[Vec<Point>],
+    part: u32,
+) -> Result<Option<usize>> {
+    let n = ed.mesh.tets.len();
+    let members: Vec<usize> = (0..n).filter(|&t| colour[t] == part).collect();
+    if members.is_empty() {
+        return Ok(None);
+    }
+    let has_witness = |p: u32| (p as usize) < witnesses.len() && !witnesses[p as usize].is_empty();
+    let movable = |t: usize| colour[t] == part || (colour[t] != NONE && has_witness(colour[t]));
+    // Breadth-first rings of movable tets around the part.
+    let mut in_window = vec![false; n];
+    let mut window: Vec<usize> = members.clone();
+    for &t in &members {
+        in_window[t] = true;
+    }
+    let mut frontier = members.clone();
+    let mut rings_done = 0;
+    for &rings in &RINGS {
+        while rings_done < rings {
+            let mut next = Vec::new();
+            for &t in &frontier {
+                for &u in &ed.neighbors[t] {
+                    if u != NONE && !in_window[u as usize] && movable(u as usize) {
+                        in_window[u as usize] = true;
+                        next.push(u as usize);
+                    }
+                }
+            }
+            next.sort_unstable();
+            window.extend_from_slice(&next);
+            frontier = next;
+            rings_done += 1;
+        }
+        let mut labels: Vec<u32> = window
+            .iter()
+            .map(|&t| colour[t])
+            .filter(|&p| p != part)
+            .collect();
+        labels.sort_unstable();
+        labels.dedup();
+        if labels.is_empty() {
+            continue;
+        }
+        if window.len() * labels.len() > MAX_COLUMNS {
+            break;
+        }
+        let sol = solve(ed, colour, witnesses, part, &labels, &window, &in_window)?;
+        if let Some(new) = sol {
+            if verify(ed, colour, witnesses, &window, &new) && connected(ed, colour, &window, &new)
+            {
+                let mut changed = 0;
+                for (k, &t) in window.iter().enumerate() {
+                    if colour[t] != new[k] {
+                        colour[t] = new[k];
+                        changed += 1;
+                    }
+                }
+                return Ok(Some(changed));
+            }
+        }
+        if frontier.is_empty() {
+            break;
+        }
+    }
+    Ok(None)
+}
+
+/// The MIP over `window` (see the module doc): a new label per window tet, or `None` when the
+/// program is infeasible or the node limit ends the search without a labelling.
+fn solve(
+    ed: &MeshEditor,
+    colour: &[u32],
+    witnesses: &[Vec<Point>],
+    part: u32,
+    labels: &[u32],
+    window: &[usize],
+    in_window: &[bool],
+) -> Result<Option<Vec<u32>>> {
+    let nl = labels.len();
+    let pos: BTreeMap<usize, usize> = window.iter().enumerate().map(|(k, &t)| (t, k)).collect();
+    // ok[k][i][l]: label l's witnesses strictly inside face i of window tet k.
+    let ok: Vec<[Vec<bool>; 4]> = window
+        .iter()
+        .map(|&t| {
+            std::array::from_fn(|i| {
+                labels
+                    .iter()
+                    .map(|&p| sees(ed, t, i, &witnesses[p as usize]))
+                    .collect()
+            })
+        })
+        .collect();
+    // Allowed (tet, label) pairs: boundary faces and faces against fixed tets.
+    let mut allowed = vec![vec![true; nl]; window.len()];
+    for (k, &t) in window.iter().enumerate() {
+        for i in 0..4 {
+            let u = ed.neighbors[t][i];
+            if u != NONE && in_window[u as usize] {
+                continue;
+            }
+            for l in 0..nl {
+                let fine = if u == NONE {
+                    ok[k][i][l]
+                } else {
+                    let q = colour[u as usize];
+                    q == labels[l]
+                        || (ok[k][i][l]
+                            && q != NONE
+                            && sees(
+                                ed,
+                                u as usize,
+                                slot_of(ed, u as usize, t),
+                                witnesses.get(q as usize).map_or(&[][..], |w| &w[..]),
+                            ))
+                };
+                allowed[k][l] &= fine;
+            }
+        }
+    }
+    if allowed.iter().any(|a| !a.iter().any(|&x| x)) {
+        return Ok(None);
+    }
+    let mut pb = RowProblem::default();
+    let mut col = vec![vec![None; nl]; window.len()];
+    for (k, &t) in window.iter().enumerate() {
+        for l in 0..nl {
+            if allowed[k][l] {
+                let cost = if colour[t] == labels[l] { 0.0 } else { 1.0 };
+                col[k][l] = Some(pb.add_integer_column(cost, 0.0..=1.0));
+            }
+        }
+    }
+    for k in 0..window.len() {
+        let row: Vec<_> = col[k].iter().flatten().map(|&c| (c, 1.0)).collect();
+        pb.add_row(1.0..=1.0, row);
+    }
+    for (k, &t) in window.iter().enumerate() {
+        for i in 0..4 {
+            let u = ed.neighbors[t][i];
+            if u == NONE || (u as usize) < t || !in_window[u as usize] {
+                continue;
+            }
+            let m = pos[&(u as usize)];
+            let j = slot_of(ed, u as usize, t);
+            // x[t, a] + Σ_{b: (a, b) not separated} x[u, b] ≤ 1, and the same from u's side
+            // (u holds one label, so this is the pairwise exclusion, aggregated).
+            for a in 0..nl {
+                let Some(ca) = col[k][a] else { continue };
+                let row: Vec<_> = (0..nl)
+                    .filter(|&b| b != a && !(ok[k][i][a] && ok[m][j][b]))
+                    .filter_map(|b| col[m][b])
+                    .map(|cb| (cb, 1.0))
+                    .chain(std::iter::once((ca, 1.0)))
+                    .collect();
+                if row.len() > 1 {
+                    pb.add_row(..=1.0, row);
+                }
+            }
+            for b in 0..nl {
+                let Some(cb) = col[m][b] else { continue };
+                let row: Vec<_> = (0..nl)
+                    .filter(|&a| a != b && !(ok[k][i][a] && ok[m][j][b]))
+                    .filter_map(|a| col[k][a])
+                    .map(|ca| (ca, 1.0))
+                    .chain(std::iter::once((cb, 1.0)))
+                    .collect();
+                if row.len() > 1 {
+                    pb.add_row(..=1.0, row);
+                }
+            }
+        }
+    }
+    let mut model = pb.optimise(Sense::Minimise);
+    let set = |m: &mut highs::Model, name: &str, v: i32| {
+        m.try_set_option(name, v)
+            .map_err(|_| Error::stage("decompose", format!("HiGHS rejected option {name}")))
+    };
+    model.make_quiet();
+    set(&mut model, "random_seed", 0)?;
+    set(&mut model, "mip_max_nodes", MAX_NODES)?;
+    // Any labelling will do (the objective only prefers fewer changes): stop at the first.
+    set(&mut model, "mip_max_improving_sols", 1)?;
+    let solved = model
+        .try_solve()
+        .map_err(|e| Error::stage("decompose", format!("HiGHS relabelling MIP failed: {e:?}")))?;
+    match solved.status() {
+        HighsModelStatus::Optimal
+        | HighsModelStatus::ReachedIterationLimit
+        | HighsModelStatus::ReachedSolutionLimit => {}
+        _ => return Ok(None),
+    }
+    let x = solved.get_solution().columns().to_vec();
+    let mut next = 0usize;
+    let mut new = vec![part; window.len()];
+    for (k, row) in col.iter().enumerate() {
+        let mut best: Option<(f64, u32)> = None;
+        for (l, c) in row.iter().enumerate() {
+            if c.is_some() {
+                let v = x.get(next).copied().unwrap_or(0.0);
+                next += 1;
+                if v > 0.5 && best.map_or(true, |(bv, _)| v > bv) {
+                    best = Some((v, labels[l]));
+                }
+            }
+        }
+        match best {
+            Some((_, p)) => new[k] = p,
+            None => return Ok(None),
+        }
+    }
+    Ok(Some(new))
+}
+
+/// Exact re-check of a proposed labelling: every face of a window tet that ends up between
+/// two labels separates their witnesses strictly, and every boundary face of a window tet has
+/// its label's witnesses strictly inside.
+fn verify(
+    ed: &MeshEditor,
+    colour: &[u32],
+    witnesses: &[Vec<Point>],
+    window: &[usize],
+    new: &[u32],
+) -> bool {
+    let label_of: BTreeMap<usize, u32> = window.iter().copied().zip(new.iter().copied()).collect();
+    let lab = |t: usize| label_of.get(&t).copied().unwrap_or(colour[t]);
+    let w = |p: u32| witnesses.get(p as usize).map_or(&[][..], |w| &w[..]);
+    window.iter().zip(new).all(|(&t, &p)| {
+        (0..4).all(|i| {
+            let u = ed.neighbors[t][i];
+            if u == NONE {
+                return sees(ed, t, i, w(p));
+            }
+            let q = lab(u as usize);
+            q == p
+                || (q != NONE
+                    && sees(ed, t, i, w(p))
+                    && sees(ed, u as usize, slot_of(ed, u as usize, t), w(q)))
+        })
+    })
+}
+
+/// Whether every part that gains or loses a tet under the proposed labelling is still
+/// face-connected.
+fn connected(ed: &MeshEditor, colour: &[u32], window: &[usize], new: &[u32]) -> bool {
+    let mut after = colour.to_vec();
+    let mut touched: Vec<u32> = Vec::new();
+    for (k, &t) in window.iter().enumerate() {
+        if colour[t] != new[k] {
+            touched.push(colour[t]);
+            touched.push(new[k]);
+            after[t] = new[k];
+        }
+    }
+    touched.sort_unstable();
+    touched.dedup();
+    let mut seen = vec![false; after.len()];
+    touched.iter().all(|&p| {
+        let Some(start) = after.iter().position(|&c| c == p) else {
+            return true; // the part is gone
+        };
+        let total = after.iter().filter(|&&c| c == p).count();
+        let mut stack = vec![start];
+        seen[start] = true;
+        let mut reached = 0;
+        while let Some(t) = stack.pop() {
+            reached += 1;
+            for &u in &ed.neighbors[t] {
+                if u != NONE && !seen[u as usize] && after[u as usize] == p {
+                    seen[u as usize] = true;
+                    stack.push(u as usize);
+                }
+            }
+        }
+        reached == total
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::decompose::{absorb, certify};
+    use crate::mesh::{Point, TetMesh};
+    use crate::param::grid::kuhn_grid;
+
+    fn centroid(m: &TetMesh, t: usize) -> Point {
+        let c = m.corners(t);
+        std::array::from_fn(|k| (c[0][k] + c[1][k] + c[2][k] + c[3][k]) / 4.0)
+    }
+
+    /// A 2×1×1 box of Kuhn tets: part 0 left of a staircase, part 1 right of it, part 2 a
+    /// pocket of tets near the middle. The staircase (`x + 0.5 y < 1.1`) is not what the two
+    /// witnesses can share near the pocket; the plane `x = 1` is.
+    fn pocket() -> (TetMesh, Vec<u32>, Vec<Vec<Point>>) {
+        let m = kuhn_grid([8, 4, 4], [0.0; 3], [2.0, 1.0, 1.0], |_| true);
+        let colour: Vec<u32> = (0..m.tets.len())
+            .map(|t| {
+                let c = centroid(&m, t);
+                let d = ((c[0] - 1.0).powi(2) + (c[1] - 0.5).powi(2) + (c[2] - 0.5).powi(2)).sqrt();
+                if d < 0.2 {
+                    2
+                } else if c[0] < 1.0 {
+                    0
+                } else {
+                    1
+                }
+            })
+            .collect();
+        let w = vec![
+            vec![[0.45, 0.5, 0.5]],
+            vec![[1.55, 0.5, 0.5]],
+            vec![[1.0, 0.55, 0.45]],
+        ];
+        (m, colour, w)
+    }
+
+    #[test]
+    fn a_pocket_dissolves_and_both_parts_stay_certified() {
+        let (m, mut colour, w) = pocket();
+        let n_pocket = colour.iter().filter(|&&c| c == 2).count();
+        assert!(n_pocket > 0);
+        let ed = MeshEditor::new(&m, m.adjacency().unwrap().neighbors);
+        let before = colour.clone();
+        let changed = dissolve(&ed, &mut colour, &w, 2).unwrap();
+        let changed = changed.expect("the pocket can be shared along x = 1");
+        assert!(changed >= n_pocket);
+        assert!(!colour.contains(&2), "the pocket is gone");
+        let moved = (0..colour.len())
+            .filter(|&t| colour[t] != before[t])
+            .count();
+        assert_eq!(moved, changed);
+        // Both parts, re-certified from scratch against their witnesses: star-shaped, strict.
+        let guards = [w[0][0], w[1][0]];
+        let certs = certify::certify(&m, &colour, &guards).unwrap();
+        assert_eq!(certs.len(), 2);
+        for c in &certs {
+            assert!(c.certified && c.strict, "{c:?}");
+        }
+    }
+
+    #[test]
+    fn a_pocket_no_labelling_can_share_is_left_unchanged() {
+        let (m, mut colour, _) = pocket();
+        let ed = MeshEditor::new(&m, m.adjacency().unwrap().neighbors);
+        // Both neighbours share one witness: no interface can separate it from itself.
+        let p = [1.0, 0.5, 0.5];
+        let w = vec![vec![p], vec![p], vec![p]];
+        let before = colour.clone();
+        assert_eq!(dissolve(&ed, &mut colour, &w, 2).unwrap(), None);
+        assert_eq!(colour, before);
+        // A part with no witnessed neighbour is left alone too.
+        let w = vec![Vec::new(), Vec::new(), vec![p]];
+        assert_eq!(dissolve(&ed, &mut colour, &w, 2).unwrap(), None);
+        assert_eq!(colour, before);
+    }
+
+    /// On the same pocket, absorption alone (whole tets or 1 → 4 splits, neighbours fixed)
+    /// cannot dissolve it: relabelling the neighbours' tets is what does it.
+    #[test]
+    fn absorption_alone_cannot_dissolve_the_pocket() {
+        let (m, colour, w) = pocket();
+        let mut ed = MeshEditor::new(&m, m.adjacency().unwrap().neighbors);
+        let mut c = colour.clone();
+        let mut done = absorb::Absorbed::default();
+        let gone = absorb::dissolve(&mut ed, &mut c, &w, 2, &mut done).unwrap();
+        assert!(!gone, "{done:?}");
+        assert!(c.iter().take(colour.len()).eq(colour.iter()), "restored");
+    }
+}
