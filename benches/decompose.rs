@@ -9,7 +9,7 @@
 //! the same mesh (median of 5), so the numbers survive a noisy shared machine.
 //!
 //! Also timed (median of 3): the fast setting, `recentre_later_rounds = 0` (recentring only
-//! after the first growth).
+//! after the first growth); and one run without relabelling (`relabel = false`).
 //!
 //! Run: `cargo bench --bench decompose` (`STARDEC_BENCH_QUICK=1` skips the variants).
 
@@ -99,6 +99,7 @@ fn main() {
     );
     println!("  stats {:?}", d.stats);
     println!("  timings {:?}", d.timings);
+    let relabelled = d.stats.relabelled_parts;
     // The fast setting: recentring only after the first growth (target ≤ 2 s).
     let fast = Options {
         recentre_later_rounds: 0,
@@ -122,6 +123,18 @@ fn main() {
         d.parts.len(),
         d.parts.len() as f64 / guards.len() as f64,
         if tf <= 2.0 { "met" } else { "NOT met" }
+    );
+    // Without relabelling (module `relabel`): what it costs and what it gives.
+    let (tn, d) = run(&Options {
+        relabel: false,
+        ..Options::default()
+    });
+    println!(
+        "without relabelling (one run): {:.3} s = {:.2}x default; {} parts; relabelling dissolves {} parts in the default run",
+        tn,
+        tn / t,
+        d.parts.len(),
+        relabelled
     );
     if std::env::var("STARDEC_BENCH_QUICK").is_ok() {
         return;

@@ -124,11 +124,12 @@ pub struct Options {
     /// Chebyshev centre of its kernel and regrows, kept while fewer tets are left over
     /// (default 2; needs `chebyshev`).
     pub recentre_rounds: usize,
-    /// Recentring steps after the growth of every global round (default 2). 0 halves the
-    /// decomposition time for some more parts, measured on the 8 shared models
-    /// (2 → 0, with absorption): rocker-arm 3.17 → 1.96 s, 34 → 39 parts; bunny 5.76 →
-    /// 2.89 s, 38 → 40; spot 6.14 → 2.67 s, 25 → 39; all models 359 → 394 parts. 1 step is
-    /// not a compromise: 391 parts in all (fandisk 17 → 47, bunny 38 → 32).
+    /// Recentring steps after the growth of every global round (default 2). 0 cuts the
+    /// decomposition time by about a third for some more parts, measured on the 8 shared
+    /// models (2 → 0, with absorption and relabelling): rocker-arm 3.45 → 2.43 s, 25 → 28
+    /// parts; bunny 6.47 → 4.09 s, 31 → 29; spot 6.09 → 4.82 s, 17 → 20; all models 270 →
+    /// 281 parts. (Before relabelling, 1 step was not a compromise: 391 parts in all against
+    /// 359 for 2 and 394 for 0; fandisk 17 → 47, bunny 38 → 32.)
     #[serde(default = "two_steps")]
     pub recentre_later_rounds: usize,
     /// Before each local leftover round, offer the leftover tets to the parts around them,
