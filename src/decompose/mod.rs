@@ -635,6 +635,19 @@ fn witnesses_of(metas: &[GuardMeta]) -> Vec<Vec<Point>> {
         .collect()
 }
 
+/// The parts of non-input guards with 1 to `max` tets (`sizes` per part), smallest first, ties
+/// by id.
+fn small_parts(sizes: &[usize], metas: &[GuardMeta], max: usize) -> Vec<u32> {
+    let mut small: Vec<(usize, u32)> = (0..metas.len())
+        .filter(|&k| {
+            sizes[k] > 0 && sizes[k] <= max && !matches!(metas[k].origin, GuardOrigin::Input { .. })
+        })
+        .map(|k| (sizes[k], k as u32))
+        .collect();
+    small.sort_unstable();
+    small.into_iter().map(|(_, k)| k).collect()
+}
+
 /// Dissolve, smallest first, the parts of non-input guards with at most [`RELABEL_MAX_TETS`]
 /// tets by relabelling a window around each (module `relabel`).
 fn relabel_small_parts(
@@ -645,16 +658,7 @@ fn relabel_small_parts(
 ) -> Result<()> {
     let sizes = part_sizes(colour, metas.len());
     let witnesses = witnesses_of(metas);
-    let mut small: Vec<(usize, u32)> = (0..metas.len())
-        .filter(|&k| {
-            sizes[k] > 0
-                && sizes[k] <= RELABEL_MAX_TETS
-                && !matches!(metas[k].origin, GuardOrigin::Input { .. })
-        })
-        .map(|k| (sizes[k], k as u32))
-        .collect();
-    small.sort_unstable();
-    for &(_, k) in &small {
+    for k in small_parts(&sizes, metas, RELABEL_MAX_TETS) {
         if let Some(changed) = relabel::dissolve(ed, colour, &witnesses, k)? {
             stats.relabelled_parts += 1;
             stats.relabelled_tets += changed;
@@ -1021,17 +1025,8 @@ fn finish(
         // Small parts of leftover guards: try to share their tets among their neighbours.
         let t = Instant::now();
         let witnesses = witnesses_of(&metas);
-        let mut small: Vec<(usize, u32)> = (0..metas.len())
-            .filter(|&k| {
-                sizes[k] > 0
-                    && sizes[k] <= DISSOLVE_MAX_TETS
-                    && !matches!(metas[k].origin, GuardOrigin::Input { .. })
-            })
-            .map(|k| (sizes[k], k as u32))
-            .collect();
-        small.sort_unstable();
         let mut done = absorb::Absorbed::default();
-        for &(_, k) in &small {
+        for k in small_parts(&sizes, &metas, DISSOLVE_MAX_TETS) {
             if absorb::dissolve(&mut ed, &mut colour, &witnesses, k, &mut done)? {
                 stats.dissolved_parts += 1;
             }

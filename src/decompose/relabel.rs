@@ -233,30 +233,9 @@ fn solve(
             let j = slot_of(ed, u as usize, t);
             // x[t, a] + Σ_{b: (a, b) not separated} x[u, b] ≤ 1, and the same from u's side
             // (u holds one label, so this is the pairwise exclusion, aggregated).
-            for a in 0..nl {
-                let Some(ca) = col[k][a] else { continue };
-                let row: Vec<_> = (0..nl)
-                    .filter(|&b| b != a && !(ok[k][i][a] && ok[m][j][b]))
-                    .filter_map(|b| col[m][b])
-                    .map(|cb| (cb, 1.0))
-                    .chain(std::iter::once((ca, 1.0)))
-                    .collect();
-                if row.len() > 1 {
-                    pb.add_row(..=1.0, row);
-                }
-            }
-            for b in 0..nl {
-                let Some(cb) = col[m][b] else { continue };
-                let row: Vec<_> = (0..nl)
-                    .filter(|&a| a != b && !(ok[k][i][a] && ok[m][j][b]))
-                    .filter_map(|a| col[k][a])
-                    .map(|ca| (ca, 1.0))
-                    .chain(std::iter::once((cb, 1.0)))
-                    .collect();
-                if row.len() > 1 {
-                    pb.add_row(..=1.0, row);
-                }
-            }
+            let separated = |a: usize, b: usize| ok[k][i][a] && ok[m][j][b];
+            exclusion_rows(&mut pb, &col[k], &col[m], separated);
+            exclusion_rows(&mut pb, &col[m], &col[k], |b, a| separated(a, b));
         }
     }
     let mut model = pb.optimise(Sense::Minimise);
@@ -298,6 +277,28 @@ fn solve(
         }
     }
     Ok(Some(new))
+}
+
+/// For each label `a` of one tet (columns `own`): `own[a] + Σ other[b] ≤ 1` over the labels `b`
+/// of the tet across the face that the face does not separate from `a`.
+fn exclusion_rows(
+    pb: &mut RowProblem,
+    own: &[Option<highs::Col>],
+    other: &[Option<highs::Col>],
+    separated: impl Fn(usize, usize) -> bool,
+) {
+    for (a, ca) in own.iter().enumerate() {
+        let Some(ca) = *ca else { continue };
+        let row: Vec<_> = (0..other.len())
+            .filter(|&b| b != a && !separated(a, b))
+            .filter_map(|b| other[b])
+            .map(|cb| (cb, 1.0))
+            .chain(std::iter::once((ca, 1.0)))
+            .collect();
+        if row.len() > 1 {
+            pb.add_row(..=1.0, row);
+        }
+    }
 }
 
 /// Exact re-check of a proposed labelling: every face of a window tet that ends up between
