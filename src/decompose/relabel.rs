@@ -8,22 +8,26 @@
 //! change hands among those neighbours, and asks a 0/1 program for a labelling in which the
 //! pocket is gone and every part keeps its witnesses strictly inside its outward faces.
 //!
-//! The program (HiGHS MIP): a column `x[t, p]` per window tet `t` and neighbour label `p`;
-//! `Σ_p x[t, p] = 1`; a column is fixed to 0 when a face of `t` on the solid's boundary, or
-//! shared with a tet that keeps its label `q ≠ p`, would not separate the witnesses of `p` and
-//! `q` (each strictly on its own side, or `p`'s strictly inside a boundary face); for two window
-//! tets `t, u` sharing a face, `x[t, p] + x[u, q] ≤ 1` for every pair `p ≠ q` that face does not
-//! separate. The objective counts tets that change label (the fewest changes are preferred).
-//! Every separation test is an exact `orient3d` sign on every witness; the solver only
-//! searches. Its answer is rounded and then *re-verified* exactly, face by face, and every
-//! part whose tets changed must still be face-connected; otherwise nothing changes. Windows
-//! grow ([`RINGS`]) until one works or the largest fails.
+//! The program (HiGHS MIP): a column `x[t, p]` per window tet `t` and label `p` among the parts
+//! in the window (the pocket's own excluded); `Σ_p x[t, p] = 1`; a column is fixed to 0 when a
+//! face of `t` on the solid's boundary, or shared with a tet that keeps its label `q ≠ p`, would
+//! not separate the witnesses of `p` and `q` (each strictly on its own side, or `p`'s strictly
+//! inside a boundary face); for two window tets `t, u` sharing a face and each label `a` of
+//! `t`, `x[t, a] + Σ_b x[u, b] ≤ 1` over the labels `b ≠ a` that face does not separate from
+//! `a` (and the same from `u`'s side: the pairwise exclusions, aggregated, since `u` holds one
+//! label). The objective counts tets that change label (fewer changes are preferred, but the
+//! first feasible labelling is taken). Every separation test is an exact `orient3d` sign on
+//! every witness; the solver only searches. Its answer is rounded and then *re-verified*
+//! exactly, face by face, and every part whose tets changed must still be face-connected;
+//! otherwise nothing changes. Windows grow ([`RINGS`]) until one works, the largest fails, or
+//! the program would exceed [`MAX_COLUMNS`] columns.
 //!
 //! Guarantees: the mesh is not touched (no vertex is added, no tet split); each part keeps its
 //! witnesses (guard and verified centre) strictly inside every outward face, so a part that
 //! was certified and strict stays so (the final audit re-checks every part). Deterministic:
-//! the window, columns and rows are built in index order, HiGHS runs single-threaded, seeded,
-//! with a node limit (never a time limit).
+//! the window, columns and rows are built in index order, HiGHS is seeded and limited by
+//! nodes and by the first feasible labelling, never by time (the horse decomposition is
+//! byte-identical with 1 and 2 threads).
 //!
 //! Measured on the 8 shared models (`stardec batch ../shared/models`, parts with ≤ 256 tets
 //! offered, after absorption and again after merging; every part certified and mapped
@@ -45,8 +49,8 @@
 //! almost never dissolve this way: on rocker-arm 1 of 16, for 2 minutes of MIPs; hence the
 //! size limit.
 //!
-//! Cost: per attempt O(w) exact tests for a window of `w` tets (times labels² per face), and
-//! one MIP with ≤ 3–4 columns per tet; a few milliseconds to a second per small part.
+//! Cost: per attempt O(w · l) exact tests for a window of `w` tets and `l` labels, and one MIP
+//! with at most [`MAX_COLUMNS`] columns; a millisecond to about a second per small part.
 
 use super::certify::face_sign;
 use super::insert::MeshEditor;
@@ -60,7 +64,7 @@ use std::collections::BTreeMap;
 pub(crate) const RINGS: [usize; 3] = [4, 8, 12];
 /// Largest program handed to the MIP: window tets × labels (beyond it a feasible labelling
 /// can take HiGHS seconds to find; horse: 10 s for 2187 tets × 7 labels).
-const MAX_COLUMNS: usize = 8_000;
+pub(crate) const MAX_COLUMNS: usize = 8_000;
 /// Branch-and-bound node limit per MIP (a work limit, so the answer is deterministic).
 const MAX_NODES: i32 = 2_000;
 
