@@ -105,6 +105,24 @@ fn tetgen_torus_cone_from_stand_in_guards() {
     );
     assert!(d.parts.len() >= 2, "genus 1: not star-shaped");
     check_decomposition(&m, &d, 30);
+    // Relabelling dissolves small parts here, and without it there are more parts.
+    let plain = run(
+        &m,
+        &guards,
+        &Options {
+            relabel: false,
+            ..Options::default()
+        },
+    );
+    check_decomposition(&m, &plain, 30);
+    assert!(d.stats.relabelled_parts > 0, "{:?}", d.stats);
+    assert_eq!(plain.stats.relabelled_parts, 0);
+    assert!(
+        d.parts.len() < plain.parts.len(),
+        "relabelling: {} parts, without: {}",
+        d.parts.len(),
+        plain.parts.len()
+    );
     // The fast setting recentres after the first growth only, and stays certified.
     let fast = Options {
         recentre_later_rounds: 0,
