@@ -58,7 +58,7 @@ pub(crate) struct Absorbed {
 }
 
 /// Whether every witness is strictly on the inner side of face `i` of tet `t`.
-fn face_ok(ed: &MeshEditor, t: usize, i: usize, witnesses: &[Point]) -> bool {
+pub(crate) fn face_ok(ed: &MeshEditor, t: usize, i: usize, witnesses: &[Point]) -> bool {
     witnesses
         .iter()
         .all(|q| face_sign(&ed.mesh, t, i, q) == Sign::Negative)

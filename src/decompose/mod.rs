@@ -39,13 +39,13 @@
 //!    part's guard and centre strictly inside (exact).
 //! 7. **Local leftover rounds** (the paper's iteration): each remaining leftover component
 //!    gets its own guard(s), grown inside it only, until every tet has a part.
-//! 8. **Dissolve small parts** (beyond the paper): each part of a leftover guard with at most
+//! 8. **Dissolve small parts** (beyond the paper): each part of a non-input guard with at most
 //!    64 tets is offered to its neighbours by absorption (module `absorb`); then each one with
 //!    at most 256 tets that is still there is dissolved, if it can be, by *relabelling* a
 //!    window of its neighbours' tets around it (module `relabel`: a 0/1 program over the
 //!    window, every interface face separating the two witnesses, exactly verified). On the 8
 //!    shared models this takes 359 parts to 270 (with a second pass after merging) for
-//!    +0.2–3.8 s per model (see `relabel`).
+//!    +0.2–3.3 s per model (see `relabel`).
 //! 9. **Merge** (beyond the paper, optional): adjacent parts whose union is still star-shaped
 //!    with a kernel that has interior are merged (exact test; the new guard is an old guard or
 //!    the union's Chebyshev centre, inserted).
@@ -136,7 +136,7 @@ pub struct Options {
     /// whole or split 1 → 4 among them (default true; the module doc, step 6).
     #[serde(default = "yes")]
     pub absorb: bool,
-    /// Before merging, try to dissolve each small part of a leftover guard by relabelling a
+    /// Before merging, try to dissolve each small part of a non-input guard by relabelling a
     /// window of its neighbours' tets around it (a 0/1 program, exactly verified; module doc,
     /// step 8; default true).
     #[serde(default = "yes")]

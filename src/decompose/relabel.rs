@@ -52,10 +52,10 @@
 //! Cost: per attempt O(w · l) exact tests for a window of `w` tets and `l` labels, and one MIP
 //! with at most [`MAX_COLUMNS`] columns; a millisecond to about a second per small part.
 
-use super::certify::face_sign;
+use super::absorb::face_ok;
+use super::certify::part_components;
 use super::insert::MeshEditor;
 use crate::error::{Error, Result};
-use crate::geometry::predicates::Sign;
 use crate::mesh::{Point, NONE};
 use highs::{HighsModelStatus, RowProblem, Sense};
 use std::collections::BTreeMap;
@@ -71,9 +71,12 @@ const MAX_NODES: i32 = 2_000;
 /// Whether every witness in `w` is strictly on the inner side of face `i` of tet `t`
 /// (`false` for an empty list: nothing can be verified).
 fn sees(ed: &MeshEditor, t: usize, i: usize, w: &[Point]) -> bool {
-    !w.is_empty()
-        && w.iter()
-            .all(|q| face_sign(&ed.mesh, t, i, q) == Sign::Negative)
+    !w.is_empty() && face_ok(ed, t, i, w)
+}
+
+/// The witnesses of part `p` (none for a part without a list).
+fn witnesses_for(witnesses: &[Vec<Point>], p: u32) -> &[Point] {
+    witnesses.get(p as usize).map_or(&[][..], |w| &w[..])
 }
 
 /// Index of `t` among the neighbours of `u`.
@@ -203,7 +206,7 @@ fn solve(
                                 ed,
                                 u as usize,
                                 slot_of(ed, u as usize, t),
-                                witnesses.get(q as usize).map_or(&[][..], |w| &w[..]),
+                                witnesses_for(witnesses, q),
                             ))
                 };
                 allowed[k][l] &= fine;
@@ -317,7 +320,7 @@ fn verify(
 ) -> bool {
     let label_of: BTreeMap<usize, u32> = window.iter().copied().zip(new.iter().copied()).collect();
     let lab = |t: usize| label_of.get(&t).copied().unwrap_or(colour[t]);
-    let w = |p: u32| witnesses.get(p as usize).map_or(&[][..], |w| &w[..]);
+    let w = |p: u32| witnesses_for(witnesses, p);
     window.iter().zip(new).all(|(&t, &p)| {
         (0..4).all(|i| {
             let u = ed.neighbors[t][i];
@@ -345,28 +348,15 @@ fn connected(ed: &MeshEditor, colour: &[u32], window: &[usize], new: &[u32]) -> 
             after[t] = new[k];
         }
     }
-    touched.sort_unstable();
-    touched.dedup();
-    let mut seen = vec![false; after.len()];
-    touched.iter().all(|&p| {
-        let Some(start) = after.iter().position(|&c| c == p) else {
-            return true; // the part is gone
-        };
-        let total = after.iter().filter(|&&c| c == p).count();
-        let mut stack = vec![start];
-        seen[start] = true;
-        let mut reached = 0;
-        while let Some(t) = stack.pop() {
-            reached += 1;
-            for &u in &ed.neighbors[t] {
-                if u != NONE && !seen[u as usize] && after[u as usize] == p {
-                    seen[u as usize] = true;
-                    stack.push(u as usize);
-                }
-            }
-        }
-        reached == total
-    })
+    // Part ids up to the largest one present before or after (a part may be gone).
+    let np = after
+        .iter()
+        .chain(&touched)
+        .filter(|&&c| c != NONE)
+        .max()
+        .map_or(0, |&c| c as usize + 1);
+    let (_, components) = part_components(&ed.neighbors, &after, np);
+    touched.iter().all(|&p| components[p as usize] <= 1) // 0: the part is gone
 }
 
 #[cfg(test)]
