@@ -267,7 +267,7 @@ fn find(parent: &mut [u32], mut x: u32) -> u32 {
 }
 
 /// Tets and face-connected components of every part.
-pub(crate) fn part_components(
+fn part_components(
     neighbors: &[[u32; 4]],
     part_of_tet: &[u32],
     np: usize,

@@ -61,10 +61,12 @@ const REFRESHES: usize = 128;
 /// is exact (a bitmask propagated from the leaves: a node's stake includes a whole component
 /// as soon as any of its members depends on the node); smaller components are counted on the
 /// spanning forest. Dead nodes (`alive` false) carry nothing. Linear in the size of the DAG.
-fn exclusive_stakes(g: &Graph, w: &[u64], alive: &[bool]) -> Vec<u64> {
+fn exclusive_stakes(g: &Graph, w: &[u64], alive: &[bool], sc: &mut Scratch, out: &mut Vec<u64>) {
     let n = g.n_nodes();
     // Components of exclusive nodes.
-    let mut comp: Vec<u32> = (0..n as u32).collect();
+    let comp = &mut sc.comp;
+    comp.clear();
+    comp.extend(0..n as u32);
     fn find(c: &mut [u32], mut x: u32) -> u32 {
         while c[x as usize] != x {
             c[x as usize] = c[c[x as usize] as usize];
@@ -78,35 +80,50 @@ fn exclusive_stakes(g: &Graph, w: &[u64], alive: &[bool]) -> Vec<u64> {
         }
         for &s in g.succ.row(v) {
             if w[s as usize] > 0 {
-                let (a, b) = (find(&mut comp, v as u32), find(&mut comp, s));
+                let (a, b) = (find(comp, v as u32), find(comp, s));
                 if a != b {
                     comp[a.max(b) as usize] = a.min(b);
                 }
             }
         }
     }
-    let mut size = vec![0u64; n];
+    let size = &mut sc.size;
+    size.clear();
+    size.resize(n, 0);
     for v in 0..n {
         if w[v] > 0 {
-            let r = find(&mut comp, v as u32);
+            let r = find(comp, v as u32);
             size[r as usize] += w[v];
         }
     }
-    let mut roots: Vec<u32> = (0..n as u32).filter(|&r| size[r as usize] > 0).collect();
-    roots.sort_by_key(|&r| (Reverse(size[r as usize]), r));
-    roots.truncate(STAKE_BITS);
-    let mut bit_of = vec![u8::MAX; n];
+    // The STAKE_BITS largest components (ties: lower root), largest first.
+    let roots = &mut sc.roots;
+    roots.clear();
+    roots.extend((0..n as u32).filter(|&r| size[r as usize] > 0));
+    let key = |r: &u32| (Reverse(size[*r as usize]), *r);
+    if roots.len() > STAKE_BITS {
+        roots.select_nth_unstable_by_key(STAKE_BITS - 1, key);
+        roots.truncate(STAKE_BITS);
+    }
+    roots.sort_unstable_by_key(key);
+    let bit_of = &mut sc.bit_of;
+    bit_of.clear();
+    bit_of.resize(n, u8::MAX);
     for (b, &r) in roots.iter().enumerate() {
         bit_of[r as usize] = b as u8;
     }
-    let mut mask = vec![0u64; n];
-    let mut rest = vec![0u64; n];
+    let mask = &mut sc.mask;
+    mask.clear();
+    mask.resize(n, 0);
+    let rest = &mut sc.rest;
+    rest.clear();
+    rest.resize(n, 0);
     for v in (0..n).rev() {
         if !alive[v] {
             continue;
         }
         if w[v] > 0 {
-            let r = find(&mut comp, v as u32) as usize;
+            let r = find(comp, v as u32) as usize;
             match bit_of[r] {
                 u8::MAX => rest[v] += w[v],
                 b => mask[v] |= 1u64 << b,
@@ -122,21 +139,31 @@ fn exclusive_stakes(g: &Graph, w: &[u64], alive: &[bool]) -> Vec<u64> {
             rest[p as usize] += rest[v];
         }
     }
-    (0..n)
-        .map(|v| {
-            if !alive[v] {
-                return 0;
-            }
-            let mut m = mask[v];
-            let mut total = rest[v];
-            while m != 0 {
-                let b = m.trailing_zeros() as usize;
-                total += size[roots[b] as usize];
-                m &= m - 1;
-            }
-            total
-        })
-        .collect()
+    out.clear();
+    out.extend((0..n).map(|v| {
+        if !alive[v] {
+            return 0;
+        }
+        let mut m = mask[v];
+        let mut total = rest[v];
+        while m != 0 {
+            let b = m.trailing_zeros() as usize;
+            total += size[roots[b] as usize];
+            m &= m - 1;
+        }
+        total
+    }));
+}
+
+/// Buffers reused by [`exclusive_stakes`] across refreshes.
+#[derive(Default)]
+struct Scratch {
+    comp: Vec<u32>,
+    size: Vec<u64>,
+    roots: Vec<u32>,
+    bit_of: Vec<u8>,
+    mask: Vec<u64>,
+    rest: Vec<u64>,
 }
 
 /// A non-negative float as an order-preserving integer.
@@ -151,6 +178,10 @@ struct State<'a> {
     priority: Priority,
     /// Per guard, per node: exclusive tets in its spanning-forest subtree.
     excl_cost: Vec<Vec<u64>>,
+    /// Per guard, per alive node: its uncoloured member tets exclusive to the guard (kept up
+    /// to date by `merge` and `kill`; 0 for nodes that are no longer alive).
+    excl_w: Vec<Vec<u64>>,
+    scratch: Scratch,
     /// Colour (guard index) per region position.
     colour: Vec<u32>,
     alive: Vec<Vec<bool>>,
@@ -207,11 +238,20 @@ impl<'a> State<'a> {
                 }
             })
             .collect();
+        let mut excl_w: Vec<Vec<u64>> = graphs.iter().map(|g| vec![0; g.n_nodes()]).collect();
+        for l in 0..n {
+            if counts[l + 1] - counts[l] == 1 {
+                let (k, v) = opts[counts[l]];
+                excl_w[k as usize][v as usize] += 1;
+            }
+        }
         State {
             region,
             graphs,
             priority,
             excl_cost: graphs.iter().map(|g| vec![0; g.n_nodes()]).collect(),
+            excl_w,
+            scratch: Scratch::default(),
             colour: vec![NONE; n],
             alive: graphs.iter().map(|g| vec![true; g.n_nodes()]).collect(),
             remaining: graphs.iter().map(|g| g.n_pred.clone()).collect(),
@@ -239,22 +279,13 @@ impl<'a> State<'a> {
                 continue;
             }
             self.dirty[k] = false;
-            let w: Vec<u64> = (0..g.n_nodes())
-                .map(|v| {
-                    if !self.alive[k][v] {
-                        return 0;
-                    }
-                    g.members
-                        .row(v)
-                        .iter()
-                        .filter(|&&t| {
-                            let l = self.pos(t);
-                            self.colour[l] == NONE && self.only[l] == k as u32
-                        })
-                        .count() as u64
-                })
-                .collect();
-            self.excl_cost[k] = exclusive_stakes(g, &w, &self.alive[k]);
+            exclusive_stakes(
+                g,
+                &self.excl_w[k],
+                &self.alive[k],
+                &mut self.scratch,
+                &mut self.excl_cost[k],
+            );
         }
         self.heap.clear();
         let mut frontier = std::mem::take(&mut self.frontier);
@@ -334,6 +365,7 @@ impl<'a> State<'a> {
         let mut touched: Vec<(u32, u32)> = Vec::new();
         while let Some(x) = stack.pop() {
             let g = &graphs[j as usize];
+            self.excl_w[j as usize][x as usize] = 0;
             for &s in g.succ.row(x as usize) {
                 if self.alive[j as usize][s as usize] {
                     self.alive[j as usize][s as usize] = false;
@@ -348,12 +380,13 @@ impl<'a> State<'a> {
                 }
                 if self.live[l] == 1 {
                     self.new_exclusive += 1;
-                    if let Some(&(i, _)) = self.opts[self.opt_offsets[l]..self.opt_offsets[l + 1]]
+                    if let Some(&(i, w)) = self.opts[self.opt_offsets[l]..self.opt_offsets[l + 1]]
                         .iter()
                         .find(|&&(i, w)| i != j && self.alive[i as usize][w as usize])
                     {
                         self.dirty[i as usize] = true;
                         self.only[l] = i;
+                        self.excl_w[i as usize][w as usize] += 1;
                     }
                 }
                 for &(i, w) in self.options(l) {
@@ -376,6 +409,7 @@ impl<'a> State<'a> {
         let graphs = self.graphs;
         let g = &graphs[k as usize];
         self.alive[k as usize][v as usize] = false;
+        self.excl_w[k as usize][v as usize] = 0;
         for &t in g.members.row(v as usize) {
             let l = self.pos(t);
             self.colour[l] = k;

@@ -137,9 +137,11 @@ pub(crate) fn solve(rows: &[([f64; 3], f64)], idx: &[usize]) -> Option<[f64; 4]>
         let (u, b) = &rows[i];
         pb.add_row(..=*b, [(x, u[0]), (y, u[1]), (z, u[2]), (r, 1.0)]);
     }
-    let mut model = pb.try_optimise(Sense::Maximise).ok()?;
-    model.make_quiet();
-    let solved = model.try_solve().ok()?;
+    let solved = crate::guard::ilp::solve_with_threads(|| {
+        let mut model = pb.clone().try_optimise(Sense::Maximise).ok()?;
+        model.make_quiet();
+        Some(model)
+    })?;
     if solved.status() != HighsModelStatus::Optimal {
         return None;
     }

@@ -49,16 +49,21 @@
 //! almost never dissolve this way: on rocker-arm 1 of 16, for 2 minutes of MIPs; hence the
 //! size limit.
 //!
-//! Cost: per attempt O(w · l) exact tests for a window of `w` tets and `l` labels, and one MIP
-//! with at most [`MAX_COLUMNS`] columns; a millisecond to about a second per small part.
+//! Cost: per attempt O(w · l) exact tests for a window of `w` tets and `l` labels, one MIP
+//! with at most [`MAX_COLUMNS`] columns, and a connectivity check that searches outwards from
+//! the window only until the changed parts' tets near it are joined (it used to label the
+//! whole mesh per proposal: relabelling on horse 1.97 → 1.79 s, armadillo 3.56 → 3.22 s, the
+//! same decompositions); a millisecond to about a second per small part, the time going to a
+//! few large MIPs. (Searching the small parts speculatively in parallel, applying the
+//! searches in order when nothing they read had changed, gave the same results but no
+//! speed: one or two MIPs of ~0.45 s dominate, and searching all parts up front went stale.)
 
 use super::absorb::face_ok;
-use super::certify::part_components;
 use super::insert::MeshEditor;
 use crate::error::{Error, Result};
 use crate::mesh::{Point, NONE};
 use highs::{HighsModelStatus, RowProblem, Sense};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap, HashSet, VecDeque};
 
 /// Window sizes tried in turn: face rings of neighbour tets around the part.
 pub(crate) const RINGS: [usize; 3] = [4, 8, 12];
@@ -245,19 +250,16 @@ fn solve(
             exclusion_rows(&mut pb, &col[m], &col[k], |b, a| separated(a, b));
         }
     }
-    let mut model = pb.optimise(Sense::Minimise);
-    let set = |m: &mut highs::Model, name: &str, v: i32| {
-        m.try_set_option(name, v)
-            .map_err(|_| Error::stage("decompose", format!("HiGHS rejected option {name}")))
-    };
-    model.make_quiet();
-    set(&mut model, "random_seed", 0)?;
-    set(&mut model, "mip_max_nodes", MAX_NODES)?;
-    // Any labelling will do (the objective only prefers fewer changes): stop at the first.
-    set(&mut model, "mip_max_improving_sols", 1)?;
-    let solved = model
-        .try_solve()
-        .map_err(|e| Error::stage("decompose", format!("HiGHS relabelling MIP failed: {e:?}")))?;
+    let solved = crate::guard::ilp::solve_with_threads(|| {
+        let mut model = pb.clone().try_optimise(Sense::Minimise).ok()?;
+        model.make_quiet();
+        model.try_set_option("random_seed", 0).ok()?;
+        model.try_set_option("mip_max_nodes", MAX_NODES).ok()?;
+        // Any labelling will do (the objective only prefers fewer changes): stop at the first.
+        model.try_set_option("mip_max_improving_sols", 1).ok()?;
+        Some(model)
+    })
+    .ok_or_else(|| Error::stage("decompose", "HiGHS relabelling MIP failed"))?;
     match solved.status() {
         HighsModelStatus::Optimal
         | HighsModelStatus::ReachedIterationLimit
@@ -338,25 +340,56 @@ fn verify(
 
 /// Whether every part that gains or loses a tet under the proposed labelling is still
 /// face-connected.
+///
+/// Local: each such part was connected before, and only window tets change, so every path
+/// between two of its tets that leaves the new part runs through the window; the part stays
+/// connected exactly when its tets in the window or next to it (the *seeds*) are connected
+/// to each other within the new part. One breadth-first search per part from its first seed
+/// stops as soon as every seed is reached (usually near the window).
 fn connected(ed: &MeshEditor, colour: &[u32], window: &[usize], new: &[u32]) -> bool {
-    let mut after = colour.to_vec();
-    let mut touched: Vec<u32> = Vec::new();
-    for (k, &t) in window.iter().enumerate() {
-        if colour[t] != new[k] {
-            touched.push(colour[t]);
-            touched.push(new[k]);
-            after[t] = new[k];
-        }
-    }
-    // Part ids up to the largest one present before or after (a part may be gone).
-    let np = after
+    let label_of: HashMap<usize, u32> = window.iter().copied().zip(new.iter().copied()).collect();
+    let lab = |t: usize| label_of.get(&t).copied().unwrap_or(colour[t]);
+    let mut touched: Vec<u32> = window
         .iter()
-        .chain(&touched)
-        .filter(|&&c| c != NONE)
-        .max()
-        .map_or(0, |&c| c as usize + 1);
-    let (_, components) = part_components(&ed.neighbors, &after, np);
-    touched.iter().all(|&p| components[p as usize] <= 1) // 0: the part is gone
+        .zip(new)
+        .filter(|(&t, &p)| colour[t] != p)
+        .flat_map(|(&t, &p)| [colour[t], p])
+        .collect();
+    touched.sort_unstable();
+    touched.dedup();
+    let mut near: Vec<usize> = window.to_vec();
+    for &t in window {
+        near.extend(
+            ed.neighbors[t]
+                .iter()
+                .filter(|&&u| u != NONE)
+                .map(|&u| u as usize),
+        );
+    }
+    near.sort_unstable();
+    near.dedup();
+    touched.iter().all(|&p| {
+        let seeds: Vec<usize> = near.iter().copied().filter(|&t| lab(t) == p).collect();
+        let Some(&first) = seeds.first() else {
+            return true; // the part is gone
+        };
+        let mut missing: HashSet<usize> = seeds[1..].iter().copied().collect();
+        let mut seen: HashSet<usize> = HashSet::from([first]);
+        let mut queue = VecDeque::from([first]);
+        while let Some(t) = queue.pop_front() {
+            if missing.is_empty() {
+                return true;
+            }
+            for &u in &ed.neighbors[t] {
+                let u = u as usize;
+                if u as u32 != NONE && lab(u) == p && seen.insert(u) {
+                    missing.remove(&u);
+                    queue.push_back(u);
+                }
+            }
+        }
+        missing.is_empty()
+    })
 }
 
 #[cfg(test)]
@@ -419,6 +452,69 @@ mod tests {
         for c in &certs {
             assert!(c.certified && c.strict, "{c:?}");
         }
+    }
+
+    /// The local connectivity check agrees with whole-mesh components on slabs cut through a
+    /// part (disconnecting it) and on changes that keep every part whole.
+    #[test]
+    fn local_connectivity_matches_whole_mesh_components() {
+        let m = kuhn_grid([8, 4, 4], [0.0; 3], [2.0, 1.0, 1.0], |_| true);
+        let ed = MeshEditor::new(&m, m.adjacency().unwrap().neighbors);
+        let colour: Vec<u32> = (0..m.tets.len())
+            .map(|t| u32::from(centroid(&m, t)[0] >= 1.0))
+            .collect();
+        let whole = |c: &[u32]| {
+            let mut comps = [0usize; 3];
+            for p in 0..3u32 {
+                let tets: Vec<usize> = (0..c.len()).filter(|&t| c[t] == p).collect();
+                let mut seen: HashSet<usize> = HashSet::new();
+                for &s in &tets {
+                    if seen.insert(s) {
+                        comps[p as usize] += 1;
+                        let mut stack = vec![s];
+                        while let Some(t) = stack.pop() {
+                            for &u in &ed.neighbors[t] {
+                                if u != NONE && c[u as usize] == p && seen.insert(u as usize) {
+                                    stack.push(u as usize);
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            comps.iter().all(|&k| k <= 1)
+        };
+        // Windows: slabs `lo <= x < hi` of part 0 given to a new label 2 (a slab through the
+        // middle of part 0 cuts it in two), and of the interface strip given to part 1.
+        let cases: [(f64, f64, u32); 4] = [
+            (0.25, 0.5, 2),
+            (0.0, 0.25, 2),
+            (0.75, 1.0, 1),
+            (0.5, 0.75, 1),
+        ];
+        for (lo, hi, to) in cases {
+            let window: Vec<usize> = (0..m.tets.len())
+                .filter(|&t| {
+                    let x = centroid(&m, t)[0];
+                    lo <= x && x < hi
+                })
+                .collect();
+            let new = vec![to; window.len()];
+            let mut after = colour.clone();
+            for &t in &window {
+                after[t] = to;
+            }
+            assert_eq!(
+                connected(&ed, &colour, &window, &new),
+                whole(&after),
+                "slab [{lo}, {hi}) to {to}"
+            );
+        }
+        // The middle slab to a new label disconnects part 0; the outer ones do not.
+        let mid: Vec<usize> = (0..m.tets.len())
+            .filter(|&t| (0.25..0.5).contains(&centroid(&m, t)[0]))
+            .collect();
+        assert!(!connected(&ed, &colour, &mid, &vec![2; mid.len()]));
     }
 
     #[test]

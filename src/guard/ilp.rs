@@ -81,6 +81,32 @@ fn with_scheduler_retry<T>(mut solve: impl FnMut() -> Result<T>) -> Result<T> {
     }
 }
 
+/// Solve the model `build` makes with this process's HiGHS thread count ([`solver_threads`]).
+/// Every HiGHS model of the crate goes through here (or sets the count itself, as the guard
+/// programs do), so every OS thread's HiGHS scheduler starts with the same count and no
+/// answer depends on which thread solved it or on the machine's core count. If this thread's
+/// scheduler was started by other code with another count, the model is built again and
+/// solved once without the setting. `None` when `build` fails or HiGHS reports an error.
+pub(crate) fn solve_with_threads(
+    mut build: impl FnMut() -> Option<Model>,
+) -> Option<highs::SolvedModel> {
+    let taken = SCHEDULER_TAKEN.with(|t| t.get());
+    let mut model = build()?;
+    if !taken {
+        model
+            .try_set_option("threads", solver_threads() as i32)
+            .ok()?;
+    }
+    match model.try_solve() {
+        Ok(solved) => Some(solved),
+        Err(_) if !taken => {
+            SCHEDULER_TAKEN.with(|t| t.set(true));
+            build()?.try_solve().ok()
+        }
+        Err(_) => None,
+    }
+}
+
 /// Outcome of [`solve_ilp`] on one block.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct IlpResult {

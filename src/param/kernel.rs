@@ -73,14 +73,12 @@ pub(crate) fn kernel_center(
         pb.add_row(..=*d, [(x, n[0]), (y, n[1]), (z, n[2]), (r, 1.0)]);
     }
     // HiGHS errors (never expected) mean no proposal, not a panic.
-    let Ok(mut model) = pb.try_optimise(Sense::Minimise) else {
-        return None;
-    };
-    model.make_quiet();
-    let _ = model.try_set_option("parallel", "off");
-    let Ok(solved) = model.try_solve() else {
-        return None;
-    };
+    let solved = crate::guard::ilp::solve_with_threads(|| {
+        let mut model = pb.clone().try_optimise(Sense::Minimise).ok()?;
+        model.make_quiet();
+        let _ = model.try_set_option("parallel", "off");
+        Some(model)
+    })?;
     if solved.status() != HighsModelStatus::Optimal {
         return None;
     }

@@ -792,13 +792,14 @@ impl State {
             pb.add_row((MARGIN - fixed).., row);
         }
         // HiGHS errors (never expected) mean no proposal, not a panic.
-        let Ok(mut model) = pb.try_optimise(Sense::Minimise) else {
-            return 0;
-        };
-        model.make_quiet();
-        // Sequential simplex: the same answer whatever the machine's thread count.
-        let _ = model.try_set_option("parallel", "off");
-        let Ok(solved) = model.try_solve() else {
+        let solved = crate::guard::ilp::solve_with_threads(|| {
+            let mut model = pb.clone().try_optimise(Sense::Minimise).ok()?;
+            model.make_quiet();
+            // Sequential simplex: the same answer whatever the machine's thread count.
+            let _ = model.try_set_option("parallel", "off");
+            Some(model)
+        });
+        let Some(solved) = solved else {
             return 0;
         };
         if solved.status() != HighsModelStatus::Optimal {
