@@ -72,6 +72,9 @@ pub(crate) const RINGS: [usize; 3] = [4, 8, 12];
 pub(crate) const MAX_COLUMNS: usize = 8_000;
 /// Branch-and-bound node limit per MIP (a work limit, so the answer is deterministic).
 const MAX_NODES: i32 = 2_000;
+/// HiGHS `presolve_rule_off` bit of its probing rule (`kPresolveRuleProbing` = 15 in HiGHS
+/// 1.16's `HConst.h`).
+const PRESOLVE_NO_PROBING: i32 = 1 << 15;
 
 /// Whether every witness in `w` is strictly on the inner side of face `i` of tet `t`
 /// (`false` for an empty list: nothing can be verified).
@@ -257,6 +260,13 @@ fn solve(
         model.try_set_option("mip_max_nodes", MAX_NODES).ok()?;
         // Any labelling will do (the objective only prefers fewer changes): stop at the first.
         model.try_set_option("mip_max_improving_sols", 1).ok()?;
+        // No probing in presolve: on these exclusion rows it is most of the time of the large
+        // programs (bench decompose: one 723-tet × 9-label window 1.95 → 0.58 s, a labelling
+        // of the same cost). The labellings change, the part counts of the 12 shared inputs
+        // do not.
+        model
+            .try_set_option("presolve_rule_off", PRESOLVE_NO_PROBING)
+            .ok()?;
         Some(model)
     })
     .ok_or_else(|| Error::stage("decompose", "HiGHS relabelling MIP failed"))?;
