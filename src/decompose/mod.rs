@@ -45,7 +45,7 @@
 //!    window of its neighbours' tets around it (module `relabel`: a 0/1 program over the
 //!    window, every interface face separating the two witnesses, exactly verified). On the 8
 //!    shared models this takes 359 parts to 270 (with a second pass after merging) for
-//!    +0.2–3.3 s per model (see `relabel`).
+//!    +0.1–2.9 s per model (see `relabel`).
 //! 9. **Merge** (beyond the paper, optional): adjacent parts whose union is still star-shaped
 //!    with a kernel that has interior are merged (exact test; the new guard is an old guard or
 //!    the union's Chebyshev centre, inserted).
@@ -125,10 +125,10 @@ pub struct Options {
     /// (default 2; needs `chebyshev`).
     pub recentre_rounds: usize,
     /// Recentring steps after the growth of every global round (default 2). 0 cuts the
-    /// decomposition time by about a third for some more parts, measured on the 8 shared
-    /// models (2 → 0, with absorption and relabelling): rocker-arm 3.45 → 2.43 s, 25 → 28
-    /// parts; bunny 6.47 → 4.09 s, 31 → 29; spot 6.09 → 4.82 s, 17 → 20; all models 270 →
-    /// 281 parts. (Before relabelling, 1 step was not a compromise: 391 parts in all against
+    /// decomposition time by about a fifth for some more parts, measured on the 8 shared
+    /// models (2 → 0, with absorption and relabelling): rocker-arm 2.85 → 2.32 s, 25 → 28
+    /// parts; bunny 5.48 → 3.40 s, 31 → 29; spot 4.42 → 4.32 s, 17 → 20; all models 31.6 →
+    /// 25.7 s, 270 → 281 parts. (Before relabelling, 1 step was not a compromise: 391 parts in all against
     /// 359 for 2 and 394 for 0; fandisk 17 → 47, bunny 38 → 32.)
     #[serde(default = "two_steps")]
     pub recentre_later_rounds: usize,

@@ -35,13 +35,13 @@
 //!
 //! | model | parts | dissolved | s |
 //! |---|---|---|---|
-//! | armadillo | 131 → 101 | 50 | 3.3 |
-//! | bunny | 38 → 31 | 13 | 1.3 |
-//! | cheburashka | 24 → 20 | 7 | 0.2 |
-//! | fandisk | 17 → 13 | 5 | 0.7 |
-//! | homer | 41 → 34 | 15 | 0.7 |
-//! | horse | 49 → 29 | 30 | 2.0 |
-//! | rocker-arm | 34 → 25 | 11 | 1.0 |
+//! | armadillo | 131 → 101 | 50 | 2.9 |
+//! | bunny | 38 → 31 | 13 | 1.2 |
+//! | cheburashka | 24 → 20 | 7 | 0.1 |
+//! | fandisk | 17 → 13 | 5 | 0.6 |
+//! | homer | 41 → 34 | 15 | 0.6 |
+//! | horse | 49 → 29 | 29 | 1.2 |
+//! | rocker-arm | 34 → 25 | 11 | 0.6 |
 //! | spot | 25 → 17 | 15 | 0.6 |
 //!
 //! (More parts dissolve than the count drops by: the parts around a dissolved one change, and
