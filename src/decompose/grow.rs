@@ -192,6 +192,8 @@ struct State<'a> {
     heap: BinaryHeap<(Key, u32, u32)>,
     /// Live options per region position.
     live: Vec<u32>,
+    /// Uncoloured positions with no live option left: they stay uncoloured.
+    lost: usize,
     /// Uncoloured tets that became exclusive (one live option) since the last refresh.
     new_exclusive: usize,
     /// Guards that gained exclusive tets since the last refresh.
@@ -256,6 +258,7 @@ impl<'a> State<'a> {
             alive: graphs.iter().map(|g| vec![true; g.n_nodes()]).collect(),
             remaining: graphs.iter().map(|g| g.n_pred.clone()).collect(),
             live: (0..n).map(|l| (counts[l + 1] - counts[l]) as u32).collect(),
+            lost: (0..n).filter(|&l| counts[l + 1] == counts[l]).count(),
             opt_offsets: counts,
             opts,
             heap: BinaryHeap::new(),
@@ -378,6 +381,9 @@ impl<'a> State<'a> {
                 if self.colour[l] != NONE {
                     continue;
                 }
+                if self.live[l] == 0 {
+                    self.lost += 1;
+                }
                 if self.live[l] == 1 {
                     self.new_exclusive += 1;
                     if let Some(&(i, w)) = self.opts[self.opt_offsets[l]..self.opt_offsets[l + 1]]
@@ -442,7 +448,22 @@ impl<'a> State<'a> {
 /// Grow the guards of `graphs` (guard `k` = `graphs[k]`) over `region`. Returns the guard
 /// index of each region position, or `NONE` for tets no guard could take.
 pub(crate) fn grow(region: &Region, graphs: &[Graph], priority: Priority) -> Vec<u32> {
+    grow_below(region, graphs, priority, usize::MAX).unwrap_or_default()
+}
+
+/// [`grow`], given up (`None`) as soon as at least `bound` tets are certain to stay
+/// uncoloured (they have no live option left; such tets never get one back), so the result
+/// would leave `bound` or more tets over. Otherwise the same colouring as [`grow`].
+pub(crate) fn grow_below(
+    region: &Region,
+    graphs: &[Graph],
+    priority: Priority,
+    bound: usize,
+) -> Option<Vec<u32>> {
     let mut st = State::new(region, graphs, priority);
+    if st.lost >= bound {
+        return None;
+    }
     // 1. One-rings: the roots of each guard's DAG, guards in order.
     for (k, g) in graphs.iter().enumerate() {
         for v in 0..g.n_nodes() {
@@ -460,9 +481,69 @@ pub(crate) fn grow(region: &Region, graphs: &[Graph], priority: Priority) -> Vec
             continue;
         }
         st.merge(k, v);
+        if st.lost >= bound {
+            return None;
+        }
         if st.new_exclusive >= threshold {
             st.refresh();
         }
     }
-    st.colour
+    (st.lost < bound).then_some(st.colour)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::decompose::dependency::{self, Context, Rule};
+    use crate::decompose::insert::MeshEditor;
+    use crate::param::grid::kuhn_grid;
+
+    /// An L-shaped block guarded from the tip of one arm: the far end of the other arm is out
+    /// of reach. `grow_below` gives up exactly when the growth would leave `bound` or more
+    /// tets over, and otherwise returns the same colouring as `grow`.
+    #[test]
+    fn growth_below_a_bound_is_the_growth_or_nothing() {
+        let m = kuhn_grid([6, 6, 1], [0.0; 3], [6.0, 6.0, 1.0], |c| {
+            c[0] < 2.0 || c[1] < 2.0
+        });
+        let ed = MeshEditor::new(&m, m.adjacency().unwrap().neighbors);
+        let ctx = Context {
+            mesh: &ed.mesh,
+            neighbors: &ed.neighbors,
+            vertex_tets: None,
+        };
+        let all: Vec<u32> = (0..m.tets.len() as u32).collect();
+        let region = Region {
+            tets: &all,
+            local: &all,
+            allowed: None,
+        };
+        let guards = [[5.7, 0.43, 0.31], [0.41, 5.3, 0.57]];
+        let graphs: Vec<Graph> = guards
+            .iter()
+            .map(|g| {
+                let roots = ed.tets_containing(g);
+                dependency::build(&ctx, &region, g, &roots, Rule::Face, true)
+            })
+            .collect();
+        for gs in [&graphs[..1], &graphs[..]] {
+            let colour = grow(&region, gs, Priority::Exclusive);
+            let left = colour.iter().filter(|&&c| c == NONE).count();
+            assert!(colour.iter().any(|&c| c != NONE));
+            if gs.len() == 1 {
+                assert!(
+                    left > 0,
+                    "one guard at an arm's tip cannot take the other arm"
+                );
+            }
+            assert_eq!(grow_below(&region, gs, Priority::Exclusive, left), None);
+            assert_eq!(
+                grow_below(&region, gs, Priority::Exclusive, left + 1),
+                Some(colour.clone())
+            );
+            if left > 0 {
+                assert_eq!(grow_below(&region, gs, Priority::Exclusive, 1), None);
+            }
+        }
+    }
 }

@@ -474,7 +474,10 @@ type Recentred = (Vec<(usize, Point)>, Vec<dependency::Graph>, Vec<u32>);
 /// any point of its kernel, so the part can be regrown from its centre, which lies far from
 /// the kernel's boundary planes and therefore reaches tets the original guard (often near a
 /// kernel boundary) could not. Returns the moved guards, the new DAGs and colours, or `None`
-/// when no guard moved. The caller keeps the result only if fewer tets are left over.
+/// when no guard moved or the regrowth would leave `left` or more tets over (it is given up
+/// as soon as that many are certain to stay uncoloured). The caller keeps the result only if
+/// fewer tets are left over.
+#[allow(clippy::too_many_arguments)]
 fn recentre(
     ed: &MeshEditor,
     ctx: &Context,
@@ -482,6 +485,7 @@ fn recentre(
     colour: &[u32],
     metas: &[GuardMeta],
     graphs: &[dependency::Graph],
+    left: usize,
     opts: &Options,
 ) -> Option<Recentred> {
     let tets_of = merge::part_tets(colour, metas.len());
@@ -513,7 +517,7 @@ fn recentre(
     for ((k, _), g) in moved.iter().zip(rebuilt) {
         g2[*k] = g;
     }
-    let c2 = grow::grow(region, &g2, opts.priority);
+    let c2 = grow::grow_below(region, &g2, opts.priority, left)?;
     Some((moved, g2, c2))
 }
 
@@ -785,7 +789,7 @@ pub fn decompose(
             let t = Instant::now();
             for _ in 0..steps {
                 let Some((moved, g2, c2)) =
-                    recentre(&ed, &ctx, &region, &colour, &metas, &graphs, opts)
+                    recentre(&ed, &ctx, &region, &colour, &metas, &graphs, left, opts)
                 else {
                     break;
                 };
