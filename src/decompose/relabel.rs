@@ -351,11 +351,14 @@ fn verify(
 /// Whether every part that gains or loses a tet under the proposed labelling is still
 /// face-connected.
 ///
-/// Local: each such part was connected before, and only window tets change, so every path
-/// between two of its tets that leaves the new part runs through the window; the part stays
-/// connected exactly when its tets in the window or next to it (the *seeds*) are connected
-/// to each other within the new part. One breadth-first search per part from its first seed
-/// stops as soon as every seed is reached (usually near the window).
+/// Local. Precondition (true for the labels of [`solve`], taken from the window): a part that
+/// gains tets already has one in the window or next to it, or has none at all. Each touched
+/// part was connected before and only window tets change, so each of its tets outside the
+/// window still reaches, within the new part, one of its tets in the window or next to it
+/// (follow an old path towards such a tet: where it would enter the window, the tet before
+/// is unchanged). The new part is therefore connected exactly when those tets (the *seeds*)
+/// are connected to each other: one breadth-first search per part from its first seed,
+/// stopped as soon as every seed is reached (usually near the window).
 fn connected(ed: &MeshEditor, colour: &[u32], window: &[usize], new: &[u32]) -> bool {
     let label_of: HashMap<usize, u32> = window.iter().copied().zip(new.iter().copied()).collect();
     let lab = |t: usize| label_of.get(&t).copied().unwrap_or(colour[t]);
@@ -378,6 +381,9 @@ fn connected(ed: &MeshEditor, colour: &[u32], window: &[usize], new: &[u32]) -> 
     }
     near.sort_unstable();
     near.dedup();
+    debug_assert!(new
+        .iter()
+        .all(|&p| near.iter().any(|&t| colour[t] == p) || !colour.contains(&p)));
     touched.iter().all(|&p| {
         let seeds: Vec<usize> = near.iter().copied().filter(|&t| lab(t) == p).collect();
         let Some(&first) = seeds.first() else {
@@ -391,8 +397,11 @@ fn connected(ed: &MeshEditor, colour: &[u32], window: &[usize], new: &[u32]) -> 
                 return true;
             }
             for &u in &ed.neighbors[t] {
+                if u == NONE {
+                    continue;
+                }
                 let u = u as usize;
-                if u as u32 != NONE && lab(u) == p && seen.insert(u) {
+                if lab(u) == p && seen.insert(u) {
                     missing.remove(&u);
                     queue.push_back(u);
                 }
@@ -495,12 +504,13 @@ mod tests {
             comps.iter().all(|&k| k <= 1)
         };
         // Windows: slabs `lo <= x < hi` of part 0 given to a new label 2 (a slab through the
-        // middle of part 0 cuts it in two), and of the interface strip given to part 1.
+        // middle of part 0 cuts it in two) or to part 1 (next to it; its tets near the window
+        // are seeds).
         let cases: [(f64, f64, u32); 4] = [
             (0.25, 0.5, 2),
             (0.0, 0.25, 2),
             (0.75, 1.0, 1),
-            (0.5, 0.75, 1),
+            (0.5, 1.0, 1),
         ];
         for (lo, hi, to) in cases {
             let window: Vec<usize> = (0..m.tets.len())
