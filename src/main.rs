@@ -155,7 +155,7 @@ struct PipelineArgs {
     /// kernel centre and everything regrows while fewer tets are left over).
     #[arg(long, default_value_t = 2)]
     recentre_rounds: usize,
-    /// Decomposition: recentring steps after each global round's growth; 0 cuts by a third
+    /// Decomposition: recentring steps after each global round's growth; 0 cuts by a fifth
     /// the decomposition time for somewhat more parts.
     #[arg(long, default_value_t = 2)]
     recentre_later_rounds: usize,

@@ -128,8 +128,8 @@ pub struct Options {
     /// decomposition time by about a fifth for some more parts, measured on the 8 shared
     /// models (2 → 0, with absorption and relabelling): rocker-arm 2.85 → 2.32 s, 25 → 28
     /// parts; bunny 5.48 → 3.40 s, 31 → 29; spot 4.42 → 4.32 s, 17 → 20; all models 31.6 →
-    /// 25.7 s, 270 → 281 parts. (Before relabelling, 1 step was not a compromise: 391 parts in all against
-    /// 359 for 2 and 394 for 0; fandisk 17 → 47, bunny 38 → 32.)
+    /// 25.7 s, 270 → 281 parts. (Before relabelling, 1 step was not a compromise: 391 parts
+    /// in all against 359 for 2 and 394 for 0; fandisk 17 → 47, bunny 38 → 32.)
     #[serde(default = "two_steps")]
     pub recentre_later_rounds: usize,
     /// Before each local leftover round, offer the leftover tets to the parts around them,

@@ -320,6 +320,12 @@ fn exclusion_rows(
     }
 }
 
+/// Each tet's label under the proposed labelling `new` of `window` (others keep `colour`).
+fn relabelled<'a>(colour: &'a [u32], window: &[usize], new: &[u32]) -> impl Fn(usize) -> u32 + 'a {
+    let label_of: HashMap<usize, u32> = window.iter().copied().zip(new.iter().copied()).collect();
+    move |t| label_of.get(&t).copied().unwrap_or(colour[t])
+}
+
 /// Exact re-check of a proposed labelling: every face of a window tet that ends up between
 /// two labels separates their witnesses strictly, and every boundary face of a window tet has
 /// its label's witnesses strictly inside.
@@ -330,8 +336,7 @@ fn verify(
     window: &[usize],
     new: &[u32],
 ) -> bool {
-    let label_of: BTreeMap<usize, u32> = window.iter().copied().zip(new.iter().copied()).collect();
-    let lab = |t: usize| label_of.get(&t).copied().unwrap_or(colour[t]);
+    let lab = relabelled(colour, window, new);
     let w = |p: u32| witnesses_for(witnesses, p);
     window.iter().zip(new).all(|(&t, &p)| {
         (0..4).all(|i| {
@@ -360,8 +365,7 @@ fn verify(
 /// are connected to each other: one breadth-first search per part from its first seed,
 /// stopped as soon as every seed is reached (usually near the window).
 fn connected(ed: &MeshEditor, colour: &[u32], window: &[usize], new: &[u32]) -> bool {
-    let label_of: HashMap<usize, u32> = window.iter().copied().zip(new.iter().copied()).collect();
-    let lab = |t: usize| label_of.get(&t).copied().unwrap_or(colour[t]);
+    let lab = relabelled(colour, window, new);
     let mut touched: Vec<u32> = window
         .iter()
         .zip(new)

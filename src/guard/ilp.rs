@@ -81,30 +81,22 @@ fn with_scheduler_retry<T>(mut solve: impl FnMut() -> Result<T>) -> Result<T> {
     }
 }
 
-/// Solve the model `build` makes with this process's HiGHS thread count ([`solver_threads`]).
-/// Every HiGHS model of the crate goes through here (or sets the count itself, as the guard
-/// programs do), so every OS thread's HiGHS scheduler starts with the same count and no
-/// answer depends on which thread solved it or on the machine's core count. If this thread's
-/// scheduler was started by other code with another count, the model is built again and
-/// solved once without the setting. `None` when `build` fails or HiGHS reports an error.
+/// Solve the model `build` makes with this process's HiGHS thread count ([`solver_threads`]),
+/// through the same [`with_scheduler_retry`] as the guard programs. Every HiGHS model of the
+/// crate goes through here or through that retry, so every OS thread's HiGHS scheduler starts
+/// with the same count and no answer depends on which thread solved it or on the machine's
+/// core count. `None` when `build` fails or HiGHS reports an error (twice).
 pub(crate) fn solve_with_threads(
     mut build: impl FnMut() -> Option<Model>,
 ) -> Option<highs::SolvedModel> {
-    let taken = SCHEDULER_TAKEN.with(|t| t.get());
-    let mut model = build()?;
-    if !taken {
-        model
-            .try_set_option("threads", solver_threads() as i32)
-            .ok()?;
-    }
-    match model.try_solve() {
-        Ok(solved) => Some(solved),
-        Err(_) if !taken => {
-            SCHEDULER_TAKEN.with(|t| t.set(true));
-            build()?.try_solve().ok()
+    with_scheduler_retry(|| {
+        let mut model = build().ok_or_else(|| highs_error("model setup", "rejected"))?;
+        if !SCHEDULER_TAKEN.with(|t| t.get()) {
+            set(&mut model, "threads", solver_threads() as i32)?;
         }
-        Err(_) => None,
-    }
+        model.try_solve().map_err(|e| highs_error("solve", e))
+    })
+    .ok()
 }
 
 /// Outcome of [`solve_ilp`] on one block.
