@@ -20,8 +20,9 @@
 //!      consistently (splitting such a region would cut both guards off), nodes with no stake
 //!      at all go to the nearest guard (fronts meet half-way).
 //!
-//! The priority queue is lazy (a node's key changes only when one of its tets loses a colour;
-//! a fresh entry is pushed then, stale ones are skipped). Remaining ties break by lower guard
+//! The priority queue is lazy (a node's key changes only when one of its tets loses a colour,
+//! or at a refresh of the stakes; a fresh entry is pushed then, and an entry counts only while
+//! it is its node's latest, so a popped entry needs no recomputed key). Remaining ties break by lower guard
 //! index, then lower node id: the result is deterministic.
 //!
 //! Cost: O((N + E) log N) over all guards' nodes N and edges E, plus the kills, each node
@@ -32,6 +33,7 @@ use crate::mesh::NONE;
 use serde::{Deserialize, Serialize};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Order in which contested nodes are merged (see the module doc).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -60,13 +62,38 @@ const REFRESHES: usize = 128;
 /// (connected through the DAG's edges); for the `STAKE_BITS` largest components reachability
 /// is exact (a bitmask propagated from the leaves: a node's stake includes a whole component
 /// as soon as any of its members depends on the node); smaller components are counted on the
-/// spanning forest. Dead nodes (`alive` false) carry nothing. Linear in the size of the DAG.
-fn exclusive_stakes(g: &Graph, w: &[u64], alive: &[bool], sc: &mut Scratch, out: &mut Vec<u64>) {
+/// spanning forest. Dead nodes (`alive` false) carry nothing. Linear in the part of the DAG
+/// listed in `nodes` (ascending, a superset of the alive nodes: those alive at the guard's
+/// previous refresh), so refreshes get cheaper as the growth proceeds.
+fn exclusive_stakes(
+    g: &Graph,
+    w: &[u64],
+    alive: &[bool],
+    nodes: &[u32],
+    sc: &mut Scratch,
+    out: &mut [u64],
+) {
     let n = g.n_nodes();
+    // Only alive nodes are read or written: `nodes` lists them in ascending order (a superset
+    // is fine: dead ones are skipped), and a node with `w > 0` is alive. Entries of dead nodes
+    // in the buffers are stale and never looked at.
+    fn fit<T: Copy + Default>(b: &mut Vec<T>, n: usize) {
+        if b.len() < n {
+            b.resize(n, T::default());
+        }
+    }
+    fit(&mut sc.comp, n);
+    fit(&mut sc.bit_of, n);
+    fit(&mut sc.size, n);
+    fit(&mut sc.mask, n);
+    fit(&mut sc.rest, n);
     // Components of exclusive nodes.
     let comp = &mut sc.comp;
-    comp.clear();
-    comp.extend(0..n as u32);
+    let size = &mut sc.size;
+    for &v in nodes {
+        comp[v as usize] = v;
+        size[v as usize] = 0;
+    }
     fn find(c: &mut [u32], mut x: u32) -> u32 {
         while c[x as usize] != x {
             c[x as usize] = c[c[x as usize] as usize];
@@ -74,32 +101,34 @@ fn exclusive_stakes(g: &Graph, w: &[u64], alive: &[bool], sc: &mut Scratch, out:
         }
         x
     }
-    for v in 0..n {
-        if w[v] == 0 {
+    for &v in nodes {
+        if w[v as usize] == 0 {
             continue;
         }
-        for &s in g.succ.row(v) {
+        for &s in g.succ.row(v as usize) {
             if w[s as usize] > 0 {
-                let (a, b) = (find(comp, v as u32), find(comp, s));
+                let (a, b) = (find(comp, v), find(comp, s));
                 if a != b {
                     comp[a.max(b) as usize] = a.min(b);
                 }
             }
         }
     }
-    let size = &mut sc.size;
-    size.clear();
-    size.resize(n, 0);
-    for v in 0..n {
-        if w[v] > 0 {
-            let r = find(comp, v as u32);
-            size[r as usize] += w[v];
+    for &v in nodes {
+        if w[v as usize] > 0 {
+            let r = find(comp, v);
+            size[r as usize] += w[v as usize];
         }
     }
     // The STAKE_BITS largest components (ties: lower root), largest first.
     let roots = &mut sc.roots;
     roots.clear();
-    roots.extend((0..n as u32).filter(|&r| size[r as usize] > 0));
+    roots.extend(
+        nodes
+            .iter()
+            .copied()
+            .filter(|&r| w[r as usize] > 0 && comp[r as usize] == r && size[r as usize] > 0),
+    );
     let key = |r: &u32| (Reverse(size[*r as usize]), *r);
     if roots.len() > STAKE_BITS {
         roots.select_nth_unstable_by_key(STAKE_BITS - 1, key);
@@ -107,31 +136,34 @@ fn exclusive_stakes(g: &Graph, w: &[u64], alive: &[bool], sc: &mut Scratch, out:
     }
     roots.sort_unstable_by_key(key);
     let bit_of = &mut sc.bit_of;
-    bit_of.clear();
-    bit_of.resize(n, u8::MAX);
+    for &v in nodes {
+        bit_of[v as usize] = u32::MAX;
+    }
     for (b, &r) in roots.iter().enumerate() {
-        bit_of[r as usize] = b as u8;
+        bit_of[r as usize] = b as u32;
     }
     let mask = &mut sc.mask;
-    mask.clear();
-    mask.resize(n, 0);
     let rest = &mut sc.rest;
-    rest.clear();
-    rest.resize(n, 0);
-    for v in (0..n).rev() {
+    for &v in nodes {
+        rest[v as usize] = 0;
+    }
+    for &v in nodes.iter().rev() {
+        let v = v as usize;
         if !alive[v] {
             continue;
         }
+        let mut m = 0u64;
         if w[v] > 0 {
             let r = find(comp, v as u32) as usize;
             match bit_of[r] {
-                u8::MAX => rest[v] += w[v],
-                b => mask[v] |= 1u64 << b,
+                u32::MAX => rest[v] += w[v],
+                b => m = 1u64 << b,
             }
         }
-        let mut m = mask[v];
         for &s in g.succ.row(v) {
-            m |= mask[s as usize];
+            if alive[s as usize] {
+                m |= mask[s as usize];
+            }
         }
         mask[v] = m;
         let p = g.parent[v];
@@ -139,10 +171,11 @@ fn exclusive_stakes(g: &Graph, w: &[u64], alive: &[bool], sc: &mut Scratch, out:
             rest[p as usize] += rest[v];
         }
     }
-    out.clear();
-    out.extend((0..n).map(|v| {
+    for &v in nodes {
+        let v = v as usize;
         if !alive[v] {
-            return 0;
+            out[v] = 0;
+            continue;
         }
         let mut m = mask[v];
         let mut total = rest[v];
@@ -151,8 +184,8 @@ fn exclusive_stakes(g: &Graph, w: &[u64], alive: &[bool], sc: &mut Scratch, out:
             total += size[roots[b] as usize];
             m &= m - 1;
         }
-        total
-    }));
+        out[v] = total;
+    }
 }
 
 /// Buffers reused by [`exclusive_stakes`] across refreshes.
@@ -161,7 +194,7 @@ struct Scratch {
     comp: Vec<u32>,
     size: Vec<u64>,
     roots: Vec<u32>,
-    bit_of: Vec<u8>,
+    bit_of: Vec<u32>,
     mask: Vec<u64>,
     rest: Vec<u64>,
 }
@@ -174,7 +207,7 @@ fn ord(x: f64) -> i64 {
 
 struct State<'a> {
     region: &'a Region<'a>,
-    graphs: &'a [Graph],
+    graphs: &'a [&'a Graph],
     priority: Priority,
     /// Per guard, per node: exclusive tets in its spanning-forest subtree.
     excl_cost: Vec<Vec<u64>>,
@@ -182,6 +215,15 @@ struct State<'a> {
     /// to date by `merge` and `kill`; 0 for nodes that are no longer alive).
     excl_w: Vec<Vec<u64>>,
     scratch: Scratch,
+    /// Per guard: its nodes that were alive at its last refresh, ascending (compacted there).
+    alive_nodes: Vec<Vec<u32>>,
+    /// Per guard, per node: how many heap entries were pushed for it; an entry is current
+    /// only with the latest count (its key is then the node's current key, see `key`).
+    stamp: Vec<Vec<u32>>,
+    /// Buffers of `kill` and `merge`.
+    kill_stack: Vec<u32>,
+    touched: Vec<(u32, u32)>,
+    others: Vec<(u32, u32)>,
     /// Colour (guard index) per region position.
     colour: Vec<u32>,
     alive: Vec<Vec<bool>>,
@@ -189,7 +231,7 @@ struct State<'a> {
     /// Per region position: the (guard, node) options, guard-ascending.
     opt_offsets: Vec<usize>,
     opts: Vec<(u32, u32)>,
-    heap: BinaryHeap<(Key, u32, u32)>,
+    heap: BinaryHeap<(Key, u32, u32, u32)>,
     /// Live options per region position.
     live: Vec<u32>,
     /// Uncoloured positions with no live option left: they stay uncoloured.
@@ -207,7 +249,7 @@ struct State<'a> {
 }
 
 impl<'a> State<'a> {
-    fn new(region: &'a Region<'a>, graphs: &'a [Graph], priority: Priority) -> State<'a> {
+    fn new(region: &'a Region<'a>, graphs: &'a [&'a Graph], priority: Priority) -> State<'a> {
         let n = region.tets.len();
         let mut counts = vec![0usize; n + 1];
         for g in graphs {
@@ -254,6 +296,14 @@ impl<'a> State<'a> {
             excl_cost: graphs.iter().map(|g| vec![0; g.n_nodes()]).collect(),
             excl_w,
             scratch: Scratch::default(),
+            alive_nodes: graphs
+                .iter()
+                .map(|g| (0..g.n_nodes() as u32).collect())
+                .collect(),
+            stamp: graphs.iter().map(|g| vec![0; g.n_nodes()]).collect(),
+            kill_stack: Vec::new(),
+            touched: Vec::new(),
+            others: Vec::new(),
             colour: vec![NONE; n],
             alive: graphs.iter().map(|g| vec![true; g.n_nodes()]).collect(),
             remaining: graphs.iter().map(|g| g.n_pred.clone()).collect(),
@@ -286,9 +336,12 @@ impl<'a> State<'a> {
                 g,
                 &self.excl_w[k],
                 &self.alive[k],
+                &self.alive_nodes[k],
                 &mut self.scratch,
                 &mut self.excl_cost[k],
             );
+            let alive = &self.alive[k];
+            self.alive_nodes[k].retain(|&v| alive[v as usize]);
         }
         self.heap.clear();
         let mut frontier = std::mem::take(&mut self.frontier);
@@ -349,10 +402,20 @@ impl<'a> State<'a> {
         (exclusive, a, b, d, Reverse(k), Reverse(v))
     }
 
+    /// A fresh heap entry for a ready node, with its current key. Every change of a ready
+    /// node's key pushes it again (`refresh`, `kill`), so the latest entry is always current.
     fn push(&mut self, k: u32, v: u32) {
         let key = self.key(k, v);
-        self.heap.push((key, k, v));
+        let s = &mut self.stamp[k as usize][v as usize];
+        *s += 1;
+        self.heap.push((key, k, v, *s));
         self.frontier.push((k, v));
+    }
+
+    /// Whether a popped entry is the latest one of a node that is still ready.
+    #[inline]
+    fn current(&self, k: u32, v: u32, stamp: u32) -> bool {
+        self.ready(k, v) && self.stamp[k as usize][v as usize] == stamp
     }
 
     #[inline]
@@ -362,10 +425,11 @@ impl<'a> State<'a> {
 
     /// Kill node `v` of guard `j` and everything depending on it.
     fn kill(&mut self, j: u32, v: u32) {
-        let mut stack = vec![v];
+        let mut stack = std::mem::take(&mut self.kill_stack);
+        stack.push(v);
         self.alive[j as usize][v as usize] = false;
         let graphs = self.graphs;
-        let mut touched: Vec<(u32, u32)> = Vec::new();
+        let mut touched = std::mem::take(&mut self.touched);
         while let Some(x) = stack.pop() {
             let g = &graphs[j as usize];
             self.excl_w[j as usize][x as usize] = 0;
@@ -404,11 +468,14 @@ impl<'a> State<'a> {
         }
         touched.sort_unstable();
         touched.dedup();
-        for (i, w) in touched {
+        for &(i, w) in &touched {
             if self.ready(i, w) {
                 self.push(i, w);
             }
         }
+        touched.clear();
+        self.touched = touched;
+        self.kill_stack = stack;
     }
 
     fn merge(&mut self, k: u32, v: u32) {
@@ -421,20 +488,23 @@ impl<'a> State<'a> {
             self.colour[l] = k;
             self.live[l] -= 1;
         }
+        let mut others = std::mem::take(&mut self.others);
         for &t in g.members.row(v as usize) {
             let l = self.pos(t);
-            let others: Vec<(u32, u32)> = self
-                .options(l)
-                .iter()
-                .copied()
-                .filter(|&(j, w)| j != k && self.alive[j as usize][w as usize])
-                .collect();
-            for (j, w) in others {
+            others.clear();
+            others.extend(
+                self.options(l)
+                    .iter()
+                    .copied()
+                    .filter(|&(j, w)| j != k && self.alive[j as usize][w as usize]),
+            );
+            for &(j, w) in &others {
                 if self.alive[j as usize][w as usize] {
                     self.kill(j, w);
                 }
             }
         }
+        self.others = others;
         for &s in g.succ.row(v as usize) {
             let r = &mut self.remaining[k as usize][s as usize];
             *r -= 1;
@@ -448,7 +518,8 @@ impl<'a> State<'a> {
 /// Grow the guards of `graphs` (guard `k` = `graphs[k]`) over `region`. Returns the guard
 /// index of each region position, or `NONE` for tets no guard could take.
 pub(crate) fn grow(region: &Region, graphs: &[Graph], priority: Priority) -> Vec<u32> {
-    grow_below(region, graphs, priority, usize::MAX).unwrap_or_default()
+    let refs: Vec<&Graph> = graphs.iter().collect();
+    grow_below(region, &refs, priority, usize::MAX).unwrap_or_default()
 }
 
 /// [`grow`], given up (`None`) as soon as at least `bound` tets are certain to stay
@@ -456,9 +527,21 @@ pub(crate) fn grow(region: &Region, graphs: &[Graph], priority: Priority) -> Vec
 /// would leave `bound` or more tets over. Otherwise the same colouring as [`grow`].
 pub(crate) fn grow_below(
     region: &Region,
-    graphs: &[Graph],
+    graphs: &[&Graph],
     priority: Priority,
     bound: usize,
+) -> Option<Vec<u32>> {
+    grow_unless(region, graphs, priority, bound, &AtomicBool::new(false))
+}
+
+/// [`grow_below`], also given up (`None`) once `stop` is set (checked at every merge): for a
+/// growth computed ahead that another thread finds is not needed.
+pub(crate) fn grow_unless(
+    region: &Region,
+    graphs: &[&Graph],
+    priority: Priority,
+    bound: usize,
+    stop: &AtomicBool,
 ) -> Option<Vec<u32>> {
     let mut st = State::new(region, graphs, priority);
     if st.lost >= bound {
@@ -476,12 +559,12 @@ pub(crate) fn grow_below(
     // newly become exclusive (at most about `REFRESHES` times).
     st.refresh();
     let threshold = (region.tets.len() / REFRESHES).max(32);
-    while let Some((key, k, v)) = st.heap.pop() {
-        if !st.ready(k, v) || st.key(k, v) != key {
+    while let Some((_, k, v, stamp)) = st.heap.pop() {
+        if !st.current(k, v, stamp) {
             continue;
         }
         st.merge(k, v);
-        if st.lost >= bound {
+        if st.lost >= bound || stop.load(Ordering::Relaxed) {
             return None;
         }
         if st.new_exclusive >= threshold {
@@ -530,6 +613,8 @@ mod tests {
             let colour = grow(&region, gs, Priority::Exclusive);
             let left = colour.iter().filter(|&&c| c == NONE).count();
             assert!(colour.iter().any(|&c| c != NONE));
+            let gs: Vec<&Graph> = gs.iter().collect();
+            let gs = &gs[..];
             if gs.len() == 1 {
                 assert!(
                     left > 0,

@@ -28,7 +28,11 @@
 //!    components; new guards are chosen inside them (a greedy cover of the leftover tets by
 //!    what each candidate could take in the whole mesh) and *everything* is regrown from the
 //!    enlarged guard set, a few times. Regrowing lets a new guard's part take its natural
-//!    shape instead of being walled in by the staircase boundary of a leftover.
+//!    shape instead of being walled in by the staircase boundary of a leftover. With two or
+//!    more threads, the next round is computed alongside each recentring step, from the
+//!    colours before the step: it is the round that follows when the step is rejected, and
+//!    it is stopped when the step is kept (the results are the same with any thread count;
+//!    rocker-arm 2.51 → 2.04 s with relabelling's arc consistency, see `relabel`).
 //! 5. **Certify** every part exactly ([`certify()`]); a part that fails — or has no point
 //!    strictly inside its kernel — is *repaired*: reduced to its largest subset closed under
 //!    the strict face rule; the removed tets return to the leftovers. Never reported as
@@ -45,7 +49,7 @@
 //!    window of its neighbours' tets around it (module `relabel`: a 0/1 program over the
 //!    window, every interface face separating the two witnesses, exactly verified). On the 8
 //!    shared models this takes 359 parts to 270 (with a second pass after merging) for
-//!    +0.1–2.9 s per model (see `relabel`).
+//!    +0.1–0.7 s per model (see `relabel`).
 //! 9. **Merge** (beyond the paper, optional): adjacent parts whose union is still star-shaped
 //!    with a kernel that has interior are merged (exact test; the new guard is an old guard or
 //!    the union's Chebyshev centre, inserted).
@@ -91,6 +95,7 @@ use insert::MeshEditor;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// Options of [`decompose`].
@@ -462,9 +467,8 @@ fn grow_regions(
     (t_dep, t1.elapsed().as_secs_f64())
 }
 
-/// Certify the parts `parts` (ascending ids) and repair those that fail or lack a strict
-/// kernel point. Returns (repaired parts, removed tets).
-/// Moved guards (index, new position), the DAGs after the move, the colours of the regrowth.
+/// Moved guards (index, new position), their DAGs after the move (in the same order), the
+/// colours of the regrowth.
 type Recentred = (Vec<(usize, Point)>, Vec<dependency::Graph>, Vec<u32>);
 
 /// One recentring step (beyond the paper): every grown part's guard is moved to the
@@ -513,12 +517,94 @@ fn recentre(
             dependency::build(ctx, region, x, &roots, opts.rule, opts.strict)
         })
         .collect();
-    let mut g2: Vec<dependency::Graph> = graphs.to_vec();
-    for ((k, _), g) in moved.iter().zip(rebuilt) {
+    let mut g2: Vec<&dependency::Graph> = graphs.iter().collect();
+    for ((k, _), g) in moved.iter().zip(&rebuilt) {
         g2[*k] = g;
     }
     let c2 = grow::grow_below(region, &g2, opts.priority, left)?;
-    Some((moved, g2, c2))
+    Some((moved, rebuilt, c2))
+}
+
+/// The next global round from `colour`: one new guard per large leftover component
+/// (`leftovers::choose_global`), the new guards' DAGs, and the regrowth of everything with
+/// `graphs` and the new DAGs. `None` when no guard is chosen, or when `stop` is set (it is
+/// checked between the stages and during the growth). `guarded`: whether any guard exists
+/// yet (without one, every leftover component counts as large).
+#[allow(clippy::too_many_arguments)]
+fn next_round(
+    ed: &MeshEditor,
+    ctx: &Context,
+    region: &Region,
+    colour: &[u32],
+    graphs: &[dependency::Graph],
+    guarded: bool,
+    opts: &Options,
+    stop: &AtomicBool,
+) -> Option<NextRound> {
+    let t = Instant::now();
+    let n = ed.mesh.tets.len();
+    let min_tets = if guarded {
+        opts.global_min_tets.max(1)
+    } else {
+        1
+    };
+    let choices = {
+        let vtx = ed.mesh.vertex_tets();
+        let on_boundary = boundary_vertex_flags(ed);
+        let comps: Vec<Vec<u32>> = leftovers::components(&ed.neighbors, colour)
+            .into_iter()
+            .filter(|c| c.len() >= min_tets)
+            .collect();
+        let mut local = vec![NONE; n];
+        for c in &comps {
+            for (i, &tt) in c.iter().enumerate() {
+                local[tt as usize] = i as u32;
+            }
+        }
+        let picker = leftovers::Picker {
+            ctx: context(ed, Some(&vtx)),
+            vertex_tets: &vtx,
+            on_boundary: &on_boundary,
+            rule: opts.rule,
+            strict: opts.strict,
+            max_candidates: opts.leftover_candidates,
+        };
+        leftovers::choose_global(&picker, &comps, &local, colour, min_tets)
+    };
+    if choices.is_empty() || stop.load(Ordering::Relaxed) {
+        return None;
+    }
+    let t_choose = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let fresh: Vec<dependency::Graph> = choices
+        .par_iter()
+        .map(|ch| {
+            let roots = ed.tets_containing(&ch.point);
+            dependency::build(ctx, region, &ch.point, &roots, opts.rule, opts.strict)
+        })
+        .collect();
+    let t_dep = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    if stop.load(Ordering::Relaxed) {
+        return None;
+    }
+    let all: Vec<&dependency::Graph> = graphs.iter().chain(&fresh).collect();
+    let colour = grow::grow_unless(region, &all, opts.priority, usize::MAX, stop)?;
+    Some(NextRound {
+        choices,
+        graphs: fresh,
+        colour,
+        seconds: [t_choose, t_dep, t.elapsed().as_secs_f64()],
+    })
+}
+
+/// A global round (see [`next_round`]).
+struct NextRound {
+    choices: Vec<leftovers::Choice>,
+    graphs: Vec<dependency::Graph>,
+    colour: Vec<u32>,
+    /// Seconds spent choosing the guards, building their DAGs, regrowing.
+    seconds: [f64; 3],
 }
 
 fn certify_and_repair(
@@ -751,33 +837,34 @@ pub fn decompose(
     let vt = needs_vt.then(|| ed.mesh.vertex_tets());
     let all: Vec<u32> = (0..n as u32).collect();
     let identity: Vec<u32> = all.clone();
-    let mut graphs: Vec<dependency::Graph> = Vec::new();
-    let mut colour = vec![NONE; n];
+    let ctx = context(&ed, vt.as_ref());
+    let region = Region {
+        tets: &all,
+        local: &identity,
+        allowed: None,
+    };
+    let t = Instant::now();
+    let mut graphs: Vec<dependency::Graph> = metas
+        .par_iter()
+        .map(|m| {
+            let roots = ed.tets_containing(&m.position);
+            dependency::build(&ctx, &region, &m.position, &roots, opts.rule, opts.strict)
+        })
+        .collect();
+    timings.dependency += t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let mut colour = if graphs.is_empty() {
+        vec![NONE; n]
+    } else {
+        grow::grow(&region, &graphs, opts.priority)
+    };
+    timings.grow += t.elapsed().as_secs_f64();
+    // A next global round can be computed alongside each recentring step, from the colours
+    // before the step: it is the round that follows if the step is rejected (with one thread
+    // it would only add work, so it is not done then). The result is the same either way.
+    let ahead_ok = rayon::current_num_threads() > 1;
     let mut round = 0usize;
     loop {
-        let t = Instant::now();
-        let region = Region {
-            tets: &all,
-            local: &identity,
-            allowed: None,
-        };
-        let ctx = context(&ed, vt.as_ref());
-        let fresh: Vec<dependency::Graph> = metas[graphs.len()..]
-            .par_iter()
-            .map(|m| {
-                let roots = ed.tets_containing(&m.position);
-                dependency::build(&ctx, &region, &m.position, &roots, opts.rule, opts.strict)
-            })
-            .collect();
-        graphs.extend(fresh);
-        timings.dependency += t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        colour = if graphs.is_empty() {
-            vec![NONE; n]
-        } else {
-            grow::grow(&region, &graphs, opts.priority)
-        };
-        timings.grow += t.elapsed().as_secs_f64();
         let mut left = colour.iter().filter(|&&c| c == NONE).count();
         let left_before_recentre = left;
         let steps = if round == 0 {
@@ -785,25 +872,41 @@ pub fn decompose(
         } else {
             opts.recentre_later_rounds
         };
+        let mut ahead: Option<Option<NextRound>> = None;
         if left > 0 && opts.chebyshev {
             let t = Instant::now();
             for _ in 0..steps {
-                let Some((moved, g2, c2)) =
-                    recentre(&ed, &ctx, &region, &colour, &metas, &graphs, left, opts)
-                else {
+                // The step, and whether it is kept (fewer tets left over); a kept step stops
+                // the round computed alongside, which is then not needed.
+                let stop = AtomicBool::new(false);
+                let attempt = || {
+                    let r = recentre(&ed, &ctx, &region, &colour, &metas, &graphs, left, opts)?;
+                    let left2 = r.2.iter().filter(|&&c| c == NONE).count();
+                    let kept = left2 < left;
+                    stop.store(kept, Ordering::Relaxed);
+                    Some((r, left2, kept))
+                };
+                let guarded = !metas.is_empty();
+                let (attempt, next) = if ahead_ok && round < opts.global_rounds {
+                    let (a, b) = rayon::join(attempt, || {
+                        next_round(&ed, &ctx, &region, &colour, &graphs, guarded, opts, &stop)
+                    });
+                    (a, Some(b))
+                } else {
+                    (attempt(), None)
+                };
+                let Some(((moved, rebuilt, c2), left2, true)) = attempt else {
+                    // Rejected: the round computed alongside ran to its end.
+                    ahead = next;
                     break;
                 };
-                let left2 = c2.iter().filter(|&&c| c == NONE).count();
-                if left2 >= left {
-                    break;
-                }
                 stats.recentred_guards += moved.len();
                 stats.recentre_rounds += 1;
-                for (k, x) in moved {
+                for ((k, x), g) in moved.into_iter().zip(rebuilt) {
                     metas[k].position = x;
                     metas[k].vertex = NONE;
+                    graphs[k] = g;
                 }
-                graphs = g2;
                 colour = c2;
                 left = left2;
             }
@@ -824,43 +927,25 @@ pub fn decompose(
         if left == 0 || round >= opts.global_rounds {
             break;
         }
-        let t = Instant::now();
-        let min_tets = if metas.is_empty() {
-            1
-        } else {
-            opts.global_min_tets.max(1)
-        };
-        let choices = {
-            let vtx = ed.mesh.vertex_tets();
-            let on_boundary = boundary_vertex_flags(&ed);
-            let comps: Vec<Vec<u32>> = leftovers::components(&ed.neighbors, &colour)
-                .into_iter()
-                .filter(|c| c.len() >= min_tets)
-                .collect();
-            let mut local = vec![NONE; n];
-            for c in &comps {
-                for (i, &tt) in c.iter().enumerate() {
-                    local[tt as usize] = i as u32;
-                }
+        // (A round computed alongside a recentring step is in `timings.recentre`.)
+        let next = ahead.unwrap_or_else(|| {
+            let never = AtomicBool::new(false);
+            let guarded = !metas.is_empty();
+            let next = next_round(&ed, &ctx, &region, &colour, &graphs, guarded, opts, &never);
+            if let Some(r) = &next {
+                timings.leftovers += r.seconds[0];
+                timings.dependency += r.seconds[1];
+                timings.grow += r.seconds[2];
             }
-            let picker = leftovers::Picker {
-                ctx: context(&ed, Some(&vtx)),
-                vertex_tets: &vtx,
-                on_boundary: &on_boundary,
-                rule: opts.rule,
-                strict: opts.strict,
-                max_candidates: opts.leftover_candidates,
-            };
-            leftovers::choose_global(&picker, &comps, &local, &colour, min_tets)
-        };
-        timings.leftovers += t.elapsed().as_secs_f64();
-        if choices.is_empty() {
+            next
+        });
+        let Some(next) = next else {
             break;
-        }
+        };
         round += 1;
         stats.global_rounds += 1;
-        stats.global_guards += choices.len();
-        for ch in choices {
+        stats.global_guards += next.choices.len();
+        for ch in next.choices {
             metas.push(GuardMeta {
                 vertex: ch.vertex.unwrap_or(NONE),
                 position: ch.point,
@@ -871,6 +956,8 @@ pub fn decompose(
                 centre: None,
             });
         }
+        graphs.extend(next.graphs);
+        colour = next.colour;
     }
     bar.finish();
     drop(graphs);
