@@ -15,8 +15,13 @@
 //! inside a boundary face); for two window tets `t, u` sharing a face and each label `a` of
 //! `t`, `x[t, a] + Σ_b x[u, b] ≤ 1` over the labels `b ≠ a` that face does not separate from
 //! `a` (and the same from `u`'s side: the pairwise exclusions, aggregated, since `u` holds one
-//! label). The objective counts tets that change label (fewer changes are preferred, but the
-//! first feasible labelling is taken). Every separation test is an exact `orient3d` sign on
+//! label). Before the solver, arc consistency over the window faces ([`arc_consistent`], the
+//! same exact tests) drops every label that no labelling can give a tet: it proves most
+//! infeasible windows infeasible by itself, and the tets it leaves with one label are fixed,
+//! so only the others get columns (rocker-arm: the largest program 1,513 → 964 open tets,
+//! relabelling 0.58 → 0.26 s; over the 8 models 7.4 → 2.1 s, the same part counts). The
+//! objective counts tets that change label (fewer changes are preferred, but the first
+//! feasible labelling is taken). Every separation test is an exact `orient3d` sign on
 //! every witness; the solver only searches. Its answer is rounded and then *re-verified*
 //! exactly, face by face, and every part whose tets changed must still be face-connected;
 //! otherwise nothing changes. Windows grow ([`RINGS`]) until one works, the largest fails, or
@@ -35,28 +40,29 @@
 //!
 //! | model | parts | dissolved | s |
 //! |---|---|---|---|
-//! | armadillo | 131 → 101 | 50 | 2.9 |
-//! | bunny | 38 → 31 | 13 | 1.2 |
+//! | armadillo | 131 → 101 | 50 | 0.7 |
+//! | bunny | 38 → 31 | 13 | 0.1 |
 //! | cheburashka | 24 → 20 | 7 | 0.1 |
-//! | fandisk | 17 → 13 | 5 | 0.6 |
-//! | homer | 41 → 34 | 15 | 0.6 |
-//! | horse | 49 → 29 | 29 | 1.2 |
-//! | rocker-arm | 34 → 25 | 11 | 0.6 |
-//! | spot | 25 → 17 | 15 | 0.6 |
+//! | fandisk | 17 → 13 | 5 | 0.1 |
+//! | homer | 41 → 34 | 15 | 0.1 |
+//! | horse | 49 → 29 | 30 | 0.6 |
+//! | rocker-arm | 34 → 25 | 11 | 0.3 |
+//! | spot | 25 → 17 | 15 | 0.1 |
 //!
 //! (More parts dissolve than the count drops by: the parts around a dissolved one change, and
 //! the merges after it find fewer pairs.) Medium parts (800–8,000 tets, from the global rounds)
 //! almost never dissolve this way: on rocker-arm 1 of 16, for 2 minutes of MIPs; hence the
 //! size limit.
 //!
-//! Cost: per attempt O(w · l) exact tests for a window of `w` tets and `l` labels, one MIP
-//! with at most [`MAX_COLUMNS`] columns, and a connectivity check that searches outwards from
+//! Cost: per attempt O(w · l) exact tests for a window of `w` tets and `l` labels, arc
+//! consistency in O(w · l³), one MIP with at most [`MAX_COLUMNS`] columns (often none), and a connectivity check that searches outwards from
 //! the window only until the changed parts' tets near it are joined (it used to label the
 //! whole mesh per proposal: relabelling on horse 1.97 → 1.79 s, armadillo 3.56 → 3.22 s, the
-//! same decompositions); a millisecond to about a second per small part, the time going to a
-//! few large MIPs. (Searching the small parts speculatively in parallel, applying the
+//! same decompositions); a millisecond to a few tenths of a second per small part, the time
+//! going to a few large MIPs. (Searching the small parts speculatively in parallel, applying the
 //! searches in order when nothing they read had changed, gave the same results but no
-//! speed: one or two MIPs of ~0.45 s dominate, and searching all parts up front went stale.)
+//! speed: one or two MIPs of ~0.45 s dominated, before arc consistency, and searching all
+//! parts up front went stale.)
 
 use super::absorb::face_ok;
 use super::insert::MeshEditor;
@@ -221,12 +227,48 @@ fn solve(
             }
         }
     }
-    if allowed.iter().any(|a| !a.iter().any(|&x| x)) {
+    // Window faces: (k, i, m, j) for window tets k < m sharing face i of k, face j of m.
+    let mut faces: Vec<(usize, usize, usize, usize)> = Vec::new();
+    let mut faces_of: Vec<Vec<u32>> = vec![Vec::new(); window.len()];
+    for (k, &t) in window.iter().enumerate() {
+        for i in 0..4 {
+            let u = ed.neighbors[t][i];
+            if u == NONE || (u as usize) < t || !in_window[u as usize] {
+                continue;
+            }
+            let m = pos[&(u as usize)];
+            faces_of[k].push(faces.len() as u32);
+            faces_of[m].push(faces.len() as u32);
+            faces.push((k, i, m, slot_of(ed, u as usize, t)));
+        }
+    }
+    if allowed.iter().any(|a| !a.iter().any(|&x| x))
+        || !arc_consistent(&mut allowed, &ok, &faces, &faces_of)
+    {
         return Ok(None);
+    }
+    // Tets left with one label keep it; only the others are the program's.
+    let mut new = vec![part; window.len()];
+    let open: Vec<bool> = allowed
+        .iter()
+        .map(|a| a.iter().filter(|&&x| x).count() > 1)
+        .collect();
+    for (k, a) in allowed.iter().enumerate() {
+        if !open[k] {
+            if let Some(l) = a.iter().position(|&x| x) {
+                new[k] = labels[l];
+            }
+        }
+    }
+    if !open.contains(&true) {
+        return Ok(Some(new));
     }
     let mut pb = RowProblem::default();
     let mut col = vec![vec![None; nl]; window.len()];
     for (k, &t) in window.iter().enumerate() {
+        if !open[k] {
+            continue;
+        }
         for l in 0..nl {
             if allowed[k][l] {
                 let cost = if colour[t] == labels[l] { 0.0 } else { 1.0 };
@@ -235,17 +277,15 @@ fn solve(
         }
     }
     for k in 0..window.len() {
-        let row: Vec<_> = col[k].iter().flatten().map(|&c| (c, 1.0)).collect();
-        pb.add_row(1.0..=1.0, row);
+        if open[k] {
+            let row: Vec<_> = col[k].iter().flatten().map(|&c| (c, 1.0)).collect();
+            pb.add_row(1.0..=1.0, row);
+        }
     }
-    for (k, &t) in window.iter().enumerate() {
-        for i in 0..4 {
-            let u = ed.neighbors[t][i];
-            if u == NONE || (u as usize) < t || !in_window[u as usize] {
-                continue;
-            }
-            let m = pos[&(u as usize)];
-            let j = slot_of(ed, u as usize, t);
+    // Faces with a closed side need no row: arc consistency left the open side only labels
+    // the closed side's label is compatible with.
+    for &(k, i, m, j) in &faces {
+        if open[k] && open[m] {
             // x[t, a] + Σ_{b: (a, b) not separated} x[u, b] ≤ 1, and the same from u's side
             // (u holds one label, so this is the pairwise exclusion, aggregated).
             let separated = |a: usize, b: usize| ok[k][i][a] && ok[m][j][b];
@@ -278,8 +318,10 @@ fn solve(
     }
     let x = solved.get_solution().columns().to_vec();
     let mut next = 0usize;
-    let mut new = vec![part; window.len()];
     for (k, row) in col.iter().enumerate() {
+        if !open[k] {
+            continue;
+        }
         let mut best: Option<(f64, u32)> = None;
         for (l, c) in row.iter().enumerate() {
             if c.is_some() {
@@ -296,6 +338,58 @@ fn solve(
         }
     }
     Ok(Some(new))
+}
+
+/// Arc consistency over the window faces (AC-3), in place on `allowed`: a label `b` stays
+/// allowed for a tet only while, across each of its window faces, the tet on the other side
+/// has an allowed label `a` it is compatible with (`a == b`, or the face separates `a` from
+/// `b`: `ok` on both sides). Removing unsupported labels loses no labelling, since every
+/// labelling satisfies every face. `false` when some tet is left with no label (no labelling
+/// exists). Cost: O(f · l²) per revision for f faces and l labels, each tet revised at most
+/// once per label it loses.
+fn arc_consistent(
+    allowed: &mut [Vec<bool>],
+    ok: &[[Vec<bool>; 4]],
+    faces: &[(usize, usize, usize, usize)],
+    faces_of: &[Vec<u32>],
+) -> bool {
+    let nl = allowed.first().map_or(0, |a| a.len());
+    let mut queued = vec![true; allowed.len()];
+    let mut queue: VecDeque<usize> = (0..allowed.len()).collect();
+    while let Some(k) = queue.pop_front() {
+        queued[k] = false;
+        // Revise every neighbour of k against k's labels.
+        for &f in &faces_of[k] {
+            let (a_t, a_i, b_t, b_i) = faces[f as usize];
+            let (src, si, dst, di) = if a_t == k {
+                (a_t, a_i, b_t, b_i)
+            } else {
+                (b_t, b_i, a_t, a_i)
+            };
+            let src_ok = (0..nl).any(|a| allowed[src][a] && ok[src][si][a]);
+            let mut changed = false;
+            for b in 0..nl {
+                if !allowed[dst][b] {
+                    continue;
+                }
+                let supported = allowed[src][b] || (src_ok && ok[dst][di][b]);
+                if !supported {
+                    allowed[dst][b] = false;
+                    changed = true;
+                }
+            }
+            if changed {
+                if !allowed[dst].iter().any(|&x| x) {
+                    return false;
+                }
+                if !queued[dst] {
+                    queued[dst] = true;
+                    queue.push_back(dst);
+                }
+            }
+        }
+    }
+    true
 }
 
 /// For each label `a` of one tet (columns `own`): `own[a] + Σ other[b] ≤ 1` over the labels `b`
@@ -568,5 +662,72 @@ mod tests {
         let gone = absorb::dissolve(&mut ed, &mut c, &w, 2, &mut done).unwrap();
         assert!(!gone, "{done:?}");
         assert!(c.iter().take(colour.len()).eq(colour.iter()), "restored");
+    }
+
+    /// Whether `lab` (a label per tet) satisfies every face of the toy window: equal labels, or
+    /// the face separates them (`ok` on both sides).
+    fn satisfies(
+        lab: &[usize],
+        ok: &[[Vec<bool>; 4]],
+        faces: &[(usize, usize, usize, usize)],
+    ) -> bool {
+        faces
+            .iter()
+            .all(|&(k, i, m, j)| lab[k] == lab[m] || (ok[k][i][lab[k]] && ok[m][j][lab[m]]))
+    }
+
+    proptest::proptest! {
+        /// Arc consistency against brute force on random toy windows (up to 6 tets, 3 labels,
+        /// random faces and separations): it never removes a label some labelling uses, and it
+        /// reports "none" only when no labelling exists.
+        #[test]
+        fn arc_consistency_loses_no_labelling(
+            nt in 2usize..=6,
+            nl in 2usize..=3,
+            edges in proptest::collection::vec((0usize..6, 0usize..6, 0usize..4, 0usize..4), 1..10),
+            bits in proptest::collection::vec(proptest::bool::ANY, 6 * 4 * 3 + 6 * 3),
+        ) {
+            let ok: Vec<[Vec<bool>; 4]> = (0..nt)
+                .map(|k| std::array::from_fn(|i| (0..nl).map(|l| bits[(k * 4 + i) * 3 + l]).collect()))
+                .collect();
+            let mut allowed: Vec<Vec<bool>> = (0..nt)
+                .map(|k| (0..nl).map(|l| bits[72 + k * 3 + l] || l == k % nl).collect())
+                .collect();
+            let mut faces = Vec::new();
+            let mut faces_of = vec![Vec::new(); nt];
+            let mut used = HashSet::new();
+            for &(a, b, i, j) in &edges {
+                let (a, b) = (a % nt, b % nt);
+                if a == b || !used.insert((a, i)) || !used.insert((b, j)) {
+                    continue;
+                }
+                faces_of[a].push(faces.len() as u32);
+                faces_of[b].push(faces.len() as u32);
+                faces.push((a, i, b, j));
+            }
+            // Every labelling within the original domains.
+            let mut usable = vec![vec![false; nl]; nt];
+            let mut any = false;
+            for code in 0..nl.pow(nt as u32) {
+                let lab: Vec<usize> = (0..nt).map(|k| code / nl.pow(k as u32) % nl).collect();
+                if (0..nt).all(|k| allowed[k][lab[k]]) && satisfies(&lab, &ok, &faces) {
+                    any = true;
+                    for k in 0..nt {
+                        usable[k][lab[k]] = true;
+                    }
+                }
+            }
+            let consistent = arc_consistent(&mut allowed, &ok, &faces, &faces_of);
+            if any {
+                proptest::prop_assert!(consistent);
+            }
+            if consistent {
+                for k in 0..nt {
+                    for l in 0..nl {
+                        proptest::prop_assert!(!usable[k][l] || allowed[k][l], "tet {} lost label {}", k, l);
+                    }
+                }
+            }
+        }
     }
 }
