@@ -155,8 +155,8 @@ struct PipelineArgs {
     /// kernel centre and everything regrows while fewer tets are left over).
     #[arg(long, default_value_t = 2)]
     recentre_rounds: usize,
-    /// Decomposition: recentring steps after each global round's growth; 0 cuts by a fifth
-    /// the decomposition time for somewhat more parts.
+    /// Decomposition: recentring steps after each global round's growth; 0 cuts the
+    /// decomposition time by about 30 % for somewhat more parts.
     #[arg(long, default_value_t = 2)]
     recentre_later_rounds: usize,
     /// Decomposition: do not offer leftover tets to the parts around them (whole or split

@@ -17,12 +17,12 @@
 //!    kernel, and a guard near its kernel's boundary casts long shadows; so every part's guard
 //!    moves to the Chebyshev centre of its kernel (exactly verified) and all parts regrow,
 //!    kept while fewer tets are left over (`recentre_rounds` steps after the first growth,
-//!    `recentre_later_rounds` after each global round's; the later steps are half the
-//!    decomposition time, see [`Options::recentre_later_rounds`]). The effect is
+//!    `recentre_later_rounds` after each global round's; the later steps are about 30 % of
+//!    the decomposition time, see [`Options::recentre_later_rounds`]). The effect is
 //!    real but erratic (a moved guard can also lose ground to its neighbours). Measured parts
 //!    for 0 / 1 / 2 / 4 recentring steps per round: fandisk 66 / 32 / 16 / 22, bunny
 //!    49 / 34 / 40 / 46, rocker-arm 38 / 36 / 38 / 41, torus-cone demo 64 / 40 / 35 / 26;
-//!    each step costs about one regrowth (+0.5–1 s at 130k tets); default 2. An L-block
+//!    each step costs about one regrowth (+0.1–0.3 s at 130k tets); default 2. An L-block
 //!    guarded from one arm's tip: 2 → 1 part.
 //! 4. **Global rounds** (beyond the paper): the tets no guard could take form leftover
 //!    components; new guards are chosen inside them (a greedy cover of the leftover tets by
@@ -32,7 +32,7 @@
 //!    more threads, the next round is computed alongside each recentring step, from the
 //!    colours before the step: it is the round that follows when the step is rejected, and
 //!    it is stopped when the step is kept (the results are the same with any thread count;
-//!    rocker-arm 2.51 → 2.04 s with relabelling's arc consistency, see `relabel`).
+//!    rocker-arm 2.77 → 2.45 s; 1.95 s with relabelling's arc consistency, see `relabel`).
 //! 5. **Certify** every part exactly ([`certify()`]); a part that fails — or has no point
 //!    strictly inside its kernel — is *repaired*: reduced to its largest subset closed under
 //!    the strict face rule; the removed tets return to the leftovers. Never reported as
@@ -130,10 +130,10 @@ pub struct Options {
     /// (default 2; needs `chebyshev`).
     pub recentre_rounds: usize,
     /// Recentring steps after the growth of every global round (default 2). 0 cuts the
-    /// decomposition time by about a fifth for some more parts, measured on the 8 shared
-    /// models (2 → 0, with absorption and relabelling): rocker-arm 2.85 → 2.32 s, 25 → 28
-    /// parts; bunny 5.48 → 3.40 s, 31 → 29; spot 4.42 → 4.32 s, 17 → 20; all models 31.6 →
-    /// 25.7 s, 270 → 281 parts. (Before relabelling, 1 step was not a compromise: 391 parts
+    /// decomposition time by about 30 % for some more parts, measured on the 8 shared models
+    /// (2 → 0, with absorption and relabelling): rocker-arm 1.95 → 1.50 s, 25 → 28 parts;
+    /// bunny 3.70 → 2.18 s, 31 → 29; spot 3.37 → 2.43 s, 17 → 20; all models 23.1 → 16.5 s,
+    /// 270 → 281 parts. (Before relabelling, 1 step was not a compromise: 391 parts
     /// in all against 359 for 2 and 394 for 0; fandisk 17 → 47, bunny 38 → 32.)
     #[serde(default = "two_steps")]
     pub recentre_later_rounds: usize,

@@ -19,9 +19,10 @@
 //! same exact tests) drops every label that no labelling can give a tet: it proves most
 //! infeasible windows infeasible by itself, and the tets it leaves with one label are fixed,
 //! so only the others get columns (rocker-arm: the largest program 1,513 → 964 open tets,
-//! relabelling 0.58 → 0.26 s; over the 8 models 7.4 → 2.1 s, the same part counts). The
-//! objective counts tets that change label (fewer changes are preferred, but the first
-//! feasible labelling is taken). Every separation test is an exact `orient3d` sign on
+//! relabelling 0.58 → 0.26 s; over the 8 models 7.4 → 2.1 s, the same part counts), and
+//! HiGHS then runs without presolve (rocker-arm 0.26 → 0.22 s). The objective counts tets
+//! that change label (fewer changes are preferred, but the first feasible labelling is
+//! taken). Every separation test is an exact `orient3d` sign on
 //! every witness; the solver only searches. Its answer is rounded and then *re-verified*
 //! exactly, face by face, and every part whose tets changed must still be face-connected;
 //! otherwise nothing changes. Windows grow ([`RINGS`]) until one works, the largest fails, or
@@ -41,13 +42,13 @@
 //! | model | parts | dissolved | s |
 //! |---|---|---|---|
 //! | armadillo | 131 → 101 | 50 | 0.7 |
-//! | bunny | 38 → 31 | 13 | 0.1 |
+//! | bunny | 38 → 31 | 13 | 0.2 |
 //! | cheburashka | 24 → 20 | 7 | 0.1 |
 //! | fandisk | 17 → 13 | 5 | 0.1 |
 //! | homer | 41 → 34 | 15 | 0.1 |
-//! | horse | 49 → 29 | 30 | 0.6 |
-//! | rocker-arm | 34 → 25 | 11 | 0.3 |
-//! | spot | 25 → 17 | 15 | 0.1 |
+//! | horse | 49 → 29 | 30 | 0.5 |
+//! | rocker-arm | 34 → 25 | 11 | 0.2 |
+//! | spot | 25 → 17 | 15 | 0.2 |
 //!
 //! (More parts dissolve than the count drops by: the parts around a dissolved one change, and
 //! the merges after it find fewer pairs.) Medium parts (800–8,000 tets, from the global rounds)
@@ -78,9 +79,6 @@ pub(crate) const RINGS: [usize; 3] = [4, 8, 12];
 pub(crate) const MAX_COLUMNS: usize = 8_000;
 /// Branch-and-bound node limit per MIP (a work limit, so the answer is deterministic).
 const MAX_NODES: i32 = 2_000;
-/// HiGHS `presolve_rule_off` bit of its probing rule (`kPresolveRuleProbing` = 15 in HiGHS
-/// 1.16's `HConst.h`).
-const PRESOLVE_NO_PROBING: i32 = 1 << 15;
 
 /// Whether every witness in `w` is strictly on the inner side of face `i` of tet `t`
 /// (`false` for an empty list: nothing can be verified).
@@ -300,13 +298,11 @@ fn solve(
         model.try_set_option("mip_max_nodes", MAX_NODES).ok()?;
         // Any labelling will do (the objective only prefers fewer changes): stop at the first.
         model.try_set_option("mip_max_improving_sols", 1).ok()?;
-        // No probing in presolve: on these exclusion rows it is most of the time of the large
-        // programs (bench decompose: one 723-tet × 9-label window 1.95 → 0.58 s, a labelling
-        // of the same cost). The labellings change, the part counts of the 12 shared inputs
-        // do not.
-        model
-            .try_set_option("presolve_rule_off", PRESOLVE_NO_PROBING)
-            .ok()?;
+        // No presolve: after arc consistency it finds little and was most of the time of the
+        // large programs (bench decompose: one 407-open-tet × 9-label window 0.36 → 0.09 s;
+        // the MIPs of rocker-arm, horse, armadillo and bunny 1.20 → 0.93 s). Before arc
+        // consistency presolve paid off, without its probing rule.
+        model.try_set_option("presolve", "off").ok()?;
         Some(model)
     })
     .ok_or_else(|| Error::stage("decompose", "HiGHS relabelling MIP failed"))?;
