@@ -156,7 +156,7 @@ struct PipelineArgs {
     #[arg(long, default_value_t = 2)]
     recentre_rounds: usize,
     /// Decomposition: recentring steps after each global round's growth; 0 cuts the
-    /// decomposition time by about 30 % for somewhat more parts.
+    /// decomposition time by about a third for somewhat more parts.
     #[arg(long, default_value_t = 2)]
     recentre_later_rounds: usize,
     /// Decomposition: do not offer leftover tets to the parts around them (whole or split
@@ -164,7 +164,8 @@ struct PipelineArgs {
     #[arg(long)]
     no_absorb: bool,
     /// Decomposition: do not dissolve small parts by relabelling a window of their
-    /// neighbours' tets around them (a 0/1 program, exactly verified); gives more parts.
+    /// neighbours' tets around them (a labelling search with a 0/1 program as fallback,
+    /// exactly verified); gives more parts.
     #[arg(long)]
     no_relabel: bool,
     /// Write OUT/visibility.mtx (rows: tet-mesh vertices, columns: candidates).

@@ -22,8 +22,8 @@
 //!
 //! The priority queue is lazy (a node's key changes only when one of its tets loses a colour,
 //! or at a refresh of the stakes; a fresh entry is pushed then, and an entry counts only while
-//! it is its node's latest, so a popped entry needs no recomputed key). Remaining ties break by lower guard
-//! index, then lower node id: the result is deterministic.
+//! it is its node's latest, so a popped entry needs no recomputed key). Remaining ties break
+//! by lower guard index, then lower node id: the result is deterministic.
 //!
 //! Cost: O((N + E) log N) over all guards' nodes N and edges E, plus the kills, each node
 //! killed at most once.

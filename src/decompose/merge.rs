@@ -10,14 +10,15 @@
 //! shared faces, then by ids; a failed pair is not retried until one of its parts changes.
 //! Every accepted union is strict by construction of the test, so certificates stay valid.
 //!
-//! Cost: per tried pair O(size of the union) exact tests plus one LP; O(n) to rebuild the
-//! part adjacency after each merge.
+//! Cost: per tried pair O(size of the union) exact tests plus one LP (as many pairs at once
+//! as there are threads); O(n) to rebuild the part adjacency after each merge.
 
 use super::certify::{boundary_faces, strictly_inside_faces};
 use super::insert::MeshEditor;
 use super::kernel::verified_centre;
 use crate::error::Result;
 use crate::mesh::{Point, NONE};
+use rayon::prelude::*;
 use std::collections::{BTreeMap, HashSet};
 
 /// What the merge decided for a pair.
@@ -96,8 +97,10 @@ pub(crate) fn merge_parts(
             })
             .collect();
         cands.sort_unstable();
-        let mut done = None;
-        for &(_, _, a, b) in &cands {
+        // The pairs are decided in order, a few at a time in parallel (each decision depends
+        // only on the pair): the first that merges wins, exactly as one by one; decisions
+        // after it in its batch are dropped.
+        let decide = |a: u32, b: u32| -> Option<NewGuard> {
             let (big, small) = if tets[a as usize].len() >= tets[b as usize].len() {
                 (a, b)
             } else {
@@ -113,7 +116,7 @@ pub(crate) fn merge_parts(
             let faces = boundary_faces(&ed.mesh, &ed.neighbors, &union, |t| {
                 col[t as usize] == a || col[t as usize] == b
             });
-            let decision = if strictly_inside_faces(&ed.mesh, &faces, &guards[big as usize]) {
+            if strictly_inside_faces(&ed.mesh, &faces, &guards[big as usize]) {
                 Some(NewGuard::Keep(big))
             } else if strictly_inside_faces(&ed.mesh, &faces, &guards[small as usize]) {
                 Some(NewGuard::Keep(small))
@@ -121,15 +124,25 @@ pub(crate) fn merge_parts(
                 verified_centre(&ed.mesh, &faces, &union).map(|(c, r)| NewGuard::Insert(c, r))
             } else {
                 None
-            };
-            match decision {
-                Some(d) => {
-                    done = Some((a, b, d));
-                    break;
+            }
+        };
+        let mut done = None;
+        for batch in cands.chunks(rayon::current_num_threads().max(1)) {
+            let decisions: Vec<Option<NewGuard>> =
+                batch.par_iter().map(|&(_, _, a, b)| decide(a, b)).collect();
+            for (&(_, _, a, b), decision) in batch.iter().zip(decisions) {
+                match decision {
+                    Some(d) => {
+                        done = Some((a, b, d));
+                        break;
+                    }
+                    None => {
+                        failed.insert((a, b, version[a as usize], version[b as usize]));
+                    }
                 }
-                None => {
-                    failed.insert((a, b, version[a as usize], version[b as usize]));
-                }
+            }
+            if done.is_some() {
+                break;
             }
         }
         let Some((a, b, d)) = done else {

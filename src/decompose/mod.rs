@@ -17,8 +17,8 @@
 //!    kernel, and a guard near its kernel's boundary casts long shadows; so every part's guard
 //!    moves to the Chebyshev centre of its kernel (exactly verified) and all parts regrow,
 //!    kept while fewer tets are left over (`recentre_rounds` steps after the first growth,
-//!    `recentre_later_rounds` after each global round's; the later steps are about 30 % of
-//!    the decomposition time, see [`Options::recentre_later_rounds`]). The effect is
+//!    `recentre_later_rounds` after each global round's; the later steps are about a third
+//!    of the decomposition time, see [`Options::recentre_later_rounds`]). The effect is
 //!    real but erratic (a moved guard can also lose ground to its neighbours). Measured parts
 //!    for 0 / 1 / 2 / 4 recentring steps per round: fandisk 66 / 32 / 16 / 22, bunny
 //!    49 / 34 / 40 / 46, rocker-arm 38 / 36 / 38 / 41, torus-cone demo 64 / 40 / 35 / 26;
@@ -32,7 +32,8 @@
 //!    more threads, the next round is computed alongside each recentring step, from the
 //!    colours before the step: it is the round that follows when the step is rejected, and
 //!    it is stopped when the step is kept (the results are the same with any thread count;
-//!    rocker-arm 2.77 → 2.45 s; 1.95 s with relabelling's arc consistency, see `relabel`).
+//!    rocker-arm 2.77 → 2.45 s; 1.8–2.0 s with relabelling's arc consistency and search, see
+//!    `relabel`).
 //! 5. **Certify** every part exactly ([`certify()`]); a part that fails — or has no point
 //!    strictly inside its kernel — is *repaired*: reduced to its largest subset closed under
 //!    the strict face rule; the removed tets return to the leftovers. Never reported as
@@ -48,8 +49,8 @@
 //!    at most 256 tets that is still there is dissolved, if it can be, by *relabelling* a
 //!    window of its neighbours' tets around it (module `relabel`: a 0/1 program over the
 //!    window, every interface face separating the two witnesses, exactly verified). On the 8
-//!    shared models this takes 359 parts to 270 (with a second pass after merging) for
-//!    +0.1–0.7 s per model (see `relabel`).
+//!    shared models this takes 359 parts to 269 (with a second pass after merging) for
+//!    +0.02–0.23 s per model (see `relabel`).
 //! 9. **Merge** (beyond the paper, optional): adjacent parts whose union is still star-shaped
 //!    with a kernel that has interior are merged (exact test; the new guard is an old guard or
 //!    the union's Chebyshev centre, inserted).
@@ -130,10 +131,10 @@ pub struct Options {
     /// (default 2; needs `chebyshev`).
     pub recentre_rounds: usize,
     /// Recentring steps after the growth of every global round (default 2). 0 cuts the
-    /// decomposition time by about 30 % for some more parts, measured on the 8 shared models
-    /// (2 → 0, with absorption and relabelling): rocker-arm 1.95 → 1.50 s, 25 → 28 parts;
-    /// bunny 3.70 → 2.18 s, 31 → 29; spot 3.37 → 2.43 s, 17 → 20; all models 23.1 → 16.5 s,
-    /// 270 → 281 parts. (Before relabelling, 1 step was not a compromise: 391 parts
+    /// decomposition time by about a third for some more parts, measured on the 8 shared
+    /// models (2 → 0, with absorption and relabelling): rocker-arm 1.76 → 1.48 s, 25 → 28
+    /// parts; bunny 3.81 → 2.20 s, 31 → 29; spot 3.31 → 2.08 s, 16 → 23; all models 22.5 →
+    /// 14.9 s, 269 → 283 parts. (Before relabelling, 1 step was not a compromise: 391 parts
     /// in all against 359 for 2 and 394 for 0; fandisk 17 → 47, bunny 38 → 32.)
     #[serde(default = "two_steps")]
     pub recentre_later_rounds: usize,
@@ -290,6 +291,9 @@ pub struct Timings {
     pub certify: f64,
     pub leftovers: f64,
     pub merge: f64,
+    /// Recentring steps, with the global rounds computed alongside them (see step 4 of the
+    /// module doc; such a round's own stages are then not in `leftovers`, `dependency` and
+    /// `grow`).
     pub recentre: f64,
     pub centres: f64,
     #[serde(default)]
@@ -542,35 +546,14 @@ fn next_round(
     stop: &AtomicBool,
 ) -> Option<NextRound> {
     let t = Instant::now();
-    let n = ed.mesh.tets.len();
     let min_tets = if guarded {
         opts.global_min_tets.max(1)
     } else {
         1
     };
-    let choices = {
-        let vtx = ed.mesh.vertex_tets();
-        let on_boundary = boundary_vertex_flags(ed);
-        let comps: Vec<Vec<u32>> = leftovers::components(&ed.neighbors, colour)
-            .into_iter()
-            .filter(|c| c.len() >= min_tets)
-            .collect();
-        let mut local = vec![NONE; n];
-        for c in &comps {
-            for (i, &tt) in c.iter().enumerate() {
-                local[tt as usize] = i as u32;
-            }
-        }
-        let picker = leftovers::Picker {
-            ctx: context(ed, Some(&vtx)),
-            vertex_tets: &vtx,
-            on_boundary: &on_boundary,
-            rule: opts.rule,
-            strict: opts.strict,
-            max_candidates: opts.leftover_candidates,
-        };
-        leftovers::choose_global(&picker, &comps, &local, colour, min_tets)
-    };
+    let choices = with_leftovers(ed, colour, opts, min_tets, |picker, comps, local| {
+        leftovers::choose_global(picker, comps, local, colour, min_tets)
+    });
     if choices.is_empty() || stop.load(Ordering::Relaxed) {
         return None;
     }
@@ -653,15 +636,16 @@ fn certify_and_repair(
     (repaired, removed)
 }
 
-/// Leftover components (at least `min_tets` tets) and, for each, a greedy cover of its tets
-/// by guards inside it (at most `max_picks`). Choices are in component order.
-fn choose_leftover_guards(
+/// `f` applied to a guard picker over `ed`, the leftover components of `colour` with at least
+/// `min_tets` tets (ascending tets, in [`leftovers::components`] order), and each tet's
+/// position in its component (`NONE` outside them).
+fn with_leftovers<R>(
     ed: &MeshEditor,
     colour: &[u32],
     opts: &Options,
     min_tets: usize,
-    max_picks: usize,
-) -> Vec<leftovers::Choice> {
+    f: impl FnOnce(&leftovers::Picker, &[Vec<u32>], &[u32]) -> R,
+) -> R {
     let vt = ed.mesh.vertex_tets();
     let on_boundary = boundary_vertex_flags(ed);
     let comps: Vec<Vec<u32>> = leftovers::components(&ed.neighbors, colour)
@@ -674,20 +658,33 @@ fn choose_leftover_guards(
             local[t as usize] = i as u32;
         }
     }
-    let ctx = context(ed, Some(&vt));
     let picker = leftovers::Picker {
-        ctx,
+        ctx: context(ed, Some(&vt)),
         vertex_tets: &vt,
         on_boundary: &on_boundary,
         rule: opts.rule,
         strict: opts.strict,
         max_candidates: opts.leftover_candidates,
     };
-    let choices: Vec<Vec<leftovers::Choice>> = comps
-        .par_iter()
-        .map(|c| leftovers::choose(&picker, c, &local, max_picks))
-        .collect();
-    choices.into_iter().flatten().collect()
+    f(&picker, &comps, &local)
+}
+
+/// Leftover components (at least `min_tets` tets) and, for each, a greedy cover of its tets
+/// by guards inside it (at most `max_picks`). Choices are in component order.
+fn choose_leftover_guards(
+    ed: &MeshEditor,
+    colour: &[u32],
+    opts: &Options,
+    min_tets: usize,
+    max_picks: usize,
+) -> Vec<leftovers::Choice> {
+    with_leftovers(ed, colour, opts, min_tets, |picker, comps, local| {
+        let choices: Vec<Vec<leftovers::Choice>> = comps
+            .par_iter()
+            .map(|c| leftovers::choose(picker, c, local, max_picks))
+            .collect();
+        choices.into_iter().flatten().collect()
+    })
 }
 
 /// Tets per part `0..np` (every tet coloured).
@@ -1178,6 +1175,7 @@ fn finish(
     let pre = certify::audit(&ed.mesh, &ed.neighbors, &part_of_tet, &positions, None);
     let tets_of = merge::part_tets(&part_of_tet, order.len());
     let centre_list: Vec<Option<(Point, CentreSource, f64)>> = (0..order.len())
+        .into_par_iter()
         .map(|p| {
             let faces = certify::boundary_faces(&ed.mesh, &ed.neighbors, &tets_of[p], |tt| {
                 part_of_tet[tt as usize] == p as u32

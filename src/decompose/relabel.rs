@@ -5,8 +5,28 @@
 //! no neighbour can take the pocket's tets as they are (module `absorb`). But the neighbours'
 //! interfaces near the pocket are staircases that could run differently: [`dissolve`] lets
 //! the tets of a *window* (the pocket and a few face rings of its neighbours' tets around it)
-//! change hands among those neighbours, and asks a 0/1 program for a labelling in which the
-//! pocket is gone and every part keeps its witnesses strictly inside its outward faces.
+//! change hands among those neighbours, and looks for a labelling in which the pocket is gone
+//! and every part keeps its witnesses strictly inside its outward faces.
+//!
+//! The labelling problem: each window tet takes one label among the parts in the window (the
+//! pocket's own excluded); a label is *not allowed* for a tet when a face of it on the solid's
+//! boundary, or shared with a tet that keeps its label `q ≠ p`, would not separate the
+//! witnesses (each strictly on its own side, or `p`'s strictly inside a boundary face); two
+//! window tets sharing a face may take different labels only if that face separates them. It
+//! is solved in three steps, all on the same exact separation tests:
+//! 1. arc consistency over the window faces ([`arc_consistent`]) drops every label that no
+//!    labelling can give a tet, which proves most infeasible windows infeasible by itself;
+//! 2. a depth-first search that maintains arc consistency ([`search`]: the tet with the
+//!    fewest labels first, its current label first) finds a labelling or proves there is
+//!    none, within [`SEARCH_BUDGET`] choices;
+//! 3. only when the search gives up, a 0/1 program (below) on the tets with more than one
+//!    label left.
+//!
+//! Measured on the 8 shared models: the search decides every window (on rocker-arm, horse,
+//! armadillo and spot in at most 57 choices; the MIP was never needed there), relabelling
+//! takes 2.05 → 0.58 s in all (rocker-arm 0.22 → 0.04 s, horse 0.48 → 0.07 s) and the parts
+//! go 270 → 269 (spot 17 → 16); the 4 shared tet meshes keep their 73 parts. (Arc
+//! consistency alone, before the search, had taken the MIPs from 7.4 to 2.1 s.)
 //!
 //! The program (HiGHS MIP): a column `x[t, p]` per window tet `t` and label `p` among the parts
 //! in the window (the pocket's own excluded); `Σ_p x[t, p] = 1`; a column is fixed to 0 when a
@@ -15,18 +35,13 @@
 //! inside a boundary face); for two window tets `t, u` sharing a face and each label `a` of
 //! `t`, `x[t, a] + Σ_b x[u, b] ≤ 1` over the labels `b ≠ a` that face does not separate from
 //! `a` (and the same from `u`'s side: the pairwise exclusions, aggregated, since `u` holds one
-//! label). Before the solver, arc consistency over the window faces ([`arc_consistent`], the
-//! same exact tests) drops every label that no labelling can give a tet: it proves most
-//! infeasible windows infeasible by itself, and the tets it leaves with one label are fixed,
-//! so only the others get columns (rocker-arm: the largest program 1,513 → 964 open tets,
-//! relabelling 0.58 → 0.26 s; over the 8 models 7.4 → 2.1 s, the same part counts), and
-//! HiGHS then runs without presolve (rocker-arm 0.26 → 0.22 s). The objective counts tets
-//! that change label (fewer changes are preferred, but the first feasible labelling is
-//! taken). Every separation test is an exact `orient3d` sign on
-//! every witness; the solver only searches. Its answer is rounded and then *re-verified*
-//! exactly, face by face, and every part whose tets changed must still be face-connected;
-//! otherwise nothing changes. Windows grow ([`RINGS`]) until one works, the largest fails, or
-//! the program would exceed [`MAX_COLUMNS`] columns.
+//! label). HiGHS runs without presolve (after arc consistency it finds little). The objective
+//! counts tets that change label (fewer changes are preferred, but the first feasible
+//! labelling is taken). Every separation test is an exact `orient3d` sign on every witness;
+//! the search and the solver only search. Its answer is rounded and then *re-verified* exactly, face by face, and
+//! every part whose tets changed must still be face-connected; otherwise nothing changes.
+//! Windows grow ([`RINGS`]) until one works, the largest fails, or the program would exceed
+//! [`MAX_COLUMNS`] columns.
 //!
 //! Guarantees: the mesh is not touched (no vertex is added, no tet split); each part keeps its
 //! witnesses (guard and verified centre) strictly inside every outward face, so a part that
@@ -41,14 +56,14 @@
 //!
 //! | model | parts | dissolved | s |
 //! |---|---|---|---|
-//! | armadillo | 131 → 101 | 50 | 0.7 |
-//! | bunny | 38 → 31 | 13 | 0.2 |
-//! | cheburashka | 24 → 20 | 7 | 0.1 |
-//! | fandisk | 17 → 13 | 5 | 0.1 |
-//! | homer | 41 → 34 | 15 | 0.1 |
-//! | horse | 49 → 29 | 30 | 0.5 |
-//! | rocker-arm | 34 → 25 | 11 | 0.2 |
-//! | spot | 25 → 17 | 15 | 0.2 |
+//! | armadillo | 131 → 101 | 49 | 0.23 |
+//! | bunny | 38 → 31 | 13 | 0.08 |
+//! | cheburashka | 24 → 20 | 7 | 0.02 |
+//! | fandisk | 17 → 13 | 5 | 0.04 |
+//! | homer | 41 → 34 | 15 | 0.06 |
+//! | horse | 49 → 29 | 29 | 0.07 |
+//! | rocker-arm | 34 → 25 | 11 | 0.04 |
+//! | spot | 25 → 16 | 16 | 0.04 |
 //!
 //! (More parts dissolve than the count drops by: the parts around a dissolved one change, and
 //! the merges after it find fewer pairs.) Medium parts (800–8,000 tets, from the global rounds)
@@ -56,14 +71,15 @@
 //! size limit.
 //!
 //! Cost: per attempt O(w · l) exact tests for a window of `w` tets and `l` labels, arc
-//! consistency in O(w · l³), one MIP with at most [`MAX_COLUMNS`] columns (often none), and a connectivity check that searches outwards from
-//! the window only until the changed parts' tets near it are joined (it used to label the
-//! whole mesh per proposal: relabelling on horse 1.97 → 1.79 s, armadillo 3.56 → 3.22 s, the
-//! same decompositions); a millisecond to a few tenths of a second per small part, the time
-//! going to a few large MIPs. (Searching the small parts speculatively in parallel, applying the
-//! searches in order when nothing they read had changed, gave the same results but no
-//! speed: one or two MIPs of ~0.45 s dominated, before arc consistency, and searching all
-//! parts up front went stale.)
+//! consistency in O(w · l²), a search of at most [`SEARCH_BUDGET`] choices (each O(w) to pick
+//! a tet, plus propagation), only if it gives up one MIP with at most [`MAX_COLUMNS`]
+//! columns, and a connectivity check that searches outwards from the window only until the
+//! changed parts' tets near it are joined (it used to label the whole mesh per proposal:
+//! relabelling on horse 1.97 → 1.79 s, armadillo 3.56 → 3.22 s, the same decompositions);
+//! milliseconds per small part. (Searching the small parts speculatively in parallel,
+//! applying the searches in order when nothing they read had changed, gave the same results
+//! but no speed: one or two MIPs of ~0.45 s dominated then, before arc consistency and the
+//! search, and searching all parts up front went stale.)
 
 use super::absorb::face_ok;
 use super::insert::MeshEditor;
@@ -77,6 +93,9 @@ pub(crate) const RINGS: [usize; 3] = [4, 8, 12];
 /// Largest program handed to the MIP: window tets × labels (beyond it a feasible labelling
 /// can take HiGHS seconds to find; horse: 10 s for 2187 tets × 7 labels).
 pub(crate) const MAX_COLUMNS: usize = 8_000;
+/// Choices the labelling search may try before the MIP takes over (a work limit, so the
+/// answer is deterministic).
+const SEARCH_BUDGET: usize = 20_000;
 /// Branch-and-bound node limit per MIP (a work limit, so the answer is deterministic).
 const MAX_NODES: i32 = 2_000;
 
@@ -107,6 +126,18 @@ pub(crate) fn dissolve(
     colour: &mut [u32],
     witnesses: &[Vec<Point>],
     part: u32,
+) -> Result<Option<usize>> {
+    dissolve_within(ed, colour, witnesses, part, Some(SEARCH_BUDGET))
+}
+
+/// [`dissolve`] with `budget` choices for the labelling search; `None`: no arc consistency
+/// and no search, the MIP decides on every window tet (to test the program on its own).
+fn dissolve_within(
+    ed: &MeshEditor,
+    colour: &mut [u32],
+    witnesses: &[Vec<Point>],
+    part: u32,
+    budget: Option<usize>,
 ) -> Result<Option<usize>> {
     let n = ed.mesh.tets.len();
     let members: Vec<usize> = (0..n).filter(|&t| colour[t] == part).collect();
@@ -152,7 +183,13 @@ pub(crate) fn dissolve(
         if window.len() * labels.len() > MAX_COLUMNS {
             break;
         }
-        let sol = solve(ed, colour, witnesses, part, &labels, &window, &in_window)?;
+        let win = Window {
+            part,
+            labels: &labels,
+            tets: &window,
+            in_window: &in_window,
+        };
+        let sol = solve(ed, colour, witnesses, &win, budget)?;
         if let Some(new) = sol {
             if verify(ed, colour, witnesses, &window, &new) && connected(ed, colour, &window, &new)
             {
@@ -179,11 +216,10 @@ fn solve(
     ed: &MeshEditor,
     colour: &[u32],
     witnesses: &[Vec<Point>],
-    part: u32,
-    labels: &[u32],
-    window: &[usize],
-    in_window: &[bool],
+    win: &Window,
+    budget: Option<usize>,
 ) -> Result<Option<Vec<u32>>> {
+    let (part, labels, window, in_window) = (win.part, win.labels, win.tets, win.in_window);
     let nl = labels.len();
     let pos: BTreeMap<usize, usize> = window.iter().enumerate().map(|(k, &t)| (t, k)).collect();
     // ok[k][i][l]: label l's witnesses strictly inside face i of window tet k.
@@ -240,16 +276,51 @@ fn solve(
             faces.push((k, i, m, slot_of(ed, u as usize, t)));
         }
     }
-    if allowed.iter().any(|a| !a.iter().any(|&x| x))
-        || !arc_consistent(&mut allowed, &ok, &faces, &faces_of)
-    {
+    let win = Faces {
+        ok: &ok,
+        faces: &faces,
+        faces_of: &faces_of,
+    };
+    if allowed.iter().any(|a| !a.iter().any(|&x| x)) {
         return Ok(None);
+    }
+    let reduce = budget.is_some();
+    if reduce && !arc_consistent(&mut allowed, &win) {
+        return Ok(None);
+    }
+    // A labelling by search first; the MIP only when the search gives up.
+    let prefer: Vec<Option<usize>> = window
+        .iter()
+        .map(|&t| labels.iter().position(|&p| p == colour[t]))
+        .collect();
+    let mut found = allowed.clone();
+    let mut budget = budget.unwrap_or(0);
+    let outcome = if reduce {
+        search(&mut found, &win, &prefer, &mut budget)
+    } else {
+        Search::GaveUp
+    };
+    match outcome {
+        Search::Found => {
+            let mut new = vec![part; window.len()];
+            for (k, a) in found.iter().enumerate() {
+                match a.iter().position(|&x| x) {
+                    Some(l) => new[k] = labels[l],
+                    None => return Ok(None),
+                }
+            }
+            return Ok(Some(new));
+        }
+        Search::None => return Ok(None),
+        Search::GaveUp => {}
     }
     // Tets left with one label keep it; only the others are the program's.
     let mut new = vec![part; window.len()];
+    // (Without arc consistency every tet is the program's: a closed tet's neighbours could
+    // still hold labels its own contradicts.)
     let open: Vec<bool> = allowed
         .iter()
-        .map(|a| a.iter().filter(|&&x| x).count() > 1)
+        .map(|a| !reduce || a.iter().filter(|&&x| x).count() > 1)
         .collect();
     for (k, a) in allowed.iter().enumerate() {
         if !open[k] {
@@ -341,36 +412,60 @@ fn solve(
 /// has an allowed label `a` it is compatible with (`a == b`, or the face separates `a` from
 /// `b`: `ok` on both sides). Removing unsupported labels loses no labelling, since every
 /// labelling satisfies every face. `false` when some tet is left with no label (no labelling
-/// exists). Cost: O(f · l²) per revision for f faces and l labels, each tet revised at most
-/// once per label it loses.
-fn arc_consistent(
+/// exists). Cost: O(l) per revision of a face for `l` labels; a tet is queued again only when
+/// it loses a label, so O(w · l²) in all for `w` tets.
+fn arc_consistent(allowed: &mut [Vec<bool>], win: &Faces) -> bool {
+    let all: Vec<usize> = (0..allowed.len()).collect();
+    propagate(allowed, win, &all, &mut Vec::new())
+}
+
+/// The window's faces and separation table, as arc consistency and the search read them.
+struct Faces<'a> {
+    /// `ok[k][i][l]`: label `l`'s witnesses strictly inside face `i` of window tet `k`.
+    ok: &'a [[Vec<bool>; 4]],
+    /// (k, i, m, j): window tets `k` and `m` share face `i` of `k`, face `j` of `m`.
+    faces: &'a [(usize, usize, usize, usize)],
+    /// The faces of each window tet (indices into `faces`).
+    faces_of: &'a [Vec<u32>],
+}
+
+/// [`arc_consistent`] from the tets `start` only (the others are consistent already), each
+/// removed (tet, label) pushed onto `trail` so that a search can undo it.
+fn propagate(
     allowed: &mut [Vec<bool>],
-    ok: &[[Vec<bool>; 4]],
-    faces: &[(usize, usize, usize, usize)],
-    faces_of: &[Vec<u32>],
+    win: &Faces,
+    start: &[usize],
+    trail: &mut Vec<(usize, usize)>,
 ) -> bool {
     let nl = allowed.first().map_or(0, |a| a.len());
-    let mut queued = vec![true; allowed.len()];
-    let mut queue: VecDeque<usize> = (0..allowed.len()).collect();
+    let mut queued = vec![false; allowed.len()];
+    let mut queue: VecDeque<usize> = VecDeque::new();
+    for &k in start {
+        if !queued[k] {
+            queued[k] = true;
+            queue.push_back(k);
+        }
+    }
     while let Some(k) = queue.pop_front() {
         queued[k] = false;
         // Revise every neighbour of k against k's labels.
-        for &f in &faces_of[k] {
-            let (a_t, a_i, b_t, b_i) = faces[f as usize];
+        for &f in &win.faces_of[k] {
+            let (a_t, a_i, b_t, b_i) = win.faces[f as usize];
             let (src, si, dst, di) = if a_t == k {
                 (a_t, a_i, b_t, b_i)
             } else {
                 (b_t, b_i, a_t, a_i)
             };
-            let src_ok = (0..nl).any(|a| allowed[src][a] && ok[src][si][a]);
+            let src_ok = (0..nl).any(|a| allowed[src][a] && win.ok[src][si][a]);
             let mut changed = false;
             for b in 0..nl {
                 if !allowed[dst][b] {
                     continue;
                 }
-                let supported = allowed[src][b] || (src_ok && ok[dst][di][b]);
+                let supported = allowed[src][b] || (src_ok && win.ok[dst][di][b]);
                 if !supported {
                     allowed[dst][b] = false;
+                    trail.push((dst, b));
                     changed = true;
                 }
             }
@@ -386,6 +481,76 @@ fn arc_consistent(
         }
     }
     true
+}
+
+/// A relabelling window: the part to dissolve, the labels it may be shared among, the window
+/// tets (ascending rings around the part) and a flag per mesh tet.
+struct Window<'a> {
+    part: u32,
+    labels: &'a [u32],
+    tets: &'a [usize],
+    in_window: &'a [bool],
+}
+
+/// What the labelling search found.
+#[derive(Debug, PartialEq)]
+enum Search {
+    /// Every tet has one label left: a labelling (arc consistency makes every face hold).
+    Found,
+    /// The search was exhausted: no labelling exists.
+    None,
+    /// The node budget ran out first.
+    GaveUp,
+}
+
+/// Depth-first search for a labelling, maintaining arc consistency (each choice is propagated
+/// with [`propagate`] and undone on failure): the open tet with the fewest labels first (ties:
+/// lowest index), its current label first (`prefer`, so fewer tets change), then ascending.
+/// At most `budget` choices are tried; `allowed` holds the labelling when `Found` (otherwise
+/// it is restored). Deterministic: no randomness, no time limit.
+fn search(
+    allowed: &mut [Vec<bool>],
+    win: &Faces,
+    prefer: &[Option<usize>],
+    budget: &mut usize,
+) -> Search {
+    let pick = (0..allowed.len())
+        .map(|k| (allowed[k].iter().filter(|&&x| x).count(), k))
+        .filter(|&(c, _)| c > 1)
+        .min();
+    let Some((_, k)) = pick else {
+        return Search::Found;
+    };
+    let nl = allowed[k].len();
+    let order: Vec<usize> = prefer[k]
+        .filter(|&l| allowed[k][l])
+        .into_iter()
+        .chain((0..nl).filter(|&l| allowed[k][l] && Some(l) != prefer[k]))
+        .collect();
+    let mut trail: Vec<(usize, usize)> = Vec::new();
+    for l in order {
+        if *budget == 0 {
+            return Search::GaveUp;
+        }
+        *budget -= 1;
+        trail.clear();
+        for b in 0..nl {
+            if b != l && allowed[k][b] {
+                allowed[k][b] = false;
+                trail.push((k, b));
+            }
+        }
+        if propagate(allowed, win, &[k], &mut trail) {
+            match search(allowed, win, prefer, budget) {
+                Search::None => {}
+                done => return done,
+            }
+        }
+        for &(t, b) in trail.iter().rev() {
+            allowed[t][b] = true;
+        }
+    }
+    Search::None
 }
 
 /// For each label `a` of one tet (columns `own`): `own[a] + Σ other[b] ≤ 1` over the labels `b`
@@ -567,6 +732,21 @@ mod tests {
         }
     }
 
+    /// The program on its own (no arc consistency, no search: the MIP that takes over when the
+    /// search gives up) dissolves the pocket too, with both parts certified and strict.
+    #[test]
+    fn the_program_alone_dissolves_the_pocket() {
+        let (m, mut colour, w) = pocket();
+        let ed = MeshEditor::new(&m, m.adjacency().unwrap().neighbors);
+        let changed = dissolve_within(&ed, &mut colour, &w, 2, None).unwrap();
+        assert!(changed.is_some(), "the pocket can be shared along x = 1");
+        assert!(!colour.contains(&2), "the pocket is gone");
+        let certs = certify::certify(&m, &colour, &[w[0][0], w[1][0]]).unwrap();
+        for c in &certs {
+            assert!(c.certified && c.strict, "{c:?}");
+        }
+    }
+
     /// The local connectivity check agrees with whole-mesh components on slabs cut through a
     /// part (disconnecting it) and on changes that keep every part whole.
     #[test]
@@ -673,18 +853,24 @@ mod tests {
     }
 
     proptest::proptest! {
-        /// Arc consistency against brute force on random toy windows (up to 6 tets, 3 labels,
-        /// random faces and separations): it never removes a label some labelling uses, and it
-        /// reports "none" only when no labelling exists.
+        /// Arc consistency and the labelling search against brute force on random toy windows
+        /// (up to 6 tets, 3 labels, random faces and separations): arc consistency never
+        /// removes a label some labelling uses and reports "none" only when no labelling
+        /// exists; the search finds a valid labelling exactly when one exists.
         #[test]
         fn arc_consistency_loses_no_labelling(
             nt in 2usize..=6,
             nl in 2usize..=3,
-            edges in proptest::collection::vec((0usize..6, 0usize..6, 0usize..4, 0usize..4), 1..10),
+            edges in proptest::collection::vec(
+                (0usize..6, 0usize..6, 0usize..4, 0usize..4),
+                1..10,
+            ),
             bits in proptest::collection::vec(proptest::bool::ANY, 6 * 4 * 3 + 6 * 3),
         ) {
             let ok: Vec<[Vec<bool>; 4]> = (0..nt)
-                .map(|k| std::array::from_fn(|i| (0..nl).map(|l| bits[(k * 4 + i) * 3 + l]).collect()))
+                .map(|k| {
+                    std::array::from_fn(|i| (0..nl).map(|l| bits[(k * 4 + i) * 3 + l]).collect())
+                })
                 .collect();
             let mut allowed: Vec<Vec<bool>> = (0..nt)
                 .map(|k| (0..nl).map(|l| bits[72 + k * 3 + l] || l == k % nl).collect())
@@ -713,14 +899,44 @@ mod tests {
                     }
                 }
             }
-            let consistent = arc_consistent(&mut allowed, &ok, &faces, &faces_of);
+            let original = allowed.clone();
+            let win = Faces {
+                ok: &ok,
+                faces: &faces,
+                faces_of: &faces_of,
+            };
+            let consistent = arc_consistent(&mut allowed, &win);
             if any {
                 proptest::prop_assert!(consistent);
+            }
+            // The search on top: a labelling within the original labels that satisfies every
+            // face when one exists, "none" only when none does.
+            if consistent {
+                let mut found = allowed.clone();
+                let prefer: Vec<Option<usize>> = (0..nt).map(|k| Some((k + 1) % nl)).collect();
+                let outcome = search(&mut found, &win, &prefer, &mut usize::MAX.clone());
+                proptest::prop_assert_eq!(outcome == Search::Found, any);
+                if outcome == Search::Found {
+                    let lab: Vec<usize> = found
+                        .iter()
+                        .map(|a| a.iter().position(|&x| x).unwrap())
+                        .collect();
+                    proptest::prop_assert!(found.iter().all(|a| a.iter().filter(|&&x| x).count() == 1));
+                    proptest::prop_assert!((0..nt).all(|k| original[k][lab[k]]));
+                    proptest::prop_assert!(satisfies(&lab, &ok, &faces));
+                } else {
+                    proptest::prop_assert_eq!(&found, &allowed, "restored");
+                }
             }
             if consistent {
                 for k in 0..nt {
                     for l in 0..nl {
-                        proptest::prop_assert!(!usable[k][l] || allowed[k][l], "tet {} lost label {}", k, l);
+                        proptest::prop_assert!(
+                            !usable[k][l] || allowed[k][l],
+                            "tet {} lost label {}",
+                            k,
+                            l
+                        );
                     }
                 }
             }
