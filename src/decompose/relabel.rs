@@ -507,7 +507,9 @@ enum Search {
 /// with [`propagate`] and undone on failure): the open tet with the fewest labels first (ties:
 /// lowest index), its current label first (`prefer`, so fewer tets change), then ascending.
 /// At most `budget` choices are tried; `allowed` holds the labelling when `Found` (otherwise
-/// it is restored). Deterministic: no randomness, no time limit.
+/// it is restored). Deterministic: no randomness, no time limit. Recursive: the depth is at
+/// most the number of tets with more than one label, at most [`MAX_COLUMNS`] / 2 (a window
+/// with more columns is never searched), a few hundred bytes of stack per level.
 fn search(
     allowed: &mut [Vec<bool>],
     win: &Faces,
