@@ -301,16 +301,8 @@ fn solve(
         Search::GaveUp
     };
     match outcome {
-        Search::Found => {
-            let mut new = vec![part; window.len()];
-            for (k, a) in found.iter().enumerate() {
-                match a.iter().position(|&x| x) {
-                    Some(l) => new[k] = labels[l],
-                    None => return Ok(None),
-                }
-            }
-            return Ok(Some(new));
-        }
+        // Every tet has one label left: the closed tets below are the whole labelling.
+        Search::Found => allowed = found,
         Search::None => return Ok(None),
         Search::GaveUp => {}
     }
