@@ -9,7 +9,8 @@
 //! the same mesh (median of 5), so the numbers survive a noisy shared machine.
 //!
 //! Also timed (median of 3): the fast setting, `recentre_later_rounds = 0` (recentring only
-//! after the first growth); and one run without relabelling (`relabel = false`).
+//! after the first growth); one run without relabelling (`relabel = false`) and one without
+//! unblocking (`unblock = false`: recentring to the Chebyshev centre only).
 //!
 //! Run: `cargo bench --bench decompose` (`STARDEC_BENCH_QUICK=1` skips the variants).
 
@@ -100,6 +101,11 @@ fn main() {
     println!("  stats {:?}", d.stats);
     println!("  timings {:?}", d.timings);
     let relabelled = d.stats.relabelled_parts;
+    let (parts_default, globals_default, recentred_default) = (
+        d.parts.len(),
+        d.stats.global_guards,
+        d.stats.recentred_leftover_tets,
+    );
     // The fast setting: recentring only after the first growth (target ≤ 2 s).
     let fast = Options {
         recentre_later_rounds: 0,
@@ -135,6 +141,22 @@ fn main() {
         tn / t,
         d.parts.len(),
         relabelled
+    );
+    // Without unblocking (recentring to the Chebyshev centre only): what it costs and gives.
+    let (tu, du) = run(&Options {
+        unblock: false,
+        ..Options::default()
+    });
+    println!(
+        "without unblocking (one run): {:.3} s = {:.2}x default; {} parts, {} global guards, {} tets left after the first growth's recentring (default run: {} parts, {} global guards, {} tets)",
+        tu,
+        tu / t,
+        du.parts.len(),
+        du.stats.global_guards,
+        du.stats.recentred_leftover_tets,
+        parts_default,
+        globals_default,
+        recentred_default
     );
     if std::env::var("STARDEC_BENCH_QUICK").is_ok() {
         return;

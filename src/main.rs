@@ -159,6 +159,11 @@ struct PipelineArgs {
     /// decomposition time by about a third for somewhat more parts.
     #[arg(long, default_value_t = 2)]
     recentre_later_rounds: usize,
+    /// Decomposition: recentring moves each guard to its part's Chebyshev kernel centre only,
+    /// not to the kernel point that clears the most back-facing boundary faces blocking it;
+    /// gives more parts on most shared models.
+    #[arg(long)]
+    no_unblock: bool,
     /// Decomposition: do not offer leftover tets to the parts around them (whole or split
     /// 1 → 4 among them) before they get guards of their own; gives more small parts.
     #[arg(long)]
@@ -525,6 +530,7 @@ fn run_options(pipe: &PipelineArgs, method: Option<&str>) -> Result<(RunOptions,
     o.guard.time_limit = Some(pipe.time_limit);
     o.decompose.recentre_rounds = pipe.recentre_rounds;
     o.decompose.recentre_later_rounds = pipe.recentre_later_rounds;
+    o.decompose.unblock = !pipe.no_unblock;
     o.decompose.absorb = !pipe.no_absorb;
     o.decompose.relabel = !pipe.no_relabel;
     o.candidates.source = match pipe.candidates.as_str() {

@@ -427,9 +427,11 @@ fn json_round_trip_reverifies() {
     assert!(rep.ok, "{rep:?}");
 }
 
-/// The hard part of the shared tet mesh `cheburashka.msh` (part 8 today): decomposed by the
-/// default pipeline, the part whose guard is nearest to where that part's guard is. Read
-/// from `../shared/` (never copied into the repository); panics when it is missing.
+/// The hard part of the shared tet mesh `cheburashka.msh` (part 8): decomposed by the
+/// default pipeline with recentring to Chebyshev centres only (`unblock: false`, the
+/// decomposition this part was found in), the part whose guard is nearest to where that
+/// part's guard is. Read from `../shared/` (never copied into the repository); panics when it
+/// is missing.
 fn cheburashka_msh_part() -> (TetMesh, u32) {
     use stardec::pipeline::{self, RunOptions, Stage};
     let path = concat!(
@@ -443,10 +445,11 @@ fn cheburashka_msh_part() -> (TetMesh, u32) {
         path.display()
     );
     let mesh = stardec::io::read_tet_mesh(path).unwrap();
-    let opts = RunOptions {
+    let mut opts = RunOptions {
         until: Some(Stage::Decompose),
         ..Default::default()
     };
+    opts.decompose.unblock = false;
     let run = pipeline::run(
         stardec::io::Input::Tets(mesh),
         &opts,

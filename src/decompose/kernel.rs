@@ -34,55 +34,86 @@ pub(crate) fn verified_centre(
     })
 }
 
-/// Proposed Chebyshev centre and radius of the polyhedron `{x : x on the inner side of every
-/// face}` for outward faces `faces`, or `None` when the LP fails or the radius is not
-/// positive.
-pub(crate) fn chebyshev_centre(mesh: &TetMesh, faces: &[[u32; 3]]) -> Option<(Point, f64)> {
-    if faces.len() < 4 {
-        return None;
+/// The LP frame of a part: coordinates centred on its faces' bounding box and scaled to unit
+/// size, so that HiGHS's absolute tolerances are relative to the part.
+struct Frame {
+    o: Point,
+    s: f64,
+}
+
+impl Frame {
+    fn of(mesh: &TetMesh, faces: &[[u32; 3]]) -> Option<Frame> {
+        let bbox = Aabb::of_points(
+            faces
+                .iter()
+                .flat_map(|f| f.iter().map(|&v| &mesh.positions[v as usize])),
+        );
+        let s = 0.5 * bbox.diagonal();
+        (s > 0.0 && s.is_finite()).then(|| Frame {
+            o: bbox.center(),
+            s,
+        })
     }
-    let bbox = Aabb::of_points(
-        faces
-            .iter()
-            .flat_map(|f| f.iter().map(|&v| &mesh.positions[v as usize])),
-    );
-    let o = bbox.center();
-    let s = 0.5 * bbox.diagonal();
-    if !(s > 0.0 && s.is_finite()) {
-        return None;
-    }
-    let scaled = |v: u32| -> Point {
-        let p = &mesh.positions[v as usize];
+
+    fn scaled(&self, mesh: &TetMesh, v: u32) -> Point {
+        let (p, o, s) = (&mesh.positions[v as usize], &self.o, self.s);
         [(p[0] - o[0]) / s, (p[1] - o[1]) / s, (p[2] - o[2]) / s]
-    };
-    // Rows (unit normal, offset), deduplicated exactly on their f64 values.
-    let mut rows: Vec<([f64; 3], f64)> = Vec::with_capacity(faces.len());
-    for f in faces {
-        let (a, b, c) = (scaled(f[0]), scaled(f[1]), scaled(f[2]));
+    }
+
+    fn unscaled(&self, x: &[f64]) -> Point {
+        let (o, s) = (&self.o, self.s);
+        [o[0] + s * x[0], o[1] + s * x[1], o[2] + s * x[2]]
+    }
+
+    /// The row `u · x ≤ b` of the inner side of outward face `f` (unit normal `u`, offset from
+    /// the face centroid: more symmetric rounding than a single vertex); `None` when `f` is
+    /// degenerate in floating point.
+    fn row(&self, mesh: &TetMesh, f: &[u32; 3]) -> Option<([f64; 3], f64)> {
+        let (a, b, c) = (
+            self.scaled(mesh, f[0]),
+            self.scaled(mesh, f[1]),
+            self.scaled(mesh, f[2]),
+        );
         let n = cross(&sub(&b, &a), &sub(&c, &a));
         let len = dot(&n, &n).sqrt();
         if !(len > 0.0 && len.is_finite()) {
-            continue;
+            return None;
         }
         let u = [n[0] / len, n[1] / len, n[2] / len];
-        // Offset from the face centroid (more symmetric rounding than a single vertex).
         let m = [
             (a[0] + b[0] + c[0]) / 3.0,
             (a[1] + b[1] + c[1]) / 3.0,
             (a[2] + b[2] + c[2]) / 3.0,
         ];
-        rows.push((u, dot(&u, &m)));
+        Some((u, dot(&u, &m)))
     }
-    rows.sort_by(|x, y| {
-        x.0[0]
-            .total_cmp(&y.0[0])
-            .then(x.0[1].total_cmp(&y.0[1]))
-            .then(x.0[2].total_cmp(&y.0[2]))
-            .then(x.1.total_cmp(&y.1))
-    });
-    rows.dedup();
-    // Row generation: solve on a working set, add the rows the solution violates most,
-    // repeat. A relaxation's optimum that satisfies every row is the full LP's optimum.
+
+    /// The rows of `faces`, deduplicated exactly on their f64 values (sorted).
+    fn rows(&self, mesh: &TetMesh, faces: &[[u32; 3]]) -> Vec<([f64; 3], f64)> {
+        let mut rows: Vec<([f64; 3], f64)> =
+            faces.iter().filter_map(|f| self.row(mesh, f)).collect();
+        rows.sort_by(|x, y| {
+            x.0[0]
+                .total_cmp(&y.0[0])
+                .then(x.0[1].total_cmp(&y.0[1]))
+                .then(x.0[2].total_cmp(&y.0[2]))
+                .then(x.1.total_cmp(&y.1))
+        });
+        rows.dedup();
+        rows
+    }
+}
+
+/// Row generation over `rows` (`u · x + r_coef · r ≤ b − offset`): solve on a working set,
+/// add the rows the solution violates most, repeat; a relaxation's optimum that satisfies
+/// every row is the full program's optimum. `solve(idx)` solves on the rows `idx` and returns
+/// the solution (x, y, z, r).
+fn generate_rows(
+    rows: &[([f64; 3], f64)],
+    r_coef: f64,
+    offset: f64,
+    mut solve: impl FnMut(&[usize]) -> Option<[f64; 4]>,
+) -> Option<[f64; 4]> {
     let m = rows.len();
     let mut active = vec![false; m];
     let stride = (m / INITIAL_ROWS).max(1);
@@ -91,25 +122,18 @@ pub(crate) fn chebyshev_centre(mesh: &TetMesh, faces: &[[u32; 3]]) -> Option<(Po
     }
     for _ in 0..MAX_ITERATIONS {
         let idx: Vec<usize> = (0..m).filter(|&i| active[i]).collect();
-        let sol = solve(&rows, &idx)?;
+        let sol = solve(&idx)?;
         let mut violated: Vec<(f64, usize)> = (0..m)
             .filter(|&i| !active[i])
             .filter_map(|i| {
                 let (u, b) = &rows[i];
-                let lhs = u[0] * sol[0] + u[1] * sol[1] + u[2] * sol[2] + sol[3];
-                let excess = lhs - b;
+                let lhs = u[0] * sol[0] + u[1] * sol[1] + u[2] * sol[2] + r_coef * sol[3];
+                let excess = lhs - (b - offset);
                 (excess > 1e-12).then_some((excess, i))
             })
             .collect();
         if violated.is_empty() {
-            if sol[3].is_nan() || sol[3] <= 0.0 {
-                return None;
-            }
-            let c = [o[0] + s * sol[0], o[1] + s * sol[1], o[2] + s * sol[2]];
-            if !c.iter().all(|v| v.is_finite()) {
-                return None;
-            }
-            return Some((c, s * sol[3]));
+            return Some(sol);
         }
         violated.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
         for &(_, i) in violated.iter().take(ADD_ROWS) {
@@ -117,6 +141,81 @@ pub(crate) fn chebyshev_centre(mesh: &TetMesh, faces: &[[u32; 3]]) -> Option<(Po
         }
     }
     None
+}
+
+/// Proposed Chebyshev centre and radius of the polyhedron `{x : x on the inner side of every
+/// face}` for outward faces `faces`, or `None` when the LP fails or the radius is not
+/// positive.
+pub(crate) fn chebyshev_centre(mesh: &TetMesh, faces: &[[u32; 3]]) -> Option<(Point, f64)> {
+    if faces.len() < 4 {
+        return None;
+    }
+    let fr = Frame::of(mesh, faces)?;
+    let rows = fr.rows(mesh, faces);
+    let sol = generate_rows(&rows, 1.0, 0.0, |idx| solve(&rows, idx))?;
+    if sol[3].is_nan() || sol[3] <= 0.0 {
+        return None;
+    }
+    let c = fr.unscaled(&sol);
+    if !c.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    Some((c, fr.s * sol[3]))
+}
+
+/// Depth of the kernel points [`unblocking_point`] may use, as a fraction of the Chebyshev
+/// radius: they keep at least this distance from every kernel plane (a guard near its
+/// kernel's boundary casts long shadows, the reason for recentring at all).
+const UNBLOCK_DEPTH: f64 = 0.3;
+
+/// Margin, in the part's unit frame, by which [`unblocking_point`] asks to clear a blocker's
+/// plane (far above rounding, so the exact test then agrees with the LP).
+const UNBLOCK_MARGIN: f64 = 1e-6;
+
+/// A proposed point of the kernel of the part with outward faces `faces` that puts as many as
+/// it can of the outward faces `blockers` on their inner side: an L1 program, minimise
+/// `Σ s_f` subject to `u_f · x − s_f ≤ b_f − margin` for each blocker and
+/// `u · x ≤ b − depth · r` for each kernel face (`r`: the Chebyshev radius `radius`, `depth`:
+/// [`UNBLOCK_DEPTH`]). Its optimum tends to satisfy many blockers exactly (sparse slacks).
+/// Floating point, a proposal only: the caller verifies it exactly and counts the blockers it
+/// really clears. `None` without blockers or when the LP fails.
+pub(crate) fn unblocking_point(
+    mesh: &TetMesh,
+    faces: &[[u32; 3]],
+    blockers: &[[u32; 3]],
+    radius: f64,
+) -> Option<Point> {
+    if faces.len() < 4 || blockers.is_empty() {
+        return None;
+    }
+    let fr = Frame::of(mesh, faces)?;
+    let rows = fr.rows(mesh, faces);
+    let soft = fr.rows(mesh, blockers);
+    let depth = UNBLOCK_DEPTH * radius / fr.s;
+    if soft.is_empty() || !(depth > 0.0 && depth.is_finite()) {
+        return None;
+    }
+    let sol = generate_rows(&rows, 0.0, depth, |idx| {
+        let mut pb = RowProblem::default();
+        let x = pb.add_column(0.0, -2.0..=2.0);
+        let y = pb.add_column(0.0, -2.0..=2.0);
+        let z = pb.add_column(0.0, -2.0..=2.0);
+        for &i in idx {
+            let (u, b) = &rows[i];
+            pb.add_row(..=*b - depth, [(x, u[0]), (y, u[1]), (z, u[2])]);
+        }
+        for (u, b) in &soft {
+            let sl = pb.add_column(1.0, 0.0..=4.0);
+            pb.add_row(
+                ..=*b - UNBLOCK_MARGIN,
+                [(x, u[0]), (y, u[1]), (z, u[2]), (sl, -1.0)],
+            );
+        }
+        let cols = optimal_columns(&pb, Sense::Minimise)?;
+        (cols.len() >= 3).then(|| [cols[0], cols[1], cols[2], 0.0])
+    })?;
+    let p = fr.unscaled(&sol);
+    p.iter().all(|v| v.is_finite()).then_some(p)
 }
 
 /// Rows of the first working set.
@@ -137,21 +236,82 @@ pub(crate) fn solve(rows: &[([f64; 3], f64)], idx: &[usize]) -> Option<[f64; 4]>
         let (u, b) = &rows[i];
         pb.add_row(..=*b, [(x, u[0]), (y, u[1]), (z, u[2]), (r, 1.0)]);
     }
+    let cols = optimal_columns(&pb, Sense::Maximise)?;
+    (cols.len() == 4).then(|| [cols[0], cols[1], cols[2], cols[3]])
+}
+
+/// The column values of `pb`'s optimum (HiGHS, the process-wide thread count), or `None` when
+/// the solve fails or is not optimal.
+fn optimal_columns(pb: &RowProblem, sense: Sense) -> Option<Vec<f64>> {
     let solved = crate::guard::ilp::solve_with_threads(|| {
-        let mut model = pb.clone().try_optimise(Sense::Maximise).ok()?;
+        let mut model = pb.clone().try_optimise(sense).ok()?;
         model.make_quiet();
         Some(model)
     })?;
     if solved.status() != HighsModelStatus::Optimal {
         return None;
     }
-    let cols = solved.get_solution().columns().to_vec();
-    (cols.len() == 4).then(|| [cols[0], cols[1], cols[2], cols[3]])
+    Some(solved.get_solution().columns().to_vec())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn unblocking_point_clears_the_blockers_it_can_and_stays_deep_in_the_kernel() {
+        // The unit cube [0, 1]³ (outward triangles) as the kernel.
+        let crate::mesh::Surface {
+            positions: mut pos,
+            triangles: faces,
+        } = crate::shapes::cube(1);
+        // Blocker 1: the plane x = 0.2 with outward normal +x (inner side x < 0.2), which
+        // the centre (0.5, 0.5, 0.5) does not clear. Blocker 2: the plane x = -1, outward
+        // +x: no kernel point clears it.
+        // Blocker 3: the plane y = 0.75 with outward normal -y (inner side y > 0.75).
+        let base = pos.len() as u32;
+        for x in [0.2, -1.0] {
+            pos.extend([[x, 0.0, 0.0], [x, 1.0, 0.0], [x, 0.0, 1.0]]);
+        }
+        pos.extend([[0.0, 0.75, 0.0], [1.0, 0.75, 0.0], [0.0, 0.75, 1.0]]);
+        let blockers = vec![
+            [base, base + 1, base + 2],
+            [base + 3, base + 4, base + 5],
+            [base + 6, base + 7, base + 8],
+        ];
+        let m = TetMesh {
+            positions: pos,
+            tets: Vec::new(),
+            labels: None,
+        };
+        // Orientation check of the test data: the blocker's normal is +x.
+        let o = |f: &[u32; 3], p: &Point| {
+            crate::geometry::predicates::orient3d(
+                &m.positions[f[0] as usize],
+                &m.positions[f[1] as usize],
+                &m.positions[f[2] as usize],
+                p,
+            )
+        };
+        use crate::geometry::predicates::Sign;
+        assert_eq!(o(&blockers[0], &[0.0, 0.5, 0.5]), Sign::Negative);
+        let (c, r) = chebyshev_centre(&m, &faces).unwrap();
+        assert!((r - 0.5).abs() < 1e-6 && (c[0] - 0.5).abs() < 1e-6);
+        assert_eq!(o(&blockers[0], &c), Sign::Positive);
+        let p = unblocking_point(&m, &faces, &blockers, r).unwrap();
+        // Clears blockers 1 and 3 exactly, cannot clear blocker 2, and keeps UNBLOCK_DEPTH * r from
+        // every kernel plane.
+        assert_eq!(o(&blockers[0], &p), Sign::Negative, "{p:?}");
+        assert_eq!(o(&blockers[1], &p), Sign::Positive);
+        assert_eq!(o(&blockers[2], &p), Sign::Negative, "{p:?}");
+        assert_eq!(o(&blockers[2], &[0.5, 0.9, 0.5]), Sign::Negative);
+        let depth = UNBLOCK_DEPTH * r;
+        for k in 0..3 {
+            assert!(p[k] >= depth - 1e-9 && p[k] <= 1.0 - depth + 1e-9, "{p:?}");
+        }
+        // Without blockers there is nothing to propose.
+        assert!(unblocking_point(&m, &faces, &[], r).is_none());
+    }
 
     #[test]
     fn centre_of_a_tet_is_its_incentre() {

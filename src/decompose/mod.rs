@@ -24,6 +24,18 @@
 //!    49 / 34 / 40 / 46, rocker-arm 38 / 36 / 38 / 41, torus-cone demo 64 / 40 / 35 / 26;
 //!    each step costs about one regrowth (+0.1–0.3 s at 130k tets); default 2. An L-block
 //!    guarded from one arm's tip: 2 → 1 part.
+//!    **Unblocking** (beyond the paper, [`Options::unblock`]): the tets a guard cannot take
+//!    hang from *blockers*, back-facing boundary faces at the start of chains of tets each
+//!    waiting for the one across its entry face (see `blockers`); a guard moved to a kernel
+//!    point on the inner side of such a face may take the whole chain. So the step moves a
+//!    guard to the kernel point (kept at 0.3 Chebyshev radii from every kernel plane) that an
+//!    L1 program finds clearing the most blockers, when that clears more of them (exactly
+//!    counted) than the Chebyshev centre. On rocker-arm.mesh the first step then leaves
+//!    19,618 tets over instead of 22,489 (of 22,983), and the run ends with 14 global guards
+//!    instead of 22 and 20 parts instead of 28. Over the 8 shared models 269 → 246 parts
+//!    (armadillo 101 → 83, bunny 31 → 23, rocker-arm 25 → 19, horse 29 → 26; but homer
+//!    34 → 40, spot 16 → 20, fandisk 13 → 15: like recentring itself, erratic), over the 4
+//!    shared tet meshes 73 → 73.
 //! 4. **Global rounds** (beyond the paper): the tets no guard could take form leftover
 //!    components; new guards are chosen inside them (a greedy cover of the leftover tets by
 //!    what each candidate could take in the whole mesh) and *everything* is regrown from the
@@ -49,8 +61,8 @@
 //!    at most 256 tets that is still there is dissolved, if it can be, by *relabelling* a
 //!    window of its neighbours' tets around it (module `relabel`: a 0/1 program over the
 //!    window, every interface face separating the two witnesses, exactly verified). On the 8
-//!    shared models this takes 359 parts to 269 (with a second pass after merging) for
-//!    +0.02–0.23 s per model (see `relabel`).
+//!    shared models (before unblocking) this takes 359 parts to 269 (with a second pass after
+//!    merging) for +0.02–0.23 s per model (see `relabel`); with unblocking, 324 to 246.
 //! 9. **Merge** (beyond the paper, optional): adjacent parts whose union is still star-shaped
 //!    with a kernel that has interior are merged (exact test; the new guard is an old guard or
 //!    the union's Chebyshev centre, inserted).
@@ -131,13 +143,20 @@ pub struct Options {
     /// (default 2; needs `chebyshev`).
     pub recentre_rounds: usize,
     /// Recentring steps after the growth of every global round (default 2). 0 cuts the
-    /// decomposition time by about a third for some more parts, measured on the 8 shared
-    /// models (2 → 0, with absorption and relabelling): rocker-arm 1.76 → 1.48 s, 25 → 28
-    /// parts; bunny 3.81 → 2.20 s, 31 → 29; spot 3.31 → 2.08 s, 16 → 23; all models 22.5 →
-    /// 14.9 s, 269 → 283 parts. (Before relabelling, 1 step was not a compromise: 391 parts
-    /// in all against 359 for 2 and 394 for 0; fandisk 17 → 47, bunny 38 → 32.)
+    /// decomposition time by about a fifth to a third for more parts, measured on the 8 shared
+    /// models (2 → 0, with unblocking, absorption and relabelling): rocker-arm 19 → 22 parts,
+    /// bunny 23 → 32, spot 20 → 21, fandisk 15 → 11; all models 246 → 282 parts. (Without
+    /// unblocking: 269 → 283 parts, 22.5 → 14.9 s on a machine where rocker-arm took 1.76 s. Before
+    /// relabelling, 1 step was not a compromise: 391 parts in all against 359 for 2 and 394
+    /// for 0; fandisk 17 → 47, bunny 38 → 32.)
     #[serde(default = "two_steps")]
     pub recentre_later_rounds: usize,
+    /// Recentring moves a guard to a point of its part's kernel that clears the most of the
+    /// part's *blockers* (back-facing boundary faces where the chains of tets the guard cannot
+    /// take start), by an L1 program, when that beats the Chebyshev centre (default true;
+    /// `false`: always the Chebyshev centre). See `unblocked_centre`.
+    #[serde(default = "yes")]
+    pub unblock: bool,
     /// Before each local leftover round, offer the leftover tets to the parts around them,
     /// whole or split 1 → 4 among them (default true; the module doc, step 6).
     #[serde(default = "yes")]
@@ -171,6 +190,7 @@ impl Default for Options {
             max_rounds: 64,
             recentre_rounds: 2,
             recentre_later_rounds: 2,
+            unblock: true,
             absorb: true,
             relabel: true,
         }
@@ -504,10 +524,17 @@ fn recentre(
             if tets.is_empty() {
                 return None;
             }
+            let g = &metas[k].position;
             let faces = certify::boundary_faces(&ed.mesh, &ed.neighbors, tets, |t| {
                 colour[t as usize] == k as u32
             });
-            let (x, _) = kernel::verified_centre(&ed.mesh, &faces, tets)?;
+            let x = if opts.unblock {
+                unblocked_centre(
+                    ed, region, &graphs[k], colour, k as u32, tets, &faces, g, opts,
+                )?
+            } else {
+                kernel::verified_centre(&ed.mesh, &faces, tets)?.0
+            };
             (x != metas[k].position).then_some((k, x))
         })
         .collect();
@@ -527,6 +554,110 @@ fn recentre(
     }
     let c2 = grow::grow_below(region, &g2, opts.priority, left)?;
     Some((moved, rebuilt, c2))
+}
+
+/// The *blockers* of part `k` (guard `g`, DAG `graph`, member tets `tets`): the boundary
+/// faces that are entry faces seen from `g` (back-facing, or through `g`'s plane with
+/// `strict`) of the tets `g` can never take that lie behind the part's frontier — found by
+/// walking from the part's dead neighbours (no node in `graph`) across their entry faces
+/// through dead tets, at most `tets.len()` tets. Such a face is where a chain of tets the
+/// part cannot take starts: a tet can join only after the tets across its entry faces, and
+/// one with a back-facing boundary face never can, so it costs the guard every tet whose
+/// entry faces lead to it. Sorted, deduplicated. Exact orient3d; O(visited tets).
+#[allow(clippy::too_many_arguments)]
+fn blockers(
+    ed: &MeshEditor,
+    region: &Region,
+    graph: &dependency::Graph,
+    colour: &[u32],
+    k: u32,
+    tets: &[u32],
+    g: &Point,
+    strict: bool,
+) -> Vec<[u32; 3]> {
+    let dead = |t: u32| {
+        region
+            .index(t)
+            .is_some_and(|l| colour[t as usize] != k && graph.node_of[l as usize] == NONE)
+    };
+    let mut seen = std::collections::HashSet::new();
+    let mut stack = Vec::new();
+    for &t in tets {
+        for &nb in &ed.neighbors[t as usize] {
+            if nb != NONE && dead(nb) && seen.insert(nb) {
+                stack.push(nb);
+            }
+        }
+    }
+    stack.sort_unstable();
+    let mut out = Vec::new();
+    let mut visits = 0usize;
+    while let Some(t) = stack.pop() {
+        visits += 1;
+        if visits > tets.len() {
+            break;
+        }
+        for j in 0..4 {
+            let f = ed.mesh.face(t as usize, j);
+            let p = |i: usize| &ed.mesh.positions[f[i] as usize];
+            let side = orient3d(p(0), p(1), p(2), g);
+            if !(side == Sign::Positive || (strict && side == Sign::Zero)) {
+                continue;
+            }
+            let nb = ed.neighbors[t as usize][j];
+            if nb == NONE {
+                out.push(f);
+            } else if dead(nb) && seen.insert(nb) {
+                stack.push(nb);
+            }
+        }
+    }
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
+/// The point a recentring step moves part `k`'s guard `g` to: a point strictly inside the
+/// part's kernel (outward faces `faces`) and inside one of its tets, verified exactly — the
+/// kernel point of `kernel::unblocking_point` when it clears (exactly) more of the part's
+/// [`blockers`] than the Chebyshev centre does, otherwise the Chebyshev centre. `None` when
+/// neither passes the exact test.
+#[allow(clippy::too_many_arguments)]
+fn unblocked_centre(
+    ed: &MeshEditor,
+    region: &Region,
+    graph: &dependency::Graph,
+    colour: &[u32],
+    k: u32,
+    tets: &[u32],
+    faces: &[[u32; 3]],
+    g: &Point,
+    opts: &Options,
+) -> Option<Point> {
+    let mesh = &ed.mesh;
+    let (x0, r0) = kernel::chebyshev_centre(mesh, faces)?;
+    let ok = |x: &Point| {
+        certify::strictly_inside_faces(mesh, faces, x)
+            && certify::point_in_tets(mesh, tets.iter().copied(), x)
+    };
+    let x0 = ok(&x0).then_some(x0);
+    let bl = blockers(ed, region, graph, colour, k, tets, g, opts.strict);
+    let cleared = |x: &Point| {
+        bl.iter()
+            .filter(|f| {
+                let p = |i: usize| &mesh.positions[f[i] as usize];
+                orient3d(p(0), p(1), p(2), x) == Sign::Negative
+            })
+            .count()
+    };
+    if x0.is_some_and(|x| cleared(&x) == bl.len()) {
+        return x0;
+    }
+    let x1 = kernel::unblocking_point(mesh, faces, &bl, r0).filter(ok);
+    match (x0, x1) {
+        (Some(a), Some(b)) => Some(if cleared(&b) > cleared(&a) { b } else { a }),
+        (a, b) => a.or(b),
+    }
 }
 
 /// The next global round from `colour`: one new guard per large leftover component
