@@ -55,8 +55,9 @@ impl Default for OutputOptions {
 
 /// Keys holding wall-clock measurements; removed from `result.json` (they go to
 /// `timings.json`) so that the same input and options give byte-identical results.
-const TIMING_KEYS: [&str; 6] = [
+const TIMING_KEYS: [&str; 7] = [
     "seconds",
+    "step_seconds",
     "timings",
     "time",
     "total_seconds",
@@ -608,4 +609,27 @@ fn write_files(dir: &Path, run: &Run, opts: &OutputOptions) -> Result<Vec<PathBu
     write_json(&dir.join("result.json"), &result_json(run, opts))?;
     files.push(PathBuf::from("result.json"));
     Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn timings_are_stripped_at_every_depth() {
+        // The guard report's blocks carry `step_seconds` (wall clock): result.json must not.
+        let mut v = serde_json::json!({
+            "guarding": {"objective": 6, "blocks": [{"objective": 6, "step_seconds": [1.6, 0.0]}]},
+            "seconds": 2.0,
+            "parts": [{"id": 0, "timings": {"grow": 0.1}}]
+        });
+        strip_timings(&mut v);
+        assert_eq!(
+            v,
+            serde_json::json!({
+                "guarding": {"objective": 6, "blocks": [{"objective": 6}]},
+                "parts": [{"id": 0}]
+            })
+        );
+    }
 }
