@@ -161,7 +161,7 @@ struct PipelineArgs {
     recentre_later_rounds: usize,
     /// Decomposition: recentring moves each guard to its part's Chebyshev kernel centre only,
     /// not to the kernel point that clears the most back-facing boundary faces blocking it;
-    /// gives more parts on most shared models.
+    /// more parts in all (269 against 246 over the 8 shared models), though fewer on some.
     #[arg(long)]
     no_unblock: bool,
     /// Decomposition: do not offer leftover tets to the parts around them (whole or split
