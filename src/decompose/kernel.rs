@@ -14,8 +14,14 @@
 //! relaxation's optimum is the full LP's optimum. Typically a few small solves instead of one
 //! with thousands of rows.
 //!
+//! Also here, for recentring with unblocking ([`unblocking_point`]): a kernel point, kept a
+//! fraction of the Chebyshev radius away from every kernel plane, that puts as many given
+//! *blocker* faces as an L1 program can on their inner side; same frame, same lazy rows, one
+//! slack column per blocker. Also only a proposal, verified and counted exactly by the
+//! caller.
+//!
 //! Cost: O(k · f) float checks for f boundary faces and k iterations, plus k LPs with 4
-//! columns and a few hundred rows.
+//! columns (3 + b for b blockers) and a few hundred rows (plus b).
 
 use crate::mesh::{cross, dot, sub, Aabb, Point, TetMesh};
 use highs::{HighsModelStatus, RowProblem, Sense};
