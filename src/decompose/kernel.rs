@@ -34,10 +34,15 @@ pub(crate) fn verified_centre(
     faces: &[[u32; 3]],
     tets: &[u32],
 ) -> Option<(Point, f64)> {
-    chebyshev_centre(mesh, faces).filter(|(x, _)| {
-        super::certify::strictly_inside_faces(mesh, faces, x)
-            && super::certify::point_in_tets(mesh, tets.iter().copied(), x)
-    })
+    chebyshev_centre(mesh, faces).filter(|(x, _)| verified(mesh, faces, tets, x))
+}
+
+/// The exact acceptance test of a proposed kernel point `x` of the part made of `tets` with
+/// outward boundary faces `faces`: strictly on the inner side of every face, and inside one
+/// of the tets.
+pub(crate) fn verified(mesh: &TetMesh, faces: &[[u32; 3]], tets: &[u32], x: &Point) -> bool {
+    super::certify::strictly_inside_faces(mesh, faces, x)
+        && super::certify::point_in_tets(mesh, tets.iter().copied(), x)
 }
 
 /// The LP frame of a part: coordinates centred on its faces' bounding box and scaled to unit

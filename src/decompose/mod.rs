@@ -529,9 +529,17 @@ fn recentre(
                 colour[t as usize] == k as u32
             });
             let x = if opts.unblock {
-                unblocked_centre(
-                    ed, region, &graphs[k], colour, k as u32, tets, &faces, g, opts,
-                )?
+                let bl = blockers(
+                    ed,
+                    region,
+                    &graphs[k],
+                    colour,
+                    k as u32,
+                    tets,
+                    g,
+                    opts.strict,
+                );
+                unblocked_centre(&ed.mesh, &faces, tets, &bl)?
             } else {
                 kernel::verified_centre(&ed.mesh, &faces, tets)?.0
             };
@@ -617,43 +625,33 @@ fn blockers(
     out
 }
 
-/// The point a recentring step moves part `k`'s guard `g` to: a point strictly inside the
-/// part's kernel (outward faces `faces`) and inside one of its tets, verified exactly — the
-/// kernel point of `kernel::unblocking_point` when it clears (exactly) more of the part's
-/// [`blockers`] than the Chebyshev centre does, otherwise the Chebyshev centre. `None` when
-/// neither passes the exact test.
-#[allow(clippy::too_many_arguments)]
+/// The point a recentring step moves a part's guard to: a point strictly inside the part's
+/// kernel (outward faces `faces`) and inside one of its `tets`, verified exactly — the kernel
+/// point of `kernel::unblocking_point` when it clears (exactly) more of the part's
+/// `blockers` (see [`blockers`]) than the Chebyshev centre does, otherwise the Chebyshev
+/// centre. `None` when neither passes the exact test.
 fn unblocked_centre(
-    ed: &MeshEditor,
-    region: &Region,
-    graph: &dependency::Graph,
-    colour: &[u32],
-    k: u32,
-    tets: &[u32],
+    mesh: &TetMesh,
     faces: &[[u32; 3]],
-    g: &Point,
-    opts: &Options,
+    tets: &[u32],
+    blockers: &[[u32; 3]],
 ) -> Option<Point> {
-    let mesh = &ed.mesh;
     let (x0, r0) = kernel::chebyshev_centre(mesh, faces)?;
-    let ok = |x: &Point| {
-        certify::strictly_inside_faces(mesh, faces, x)
-            && certify::point_in_tets(mesh, tets.iter().copied(), x)
-    };
+    let ok = |x: &Point| kernel::verified(mesh, faces, tets, x);
     let x0 = ok(&x0).then_some(x0);
-    let bl = blockers(ed, region, graph, colour, k, tets, g, opts.strict);
     let cleared = |x: &Point| {
-        bl.iter()
+        blockers
+            .iter()
             .filter(|f| {
                 let p = |i: usize| &mesh.positions[f[i] as usize];
                 orient3d(p(0), p(1), p(2), x) == Sign::Negative
             })
             .count()
     };
-    if x0.is_some_and(|x| cleared(&x) == bl.len()) {
+    if x0.is_some_and(|x| cleared(&x) == blockers.len()) {
         return x0;
     }
-    let x1 = kernel::unblocking_point(mesh, faces, &bl, r0).filter(ok);
+    let x1 = kernel::unblocking_point(mesh, faces, blockers, r0).filter(ok);
     match (x0, x1) {
         (Some(a), Some(b)) => Some(if cleared(&b) > cleared(&a) { b } else { a }),
         (a, b) => a.or(b),
