@@ -173,6 +173,13 @@ struct PipelineArgs {
     /// exactly verified); gives more parts.
     #[arg(long)]
     no_relabel: bool,
+    /// Decomposition: seed the first growth with the fewest candidates whose reaches (what
+    /// each could take alone, exactly) cover the tets, found by the exact set cover; the
+    /// candidates are the guards and interior points of this many tets spread over the mesh
+    /// (e.g. 400). 0 (default) seeds with the guards, as the paper does. With 400: 294 parts
+    /// against 319 over the 12 shared inputs (fandisk 15 → 1), more on some, and slower.
+    #[arg(long, default_value_t = 0)]
+    seed_candidates: usize,
     /// Write OUT/visibility.mtx (rows: tet-mesh vertices, columns: candidates).
     #[arg(long)]
     export_visibility: bool,
@@ -533,6 +540,7 @@ fn run_options(pipe: &PipelineArgs, method: Option<&str>) -> Result<(RunOptions,
     o.decompose.unblock = !pipe.no_unblock;
     o.decompose.absorb = !pipe.no_absorb;
     o.decompose.relabel = !pipe.no_relabel;
+    o.decompose.seed_candidates = pipe.seed_candidates;
     o.candidates.source = match pipe.candidates.as_str() {
         "skeleton" => skeleton::CandidateSource::Skeleton,
         "tet-vertices" => skeleton::CandidateSource::TetVertices,

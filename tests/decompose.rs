@@ -140,6 +140,42 @@ fn l_block_with_guard_in_one_arm() {
     check_decomposition(&m, &dr, 100);
 }
 
+/// Seeding by cover: the first growth starts from the fewest candidates whose reaches cover
+/// the tets. An L-block guarded from one arm's tip: without recentring that guard alone
+/// cannot take the other arm, but the candidates include points of the corner square (the
+/// L's kernel), one of which reaches every tet — one seed, one part, with a proven bound.
+#[test]
+fn cover_seeding_finds_one_seed_for_an_l_block() {
+    let m = voxel_mesh(&l_cells(8, 2, 2), 1.0);
+    let g = [[7.3, 1.1, 0.9]];
+    let paper = Options {
+        recentre_rounds: 0,
+        seed_candidates: 0,
+        ..no_merge()
+    };
+    let d = run(&m, &g, &paper);
+    assert!(d.parts.len() >= 2, "{:?}", d.stats);
+    assert_eq!(d.stats.seeds, 0);
+    let covered = Options {
+        seed_candidates: 400,
+        ..paper
+    };
+    let d = run(&m, &g, &covered);
+    assert_eq!(d.parts.len(), 1, "{:?}", d.stats);
+    assert_eq!(d.stats.seeds, 1);
+    assert_eq!(d.stats.input_seeds, 0, "the arm's tip is not the seed");
+    assert_eq!(d.stats.seed_lower_bound, 1);
+    assert!(d.stats.seed_cover_optimal);
+    assert_eq!(d.stats.seed_uncoverable_tets, 0);
+    assert_eq!(d.stats.first_leftover_tets, 0);
+    assert_eq!(
+        d.guard_part,
+        vec![None],
+        "the unchosen input guard has no part"
+    );
+    check_decomposition(&m, &d, 100);
+}
+
 fn comb_guards(k: i32, w: i32, d: i32, h: i32) -> Vec<Point> {
     (0..k)
         .map(|i| {

@@ -122,7 +122,7 @@ impl Graph {
     }
 
     /// No alive tet in a region of `n` tets.
-    fn empty(n: usize) -> Graph {
+    pub(crate) fn empty(n: usize) -> Graph {
         Graph {
             node_of: vec![NONE; n],
             members: Csr {

@@ -86,7 +86,7 @@ fn spread<T: Copy>(items: &[T], m: usize) -> Vec<T> {
 
 /// A point strictly inside tet `t` (exact test): the centroid, or failing that (a very flat
 /// tet whose rounded centroid lands on a face) one of a few other barycentric points.
-fn interior_point(mesh: &crate::mesh::TetMesh, t: usize) -> Option<Point> {
+pub(crate) fn interior_point(mesh: &crate::mesh::TetMesh, t: usize) -> Option<Point> {
     let c = mesh.corners(t);
     let weights = [
         [0.25, 0.25, 0.25, 0.25],

@@ -10,6 +10,12 @@
 //!    after its predecessors" ([`Rule`]: the face-based rule that makes every part star-shaped
 //!    *by construction*, the paper's vertex one-ring rule `T̃`, or both), cycles contracted,
 //!    and the cost `f(g, n)` on a spanning forest.
+//!    **Seeding by cover** (beyond the paper, opt-in: [`Options::seed_candidates`]; module
+//!    `seeds`): the growth can start instead from the fewest candidates (the guards and
+//!    interior points spread over the mesh) whose *reaches*, what each could take alone,
+//!    cover the tets — an exact set cover, whose size is also a lower bound on the parts of
+//!    any decomposition with guards among the candidates. fandisk: 1 seed, 1 part (15 with
+//!    the guards); over the 12 shared inputs 319 → 294 parts, but slower and erratic.
 //! 3. **Grow** (paper §4.2): pre-merge one-rings, then exclusive nodes, then by [`Priority`]
 //!    (default: exclusive stakes, refreshed during the growth; the paper's cost difference is
 //!    available).
@@ -94,6 +100,7 @@ mod kernel;
 mod leftovers;
 mod merge;
 mod relabel;
+mod seeds;
 
 pub use certify::{certify, certify_with_centres, Certificate};
 pub use dependency::Rule;
@@ -166,6 +173,21 @@ pub struct Options {
     /// step 8; default true).
     #[serde(default = "yes")]
     pub relabel: bool,
+    /// Seed the first growth with the fewest candidates whose reaches cover the tets
+    /// (module `seeds`): the input guards and interior points of this many tets spread over
+    /// the mesh are the candidates (default 0: the input guards seed it, as in the paper).
+    /// Measured with 400 on the 12 shared inputs (input → cover seeds): 319 → 294 parts,
+    /// fandisk 15 → 1 and fandisk.vtk 8 → 1, homer 40 → 30, cheburashka.msh 31 → 22, spot
+    /// 20 → 16; but cheburashka 20 → 26, horse 26 → 31, rocker-arm.mesh 20 → 27; choosing
+    /// the seeds took 0.7–11.9 s (fandisk, where every candidate reaches most of the mesh),
+    /// often more than the rest of the decomposition. The cover's size is recorded as a lower
+    /// bound (`Stats::seed_lower_bound`).
+    #[serde(default = "seed_pool")]
+    pub seed_candidates: usize,
+}
+
+fn seed_pool() -> usize {
+    0
 }
 
 fn yes() -> bool {
@@ -193,6 +215,7 @@ impl Default for Options {
             unblock: true,
             absorb: true,
             relabel: true,
+            seed_candidates: seed_pool(),
         }
     }
 }
@@ -209,6 +232,8 @@ pub enum GuardOrigin {
     Leftover { round: u32 },
     /// The Chebyshev centre of two merged parts.
     Merge,
+    /// Chosen by the cover of the tets that seeds the first growth (module `seeds`).
+    Cover,
 }
 
 /// How a part's centre was obtained.
@@ -300,6 +325,23 @@ pub struct Stats {
     pub relabelled_parts: usize,
     #[serde(default)]
     pub relabelled_tets: usize,
+    /// Seeding by cover (`Options::seed_candidates`): candidates evaluated, seeds chosen
+    /// (input guards among them), the cover's proven lower bound and whether the cover is
+    /// minimum, and the tets no candidate can reach. The bound holds for the number of parts
+    /// of any decomposition of the coverable tets whose guards are among the candidates (up
+    /// to depth-order cycles, see module `seeds`).
+    #[serde(default)]
+    pub seed_candidates: usize,
+    #[serde(default)]
+    pub seeds: usize,
+    #[serde(default)]
+    pub input_seeds: usize,
+    #[serde(default)]
+    pub seed_lower_bound: usize,
+    #[serde(default)]
+    pub seed_cover_optimal: bool,
+    #[serde(default)]
+    pub seed_uncoverable_tets: usize,
 }
 
 /// Wall-clock seconds per stage.
@@ -318,6 +360,9 @@ pub struct Timings {
     pub centres: f64,
     #[serde(default)]
     pub relabel: f64,
+    /// Choosing the seeds (module `seeds`).
+    #[serde(default)]
+    pub seeds: f64,
     pub total: f64,
 }
 
@@ -883,6 +928,79 @@ fn relabel_small_parts(
     Ok(())
 }
 
+/// Replace the seeds of the first growth by the cover of module `seeds`: the input guards it
+/// does not choose keep their metadata but get an empty DAG (they take no part), the pool
+/// candidates it chooses are appended (not inserted yet, like global guards). Nothing changes
+/// when no tet is coverable.
+fn seed_by_cover(
+    ed: &MeshEditor,
+    ctx: &Context,
+    region: &Region,
+    metas: &mut Vec<GuardMeta>,
+    graphs: &mut Vec<dependency::Graph>,
+    stats: &mut Stats,
+    opts: &Options,
+) -> Result<()> {
+    let inputs: Vec<(seeds::Candidate, Vec<u32>)> = metas
+        .iter()
+        .zip(graphs.iter())
+        .map(|(m, g)| {
+            let mut reach = g.members.indices.clone();
+            reach.sort_unstable();
+            let cand = seeds::Candidate {
+                point: m.position,
+                roots: ed.tets_containing(&m.position),
+            };
+            (cand, reach)
+        })
+        .collect();
+    let n_inputs = inputs.len();
+    let Some(cover) = seeds::cover(
+        ctx,
+        region,
+        inputs,
+        opts.seed_candidates,
+        opts.rule,
+        opts.strict,
+    )?
+    else {
+        return Ok(());
+    };
+    stats.seed_candidates = cover.candidates.len();
+    stats.seeds = cover.chosen.len();
+    stats.input_seeds = cover.chosen.iter().filter(|&&c| c < n_inputs).count();
+    stats.seed_lower_bound = cover.lower_bound;
+    stats.seed_cover_optimal = cover.status == crate::guard::Status::Optimal;
+    stats.seed_uncoverable_tets = cover.uncoverable;
+    let n = region.tets.len();
+    for (k, g) in graphs.iter_mut().enumerate() {
+        if cover.chosen.binary_search(&k).is_err() {
+            *g = dependency::Graph::empty(n);
+        }
+    }
+    let fresh: Vec<&seeds::Candidate> = cover
+        .chosen
+        .iter()
+        .filter(|&&c| c >= n_inputs)
+        .map(|&c| &cover.candidates[c])
+        .collect();
+    let built: Vec<dependency::Graph> = fresh
+        .par_iter()
+        .map(|c| dependency::build(ctx, region, &c.point, &c.roots, opts.rule, opts.strict))
+        .collect();
+    for (c, g) in fresh.into_iter().zip(built) {
+        metas.push(GuardMeta {
+            vertex: NONE,
+            position: c.point,
+            origin: GuardOrigin::Cover,
+            merged_into: None,
+            centre: None,
+        });
+        graphs.push(g);
+    }
+    Ok(())
+}
+
 /// Insert the guard of `meta` if it is not a mesh vertex yet, keeping `colour` per tet.
 fn insert_guard(
     ed: &mut MeshEditor,
@@ -978,6 +1096,19 @@ pub fn decompose(
         })
         .collect();
     timings.dependency += t.elapsed().as_secs_f64();
+    if opts.seed_candidates > 0 {
+        let t = Instant::now();
+        seed_by_cover(
+            &ed,
+            &ctx,
+            &region,
+            &mut metas,
+            &mut graphs,
+            &mut stats,
+            opts,
+        )?;
+        timings.seeds = t.elapsed().as_secs_f64();
+    }
     let t = Instant::now();
     let mut colour = if graphs.is_empty() {
         vec![NONE; n]
