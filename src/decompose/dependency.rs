@@ -299,6 +299,38 @@ const ALIVE: u32 = u32::MAX - 2;
 /// `strict`, a tet outside the star has a face whose plane contains `g` (a mutual
 /// dependency the flood would not release: the caller then uses the exact SCC builder).
 fn flood(ctx: &Context, region: &Region, g: &Point, roots: &[u32], strict: bool) -> Option<Graph> {
+    flood_impl::<true>(ctx, region, g, roots, strict)
+}
+
+/// The tets a lone guard at `g` could take (the alive tets of its DAG), ascending global ids:
+/// the same flood as [`build`] with the face rule, without building the graph (about half
+/// its cost), or [`build`] itself for the other rules and when the flood defers to it.
+pub(crate) fn reach(
+    ctx: &Context,
+    region: &Region,
+    g: &Point,
+    roots: &[u32],
+    rule: Rule,
+    strict: bool,
+) -> Vec<u32> {
+    let graph = match rule {
+        Rule::Face => flood_impl::<false>(ctx, region, g, roots, strict),
+        _ => None,
+    }
+    .unwrap_or_else(|| build(ctx, region, g, roots, rule, strict));
+    let mut r = graph.members.indices;
+    r.sort_unstable();
+    r
+}
+
+/// [`flood`]; with `GRAPH` false only `node_of` and `members` are filled (a reach).
+fn flood_impl<const GRAPH: bool>(
+    ctx: &Context,
+    region: &Region,
+    g: &Point,
+    roots: &[u32],
+    strict: bool,
+) -> Option<Graph> {
     let n = region.tets.len();
     // Per position: UNSEEN, DEAD, ALIVE or the number of unsatisfied predecessors.
     let mut state = vec![UNSEEN; n];
@@ -421,18 +453,20 @@ fn flood(ctx: &Context, region: &Region, g: &Point, roots: &[u32], strict: bool)
                 let v = (member_off.len() - 1) as u32;
                 members.push(tm as u32);
                 member_off.push(members.len());
-                deps.clear();
-                for jj in 0..4 {
-                    if entry_bits[mu] & (1 << jj) != 0 {
-                        if let Some(p) = region.index(ctx.neighbors[tm][jj]) {
-                            deps.push(node_of[p as usize]);
+                if GRAPH {
+                    deps.clear();
+                    for jj in 0..4 {
+                        if entry_bits[mu] & (1 << jj) != 0 {
+                            if let Some(p) = region.index(ctx.neighbors[tm][jj]) {
+                                deps.push(node_of[p as usize]);
+                            }
                         }
                     }
+                    deps.sort_unstable();
+                    deps.dedup();
+                    preds.extend_from_slice(&deps);
+                    pred_off.push(preds.len());
                 }
-                deps.sort_unstable();
-                deps.dedup();
-                preds.extend_from_slice(&deps);
-                pred_off.push(preds.len());
                 state[mu] = ALIVE;
                 node_of[mu] = v;
                 queue.push_back(m);
@@ -443,6 +477,13 @@ fn flood(ctx: &Context, region: &Region, g: &Point, roots: &[u32], strict: bool)
         offsets: member_off,
         indices: members,
     };
+    if !GRAPH {
+        return Some(Graph {
+            node_of,
+            members,
+            ..Graph::default()
+        });
+    }
     let preds = Csr {
         offsets: pred_off,
         indices: preds,
@@ -716,5 +757,50 @@ mod tests {
         // {1,2} completes first, then 0, then 3.
         assert!(comp_of[1] < comp_of[0]);
         assert!(comp_of[0] < comp_of[3]);
+    }
+
+    /// `reach` (the flood without the graph) is exactly the alive set of `build`, for every
+    /// rule and strictness, from guards inside tets and on a grid edge of an
+    /// L-shaped block (where part of the block is out of reach).
+    #[test]
+    fn reach_is_the_alive_set_of_the_dag() {
+        use crate::decompose::insert::MeshEditor;
+        let m = crate::param::grid::kuhn_grid([6, 6, 1], [0.0; 3], [6.0, 6.0, 1.0], |c| {
+            c[0] < 2.0 || c[1] < 2.0
+        });
+        let ed = MeshEditor::new(&m, m.adjacency().unwrap().neighbors);
+        let vt = ed.mesh.vertex_tets();
+        let ctx = Context {
+            mesh: &ed.mesh,
+            neighbors: &ed.neighbors,
+            vertex_tets: Some(&vt),
+        };
+        let all: Vec<u32> = (0..m.tets.len() as u32).collect();
+        let region = Region {
+            tets: &all,
+            local: &all,
+            allowed: None,
+        };
+        let mut partial = false;
+        for g in [
+            [5.7, 0.43, 0.31],
+            [0.41, 5.3, 0.57],
+            [3.0, 1.0, 0.5],
+            [0.5, 0.5, 0.5],
+        ] {
+            let roots = ed.tets_containing(&g);
+            for rule in [Rule::Face, Rule::Vertex, Rule::FaceAndVertex] {
+                for strict in [true, false] {
+                    let mut alive = build(&ctx, &region, &g, &roots, rule, strict)
+                        .members
+                        .indices;
+                    alive.sort_unstable();
+                    let r = reach(&ctx, &region, &g, &roots, rule, strict);
+                    assert_eq!(r, alive, "guard {g:?}, {rule:?}, strict {strict}");
+                    partial |= !r.is_empty() && r.len() < all.len();
+                }
+            }
+        }
+        assert!(partial, "some guard reaches only part of the L");
     }
 }

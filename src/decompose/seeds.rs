@@ -42,9 +42,12 @@
 //! rows and columns are built in index order; HiGHS is deterministic unless its time limit
 //! stops it (then the status says so).
 //!
-//! Cost: one reach per candidate (O(reach) exact tests each, in parallel), a transpose and a
-//! sort of the rows (O(nnz log)), and the cover solve, usually well under a second after the
-//! row merging.
+//! Cost: one reach per candidate (the growth's flood without building its graph,
+//! `dependency::reach`: O(reach) exact tests each, in parallel; they dominate), a transpose
+//! and a sort of the rows (O(nnz log)), and the cover solve, usually well under a second after
+//! the row merging. Without the graph the reaches cost about a quarter less (fandisk.vtk
+//! 1.49 → 1.20 s for the seeds, homer 4.36 → 3.62 s, on a noisy machine); on fandisk.obj,
+//! where every candidate reaches most of its 113k tets, the 400 reaches still take 10.6 s.
 
 use super::dependency::{self, Context, Region, Rule};
 use crate::error::Result;
@@ -108,12 +111,7 @@ pub(crate) fn cover(
         .collect();
     let pool_reaches: Vec<Vec<u32>> = pool_points
         .par_iter()
-        .map(|c| {
-            let g = dependency::build(ctx, region, &c.point, &c.roots, rule, strict);
-            let mut r = g.members.indices;
-            r.sort_unstable();
-            r
-        })
+        .map(|c| dependency::reach(ctx, region, &c.point, &c.roots, rule, strict))
         .collect();
     candidates.extend(pool_points);
     reaches.extend(pool_reaches);
