@@ -15,7 +15,8 @@
 //!    interior points spread over the mesh) whose *reaches*, what each could take alone,
 //!    cover the tets — an exact set cover, whose size is also a lower bound on the parts of
 //!    any decomposition with guards among the candidates. fandisk: 1 seed, 1 part (15 with
-//!    the guards); over the 12 shared inputs 319 → 294 parts, but slower and erratic.
+//!    the guards); with 2000 candidates, 319 → 228 parts over the 12 shared inputs, at
+//!    1.1–3.9× the time.
 //! 3. **Grow** (paper §4.2): pre-merge one-rings, then exclusive nodes, then by [`Priority`]
 //!    (default: exclusive stakes, refreshed during the growth; the paper's cost difference is
 //!    available).
@@ -176,12 +177,12 @@ pub struct Options {
     /// Seed the first growth with the fewest candidates whose reaches cover the tets
     /// (module `seeds`): the input guards and interior points of this many tets spread over
     /// the mesh are the candidates (default 0: the input guards seed it, as in the paper).
-    /// Measured with 400 on the 12 shared inputs (input → cover seeds): 319 → 294 parts,
-    /// fandisk 15 → 1 and fandisk.vtk 8 → 1, homer 40 → 30, cheburashka.msh 31 → 22, spot
-    /// 20 → 16; but cheburashka 20 → 26, horse 26 → 31, rocker-arm.mesh 20 → 27; choosing
-    /// the seeds took 0.7–11.9 s (fandisk, where every candidate reaches most of the mesh),
-    /// often more than the rest of the decomposition. The cover's size is recorded as a lower
-    /// bound (`Stats::seed_lower_bound`).
+    /// Measured on the 12 shared inputs (8 models, 4 tet meshes; input → cover seeds): with
+    /// 2000, 319 → 228 parts (models 246 → 180: rocker-arm 19 → 15, bunny 23 → 15, spot
+    /// 20 → 10, armadillo 83 → 68, homer 40 → 27, fandisk 15 → 1; only cheburashka 20 → 21
+    /// worse), the decomposition taking 1.1–3.9× as long (choosing the seeds 2–21 s); with
+    /// 400, 319 → 294 parts, erratic (horse 26 → 31, rocker-arm.mesh 20 → 27), seeds 0.7–12 s.
+    /// The cover's size is recorded as a lower bound (`Stats::seed_lower_bound`).
     #[serde(default = "seed_pool")]
     pub seed_candidates: usize,
 }

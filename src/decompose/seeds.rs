@@ -24,6 +24,13 @@
 //! Delaunay meshes have no such cycles, refined ones can), and a part may contain such a
 //! cycle, so on those meshes the bound is only indicative.
 //!
+//! Measured with 2000 candidates on the 8 shared models and the 4 shared tet meshes (input
+//! seeds → cover seeds): 319 → 228 parts, every input but cheburashka (20 → 21) better or
+//! equal (rocker-arm 19 → 15, bunny 23 → 15, spot 20 → 10, armadillo 83 → 68, homer 40 → 27,
+//! cheburashka.msh 31 → 17, fandisk 15 → 1); every cover proven minimum (armadillo 44 seeds
+//! for 34 guards, bunny 9 for 6, horse 21 for 17, rocker-arm 7 for 6); the decomposition takes
+//! 1.1–3.9× as long, choosing the seeds 2–21 s (recentring gets cheaper from better seeds).
+//!
 //! Measured with 400 candidates on the 8 shared models and the 4 shared tet meshes (input
 //! seeds → cover seeds; `Options::seed_candidates`): the tets the first growth leaves go
 //! down on all but spot.node (horse 33,479 → 1,365, cheburashka.msh 28,214 → 361, fandisk
@@ -32,9 +39,9 @@
 //! the global rounds the part count is as erratic as elsewhere: cheburashka 20 → 26, horse
 //! 26 → 31, rocker-arm.mesh 20 → 27; 319 → 294 parts over the 12 inputs. The covers (all
 //! proven minimum): armadillo 50 seeds for 34 input guards, bunny 10 for 6, horse 24 for 17,
-//! rocker-arm 9 for 6, fandisk 1 for 2. It is off by default because of its cost: 0.7–11.9 s
-//! for the 400 reaches (fandisk, where each candidate reaches most of the mesh, is the
-//! slowest), often more than the rest of the decomposition.
+//! rocker-arm 9 for 6, fandisk 1 for 2; the 400 reaches took 0.7–11.9 s (fandisk, where each
+//! candidate reaches most of the mesh, is the slowest). It is off by default because of its
+//! cost.
 //!
 //! Guarantees: the seeds are points strictly inside the solid (input guards, or strictly
 //! inside a tet), and every coverable tet is in the reach of a seed. The cover is minimum
