@@ -11,7 +11,7 @@
 //! Also timed (median of 3): the fast setting, `recentre_later_rounds = 0` (recentring only
 //! after the first growth); one run without relabelling (`relabel = false`) and one without
 //! unblocking (`unblock = false`: recentring to the Chebyshev centre only), and one seeded by
-//! the cover of the tets (`seed_candidates = 400`, module doc of `decompose::seeds`).
+//! the cover of the tets (`seed_candidates = 2000`, module doc of `decompose::seeds`).
 //!
 //! Run: `cargo bench --bench decompose` (`STARDEC_BENCH_QUICK=1` skips the variants).
 
@@ -160,23 +160,25 @@ fn main() {
         globals_default,
         recentred_default
     );
-    // Seeding by cover (400 candidates): what it costs and gives, and its lower bound.
+    // Seeding by cover (2000 candidates): what it costs and gives, and its lower bound.
     let (tc, dc) = run(&Options {
-        seed_candidates: 400,
+        seed_candidates: 2000,
         ..Options::default()
     });
     println!(
-        "seeded by cover (400 candidates, one run): {:.3} s = {:.2}x default ({:.3} s choosing the seeds); {} parts; {} seeds ({} of them input guards), proven minimum: {} (lower bound {}), {} tets no candidate reaches; {} tets left after the first growth (default run: {})",
+        "seeded by cover (2000 candidates, one run): {:.3} s = {:.2}x default ({:.3} s choosing the seeds); {} parts; {} seeds of {} candidates ({} of them input guards), proven minimum: {} (lower bound {}), {} tets no candidate reaches; {} tets left after the first growth (default run: {} parts, {} tets)",
         tc,
         tc / t,
         dc.timings.seeds,
         dc.parts.len(),
         dc.stats.seeds,
+        dc.stats.seed_candidates,
         dc.stats.input_seeds,
         dc.stats.seed_cover_optimal,
         dc.stats.seed_lower_bound,
         dc.stats.seed_uncoverable_tets,
         dc.stats.first_leftover_tets,
+        parts_default,
         first_default
     );
     if std::env::var("STARDEC_BENCH_QUICK").is_ok() {

@@ -176,9 +176,9 @@ struct PipelineArgs {
     /// Decomposition: seed the first growth with the fewest candidates whose reaches (what
     /// each could take alone, exactly) cover the tets, found by the exact set cover; the
     /// candidates are the guards and interior points of this many tets spread over the mesh
-    /// (e.g. 2000). 0 (default) seeds with the guards, as the paper does. With 2000: 228 parts
-    /// against 319 over the 12 shared inputs (fandisk 15 → 1, rocker-arm 19 → 15), at
-    /// 1.1–3.9× the decomposition time.
+    /// (e.g. 2000: 228 parts against 319 over the 12 shared inputs, fandisk 15 → 1,
+    /// rocker-arm 19 → 15, at 1.1–3.9× the time and up to 5× the memory). 0 (default) seeds
+    /// with the guards, as the paper does.
     #[arg(long, default_value_t = 0)]
     seed_candidates: usize,
     /// Write OUT/visibility.mtx (rows: tet-mesh vertices, columns: candidates).

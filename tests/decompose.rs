@@ -12,9 +12,12 @@ fn run(mesh: &TetMesh, guards: &[Point], opts: &Options) -> decompose::Decomposi
     decompose::decompose(mesh, guards, opts, &Progress::hidden()).expect("decompose")
 }
 
+/// Growth from the given guards (the paper's seeding, not the cover's), no merging: these
+/// tests pin down what the growth does from known guards.
 fn no_merge() -> Options {
     Options {
         merge: false,
+        seed_candidates: 0,
         ..Options::default()
     }
 }
@@ -282,7 +285,11 @@ fn fig2_two_guards_three_parts() {
     assert_eq!(d.leftover_rounds, 1);
     assert_eq!(d.guard_part, vec![Some(0), Some(1)]);
     check_decomposition(&m, &d, 80);
-    let dm = run(&m, &[p, q], &Options::default());
+    let merged = Options {
+        seed_candidates: 0,
+        ..Options::default()
+    };
+    let dm = run(&m, &[p, q], &merged);
     assert_eq!(
         dm.parts.len(),
         1,
@@ -290,6 +297,22 @@ fn fig2_two_guards_three_parts() {
     );
     assert_eq!(dm.guard_part, vec![Some(0), Some(0)]);
     check_decomposition(&m, &dm, 80);
+    // Seeding by cover finds a point of the centre square at once: one seed (neither input
+    // guard), one part, and a proof that one is the fewest.
+    let dc = run(
+        &m,
+        &[p, q],
+        &Options {
+            seed_candidates: 2000,
+            ..Options::default()
+        },
+    );
+    assert_eq!(dc.parts.len(), 1);
+    assert_eq!((dc.stats.seeds, dc.stats.input_seeds), (1, 0));
+    assert_eq!(dc.stats.seed_lower_bound, 1);
+    assert_eq!(dc.guard_part, vec![None, None]);
+    assert_eq!(dc.leftover_rounds, 0);
+    check_decomposition(&m, &dc, 80);
 }
 
 #[test]

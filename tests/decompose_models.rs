@@ -105,13 +105,20 @@ fn tetgen_torus_cone_from_stand_in_guards() {
     );
     assert!(d.parts.len() >= 2, "genus 1: not star-shaped");
     check_decomposition(&m, &d, 30);
-    // Relabelling dissolves small parts here, and without it there are more parts.
+    // Seeded by the guards (the paper), relabelling dissolves small parts here, and without
+    // it there are more parts.
+    let paper = Options {
+        seed_candidates: 0,
+        ..Options::default()
+    };
+    let d = run(&m, &guards, &paper);
+    check_decomposition(&m, &d, 30);
     let plain = run(
         &m,
         &guards,
         &Options {
             relabel: false,
-            ..Options::default()
+            ..paper
         },
     );
     check_decomposition(&m, &plain, 30);

@@ -449,7 +449,9 @@ fn cheburashka_msh_part() -> (TetMesh, u32) {
         until: Some(Stage::Decompose),
         ..Default::default()
     };
+    // The fixture is the part that this decomposition (guards as seeds, no unblocking) has.
     opts.decompose.unblock = false;
+    opts.decompose.seed_candidates = 0;
     let run = pipeline::run(
         stardec::io::Input::Tets(mesh),
         &opts,

@@ -182,6 +182,8 @@ pub struct Options {
     /// 20 → 10, armadillo 83 → 68, homer 40 → 27, fandisk 15 → 1; only cheburashka 20 → 21
     /// worse), the decomposition taking 1.1–3.9× as long (choosing the seeds 2–21 s); with
     /// 400, 319 → 294 parts, erratic (horse 26 → 31, rocker-arm.mesh 20 → 27), seeds 0.7–12 s.
+    /// Off by default for its cost: on the demo's torus-cone (188k tets), 2000 candidates
+    /// took the decomposition from 6.9 s and 257 MiB to 23.5 s and 1.3 GiB (26 → 17 parts).
     /// The cover's size is recorded as a lower bound (`Stats::seed_lower_bound`).
     #[serde(default = "seed_pool")]
     pub seed_candidates: usize,

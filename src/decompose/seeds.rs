@@ -40,8 +40,9 @@
 //! 26 → 31, rocker-arm.mesh 20 → 27; 319 → 294 parts over the 12 inputs. The covers (all
 //! proven minimum): armadillo 50 seeds for 34 input guards, bunny 10 for 6, horse 24 for 17,
 //! rocker-arm 9 for 6, fandisk 1 for 2; the 400 reaches took 0.7–11.9 s (fandisk, where each
-//! candidate reaches most of the mesh, is the slowest). It is off by default because of its
-//! cost.
+//! candidate reaches most of the mesh, is the slowest). It is off by default for its cost in
+//! time and memory (the cover's matrix): on the demo's torus-cone (188k tets) 2000
+//! candidates took the decomposition from 6.9 s and 257 MiB to 23.5 s and 1.3 GiB.
 //!
 //! Guarantees: the seeds are points strictly inside the solid (input guards, or strictly
 //! inside a tet), and every coverable tet is in the reach of a seed. The cover is minimum
@@ -116,25 +117,41 @@ pub(crate) fn cover(
             })
         })
         .collect();
-    let pool_reaches: Vec<Vec<u32>> = pool_points
-        .par_iter()
-        .map(|c| dependency::reach(ctx, region, &c.point, &c.roots, rule, strict))
-        .collect();
-    candidates.extend(pool_points);
-    reaches.extend(pool_reaches);
-    // Rows: the tets, merged when they have the same candidates.
-    let mut by_tet: Vec<Vec<u32>> = vec![Vec::new(); ctx.mesh.tets.len()];
+    // Rows: the tets, merged when they have the same candidates — by partition refinement in
+    // candidate order (a tet's class is the set of candidates reaching it so far), so memory
+    // stays O(tets + distinct rows' entries) and only `CHUNK` reaches are held at a time.
+    let mut classes = Classes::new(ctx.mesh.tets.len());
     for (c, r) in reaches.iter().enumerate() {
-        for &t in r {
-            by_tet[t as usize].push(c as u32);
+        classes.refine(c as u32, r);
+    }
+    drop(reaches);
+    let first_pool = candidates.len();
+    for (i, chunk) in pool_points.chunks(CHUNK).enumerate() {
+        let rs: Vec<Vec<u32>> = chunk
+            .par_iter()
+            .map(|c| dependency::reach(ctx, region, &c.point, &c.roots, rule, strict))
+            .collect();
+        for (j, r) in rs.iter().enumerate() {
+            classes.refine((first_pool + i * CHUNK + j) as u32, r);
         }
     }
+    candidates.extend(pool_points);
     let uncoverable = region
         .tets
         .iter()
-        .filter(|&&t| by_tet[t as usize].is_empty())
+        .filter(|&&t| classes.lists[classes.class_of[t as usize] as usize].is_empty())
         .count();
-    let mut rows: Vec<&Vec<u32>> = by_tet.iter().filter(|r| !r.is_empty()).collect();
+    let mut used = vec![false; classes.lists.len()];
+    for &t in region.tets {
+        used[classes.class_of[t as usize] as usize] = true;
+    }
+    let mut rows: Vec<&Vec<u32>> = classes
+        .lists
+        .iter()
+        .zip(&used)
+        .filter(|(l, &u)| u && !l.is_empty())
+        .map(|(l, _)| l)
+        .collect();
     if rows.is_empty() {
         return Ok(None);
     }
@@ -165,3 +182,72 @@ pub(crate) fn cover(
 
 /// Seconds the cover's 0/1 program may take (then the best cover so far is used).
 const TIME_LIMIT: f64 = 20.0;
+
+/// Pool reaches computed (in parallel) and held at a time.
+const CHUNK: usize = 64;
+
+/// Tets grouped by the candidates that reach them (partition refinement).
+struct Classes {
+    /// Tet → its class.
+    class_of: Vec<u32>,
+    /// Class → its candidates, ascending (class 0: none). A class can end with no tets.
+    lists: Vec<Vec<u32>>,
+    /// Class → its number of tets.
+    size: Vec<usize>,
+    /// Class → tets of the current reach in it, for candidate `stamp[class]`.
+    hits: Vec<usize>,
+    stamp: Vec<u32>,
+    /// Class → the class its reached tets move to (itself when all of them are reached).
+    split_to: Vec<u32>,
+}
+
+impl Classes {
+    fn new(n: usize) -> Classes {
+        Classes {
+            class_of: vec![0; n],
+            lists: vec![Vec::new()],
+            size: vec![n],
+            hits: vec![0],
+            stamp: vec![u32::MAX],
+            split_to: vec![0],
+        }
+    }
+
+    /// Candidate `c` (larger than every earlier one) reaches the tets `reach` (distinct).
+    fn refine(&mut self, c: u32, reach: &[u32]) {
+        for &t in reach {
+            let k = self.class_of[t as usize] as usize;
+            if self.stamp[k] != c {
+                self.stamp[k] = c;
+                self.hits[k] = 0;
+            }
+            self.hits[k] += 1;
+        }
+        for &t in reach {
+            let k = self.class_of[t as usize] as usize;
+            if self.hits[k] == self.size[k] {
+                // The whole class is reached: it keeps its tets and gains `c`, once.
+                if self.lists[k].last() != Some(&c) {
+                    self.lists[k].push(c);
+                }
+                continue;
+            }
+            if self.hits[k] != usize::MAX - 1 {
+                // First reached tet of a class that splits: open the new class.
+                let mut l = self.lists[k].clone();
+                l.push(c);
+                self.split_to[k] = self.lists.len() as u32;
+                self.lists.push(l);
+                self.size.push(0);
+                self.hits.push(0);
+                self.stamp.push(u32::MAX);
+                self.split_to.push(0);
+                self.size[k] -= self.hits[k];
+                self.hits[k] = usize::MAX - 1;
+            }
+            let k2 = self.split_to[k];
+            self.size[k2 as usize] += 1;
+            self.class_of[t as usize] = k2;
+        }
+    }
+}
