@@ -251,3 +251,64 @@ impl Classes {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The refinement's classes are exactly the distinct non-empty candidate lists of the
+    /// tets (what a per-tet list would give), each tet in the class of its own list, on
+    /// pseudo-random reaches (some covering everything, some nothing, some one tet).
+    #[test]
+    fn refinement_classes_are_the_distinct_candidate_lists() {
+        let n = 60usize;
+        let mut x = 12345u64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let mut reaches: Vec<Vec<u32>> = (0..40)
+            .map(|c| match c % 10 {
+                0 => (0..n as u32).collect(),
+                1 => Vec::new(),
+                2 => vec![(c * 7 % n) as u32],
+                _ => (0..n as u32).filter(|_| next() % 3 == 0).collect(),
+            })
+            .collect();
+        reaches.push((0..n as u32).filter(|t| t % 2 == 0).collect());
+        let mut classes = Classes::new(n);
+        let mut by_tet: Vec<Vec<u32>> = vec![Vec::new(); n];
+        for (c, r) in reaches.iter().enumerate() {
+            classes.refine(c as u32, r);
+            for &t in r {
+                by_tet[t as usize].push(c as u32);
+            }
+        }
+        for t in 0..n {
+            assert_eq!(
+                classes.lists[classes.class_of[t] as usize], by_tet[t],
+                "tet {t}"
+            );
+        }
+        let mut want: Vec<&Vec<u32>> = by_tet.iter().collect();
+        want.sort_unstable();
+        want.dedup();
+        let mut got: Vec<&Vec<u32>> = (0..n)
+            .map(|t| &classes.lists[classes.class_of[t] as usize])
+            .collect();
+        got.sort_unstable();
+        got.dedup();
+        assert_eq!(got, want);
+        // Distinct lists are distinct classes, and class sizes count their tets.
+        let mut ids: Vec<u32> = classes.class_of.clone();
+        ids.sort_unstable();
+        ids.dedup();
+        assert_eq!(ids.len(), want.len());
+        for &k in &ids {
+            let tets = classes.class_of.iter().filter(|&&c| c == k).count();
+            assert_eq!(classes.size[k as usize], tets);
+        }
+    }
+}
