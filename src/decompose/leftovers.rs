@@ -75,7 +75,8 @@ pub(crate) fn components(neighbors: &[[u32; 4]], colour: &[u32]) -> Vec<Vec<u32>
     out
 }
 
-fn spread<T: Copy>(items: &[T], m: usize) -> Vec<T> {
+/// At most `m` of `items`, spread evenly (indices `i · len / m`, in order).
+pub(crate) fn spread<T: Copy>(items: &[T], m: usize) -> Vec<T> {
     if items.len() <= m {
         return items.to_vec();
     }

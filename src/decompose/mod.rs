@@ -936,7 +936,6 @@ fn relabel_small_parts(
 /// candidates it chooses are appended (not inserted yet, like global guards). Nothing changes
 /// when no tet is coverable.
 fn seed_by_cover(
-    ed: &MeshEditor,
     ctx: &Context,
     region: &Region,
     metas: &mut Vec<GuardMeta>,
@@ -944,24 +943,19 @@ fn seed_by_cover(
     stats: &mut Stats,
     opts: &Options,
 ) -> Result<()> {
-    let inputs: Vec<(seeds::Candidate, Vec<u32>)> = metas
+    let input_reaches: Vec<Vec<u32>> = graphs
         .iter()
-        .zip(graphs.iter())
-        .map(|(m, g)| {
+        .map(|g| {
             let mut reach = g.members.indices.clone();
             reach.sort_unstable();
-            let cand = seeds::Candidate {
-                point: m.position,
-                roots: ed.tets_containing(&m.position),
-            };
-            (cand, reach)
+            reach
         })
         .collect();
-    let n_inputs = inputs.len();
+    let n_inputs = input_reaches.len();
     let Some(cover) = seeds::cover(
         ctx,
         region,
-        inputs,
+        &input_reaches,
         opts.seed_candidates,
         opts.rule,
         opts.strict,
@@ -969,7 +963,7 @@ fn seed_by_cover(
     else {
         return Ok(());
     };
-    stats.seed_candidates = cover.candidates.len();
+    stats.seed_candidates = cover.candidates;
     stats.seeds = cover.chosen.len();
     stats.input_seeds = cover.chosen.iter().filter(|&&c| c < n_inputs).count();
     stats.seed_lower_bound = cover.lower_bound;
@@ -985,7 +979,7 @@ fn seed_by_cover(
         .chosen
         .iter()
         .filter(|&&c| c >= n_inputs)
-        .map(|&c| &cover.candidates[c])
+        .map(|&c| &cover.pool[c - n_inputs])
         .collect();
     let built: Vec<dependency::Graph> = fresh
         .par_iter()
@@ -1101,15 +1095,7 @@ pub fn decompose(
     timings.dependency += t.elapsed().as_secs_f64();
     if opts.seed_candidates > 0 {
         let t = Instant::now();
-        seed_by_cover(
-            &ed,
-            &ctx,
-            &region,
-            &mut metas,
-            &mut graphs,
-            &mut stats,
-            opts,
-        )?;
+        seed_by_cover(&ctx, &region, &mut metas, &mut graphs, &mut stats, opts)?;
         timings.seeds = t.elapsed().as_secs_f64();
     }
     let t = Instant::now();

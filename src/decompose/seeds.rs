@@ -76,10 +76,13 @@ pub(crate) struct Candidate {
 /// The chosen seeds and what is known about them.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct SeedCover {
-    /// Chosen candidate indices (ascending): `0..inputs` are the input guards.
+    /// Chosen candidate indices (ascending): `0..inputs` are the input guards, `inputs + i`
+    /// is `pool[i]`.
     pub chosen: Vec<usize>,
-    /// Every candidate, inputs first.
-    pub candidates: Vec<Candidate>,
+    /// The pool candidates (the input guards are the caller's).
+    pub pool: Vec<Candidate>,
+    /// Number of candidates, input guards included.
+    pub candidates: usize,
     /// Proven lower bound on the cover size (= `chosen.len()` when optimal).
     pub lower_bound: usize,
     pub status: Status,
@@ -87,28 +90,18 @@ pub(crate) struct SeedCover {
     pub uncoverable: usize,
 }
 
-/// Choose seeds covering the reaches (see the module doc). `inputs`: the input guards with
-/// their reaches (ascending tet ids, already known from their DAGs); `pool`: how many tets
+/// Choose seeds covering the reaches (see the module doc). `input_reaches`: the input
+/// guards' reaches (ascending tet ids, already known from their DAGs); `pool`: how many tets
 /// of `region` (the whole mesh) give a candidate. `None` when nothing is coverable.
 pub(crate) fn cover(
     ctx: &Context,
     region: &Region,
-    inputs: Vec<(Candidate, Vec<u32>)>,
+    input_reaches: &[Vec<u32>],
     pool: usize,
     rule: Rule,
     strict: bool,
 ) -> Result<Option<SeedCover>> {
-    let n = region.tets.len();
-    let n_inputs = inputs.len();
-    let mut candidates: Vec<Candidate> = Vec::with_capacity(n_inputs + pool);
-    let mut reaches: Vec<Vec<u32>> = Vec::with_capacity(n_inputs + pool);
-    for (c, r) in inputs {
-        candidates.push(c);
-        reaches.push(r);
-    }
-    let pool_points: Vec<Candidate> = (0..pool.min(n))
-        .map(|i| region.tets[i * n / pool.min(n).max(1)])
-        .collect::<Vec<u32>>()
+    let pool_points: Vec<Candidate> = super::leftovers::spread(region.tets, pool)
         .into_iter()
         .filter_map(|t| {
             super::leftovers::interior_point(ctx.mesh, t as usize).map(|p| Candidate {
@@ -121,11 +114,11 @@ pub(crate) fn cover(
     // candidate order (a tet's class is the set of candidates reaching it so far), so memory
     // stays O(tets + distinct rows' entries) and only `CHUNK` reaches are held at a time.
     let mut classes = Classes::new(ctx.mesh.tets.len());
-    for (c, r) in reaches.iter().enumerate() {
+    for (c, r) in input_reaches.iter().enumerate() {
         classes.refine(c as u32, r);
     }
-    drop(reaches);
-    let first_pool = candidates.len();
+    let first_pool = input_reaches.len();
+    let n_candidates = first_pool + pool_points.len();
     for (i, chunk) in pool_points.chunks(CHUNK).enumerate() {
         let rs: Vec<Vec<u32>> = chunk
             .par_iter()
@@ -135,7 +128,6 @@ pub(crate) fn cover(
             classes.refine((first_pool + i * CHUNK + j) as u32, r);
         }
     }
-    candidates.extend(pool_points);
     let uncoverable = region
         .tets
         .iter()
@@ -157,7 +149,7 @@ pub(crate) fn cover(
     }
     rows.sort_unstable();
     rows.dedup();
-    let mut cols: Vec<Vec<u32>> = vec![Vec::new(); candidates.len()];
+    let mut cols: Vec<Vec<u32>> = vec![Vec::new(); n_candidates];
     for (i, r) in rows.iter().enumerate() {
         for &c in r.iter() {
             cols[c as usize].push(i as u32);
@@ -173,7 +165,8 @@ pub(crate) fn cover(
     chosen.sort_unstable();
     Ok(Some(SeedCover {
         chosen,
-        candidates,
+        pool: pool_points,
+        candidates: n_candidates,
         lower_bound: gs.lower_bound,
         status: gs.status,
         uncoverable,
