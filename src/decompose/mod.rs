@@ -94,6 +94,7 @@
 
 mod absorb;
 pub mod certify;
+pub mod cut;
 mod dependency;
 mod grow;
 pub mod insert;
@@ -102,6 +103,7 @@ mod leftovers;
 mod merge;
 mod relabel;
 mod seeds;
+pub mod shadow;
 
 pub use certify::{certify, certify_with_centres, Certificate};
 pub use dependency::Rule;
@@ -401,6 +403,32 @@ impl Decomposition {
     pub fn centres(&self) -> Vec<Point> {
         self.parts.iter().map(|p| p.centre).collect()
     }
+}
+
+/// The tets a lone guard at `g` could take by the growth's exact face rule (strict): the
+/// alive tets of its dependency DAG over the whole mesh, ascending. `neighbors` is the face
+/// adjacency of `mesh`; `g` must lie in some closed tet (else the result is empty). A
+/// diagnostic of what the mesh lets a guard take (see module `shadow`); O(alive tets).
+pub fn lone_reach(mesh: &TetMesh, neighbors: &[[u32; 4]], g: &Point) -> Vec<u32> {
+    let roots: Vec<u32> = (0..mesh.tets.len())
+        .filter(|&t| crate::geometry::locate::point_in_tet(mesh.corners(t), g).is_some())
+        .map(|t| t as u32)
+        .collect();
+    if roots.is_empty() {
+        return Vec::new();
+    }
+    let ctx = Context {
+        mesh,
+        neighbors,
+        vertex_tets: None,
+    };
+    let tets: Vec<u32> = (0..mesh.tets.len() as u32).collect();
+    let region = Region {
+        tets: &tets,
+        local: &tets,
+        allowed: None,
+    };
+    dependency::reach(&ctx, &region, g, &roots, Rule::Face, true)
 }
 
 /// A guard of the run (one per provisional part).

@@ -1,0 +1,277 @@
+//! Shadow cuts, one guard at a time (issue "cut cells", step 2): what a guard can take on the
+//! input tets and on the tets cut along its shadow planes, against what it sees.
+//!
+//! Inputs: the shared tet meshes (../shared/tetmeshes). Guards: the stand-in guarding of the
+//! decompose bench (greedy cover over tet-centroid candidates), not timed. Per guard:
+//! - *visible*: the fraction of the solid's volume the guard sees, estimated from 4000 points
+//!   drawn uniformly in the solid (fixed seed), each tested exactly (`Scene::segment_is_clear`);
+//! - *reach*: the volume of the tets a lone guard could take by the growth's exact face rule
+//!   (`decompose::lone_reach`), on the input mesh and after `decompose::shadow::cut_shadows`;
+//! - tets before and after, cut planes, edge splits; the cut's time as a ratio to one pass of
+//!   `TetMesh::adjacency()` over the same mesh measured in the same run.
+//!
+//! Run: `cargo bench --bench cut` (`STARDEC_BENCH_QUICK=1`: 3 guards per mesh;
+//! `STARDEC_BENCH_ONLY=spot.node,fandisk.vtk`: those meshes only; `STARDEC_FULLY_VISIBLE=1`:
+//! cut behind silhouette edges with both ends visible only; `STARDEC_KEEP_BOUNDARY=1`: never
+//! split a boundary edge). `STARDEC_DIAG=1` also prints, per guard, why the tets whose four
+//! vertices it sees are still out of its reach on the cut mesh: walking upstream across entry
+//! faces, the first tet met that has a hidden vertex (a *blocker*) or a boundary entry face;
+//! and for the first blockers (`STARDEC_NIN=` the input vertex count marks cut vertices with
+//! `*`) the sides of their vertices for each cut plane they straddle.
+
+#[path = "../tests/decompose_common/mod.rs"]
+mod decompose_common;
+
+use stardec::decompose::cut::Cutter;
+use stardec::decompose::shadow::{cut_shadows, ShadowOptions};
+use stardec::mesh::{tet_volume, Point, TetMesh};
+use stardec::visibility::Scene;
+use std::path::Path;
+use std::time::Instant;
+
+fn volume_of(mesh: &TetMesh, tets: &[u32]) -> f64 {
+    tets.iter()
+        .map(|&t| {
+            let q = mesh.corners(t as usize);
+            tet_volume(q[0], q[1], q[2], q[3])
+        })
+        .sum()
+}
+
+/// `n` points uniform in the solid (tets drawn by volume, then uniform barycentrics).
+fn samples(mesh: &TetMesh, n: usize) -> Vec<Point> {
+    let mut acc = Vec::with_capacity(mesh.tets.len());
+    let mut total = 0.0;
+    for t in 0..mesh.tets.len() {
+        let q = mesh.corners(t);
+        total += tet_volume(q[0], q[1], q[2], q[3]);
+        acc.push(total);
+    }
+    let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut rnd = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    (0..n)
+        .map(|_| {
+            let x = rnd() * total;
+            let t = acc.partition_point(|&a| a < x).min(mesh.tets.len() - 1);
+            let mut w = [rnd(), rnd(), rnd(), rnd()].map(|u: f64| -(u.max(1e-300)).ln());
+            let s: f64 = w.iter().sum();
+            w.iter_mut().for_each(|x| *x /= s);
+            let q = mesh.corners(t);
+            std::array::from_fn(|k| (0..4).map(|i| w[i] * q[i][k]).sum())
+        })
+        .collect()
+}
+
+fn main() {
+    let quick = std::env::var("STARDEC_BENCH_QUICK").is_ok();
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/tetmeshes");
+    let all = [
+        "spot.node",
+        "fandisk.vtk",
+        "cheburashka.msh",
+        "rocker-arm.mesh",
+    ];
+    let only = std::env::var("STARDEC_BENCH_ONLY").ok();
+    let files: Vec<&str> = all
+        .into_iter()
+        .filter(|f| {
+            only.as_deref()
+                .map_or(true, |o| o.split(',').any(|x| x == *f))
+        })
+        .collect();
+    println!("| mesh | guard | visible | reach before | reach after | tets before → after | planes | splits | straddling left | cut / adjacency |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for f in files {
+        let path = Path::new(dir).join(f);
+        if !path.exists() {
+            eprintln!(
+                "benchmark data missing: {} (the shared test data must be present)",
+                path.display()
+            );
+            std::process::exit(1);
+        }
+        let mesh = stardec::io::read_tet_mesh(&path).expect("read the tet mesh");
+        let mesh = stardec::pipeline::prepare(
+            stardec::io::Input::Tets(mesh),
+            &stardec::tetrahedralize::Options::default(),
+        )
+        .expect("valid tet mesh")
+        .mesh;
+        let t0 = Instant::now();
+        let adj = mesh.adjacency().expect("adjacency");
+        let base = t0.elapsed().as_secs_f64();
+        let boundary = mesh.boundary(&adj);
+        let scene = Scene::new(&boundary.surface);
+        let total = mesh.volume();
+        let pts = samples(&mesh, 4000);
+        let (guards, _) = decompose_common::greedy_guards(&mesh, 300);
+        let take = if quick { 3 } else { guards.len().min(8) };
+        for (gi, g) in guards.iter().take(take).enumerate() {
+            let seen = scene.visible_points(g, &pts).iter().filter(|&&b| b).count();
+            let before = stardec::decompose::lone_reach(&mesh, &adj.neighbors, g);
+            let mut c = Cutter::new(mesh.clone(), adj.neighbors.clone());
+            let t = Instant::now();
+            let so = ShadowOptions {
+                partly_visible: std::env::var("STARDEC_FULLY_VISIBLE").is_err(),
+                ..ShadowOptions::default()
+            };
+            c.split_boundary = std::env::var("STARDEC_KEEP_BOUNDARY").is_err();
+            let r = cut_shadows(&mut c, &scene, g, &so);
+            let secs = t.elapsed().as_secs_f64();
+            let after = stardec::decompose::lone_reach(&c.mesh, &c.neighbors, g);
+            if std::env::var("STARDEC_DIAG").is_ok() {
+                diag(&c.mesh, &c.neighbors, &scene, g, &after, &r.cut_planes);
+            }
+            println!(
+                "| {f} | {gi} | {:.1} % | {:.1} % | {:.1} % | {} → {} ({:.2}×) | {} | {} | {} | {:.1}× |",
+                100.0 * seen as f64 / pts.len() as f64,
+                100.0 * volume_of(&mesh, &before) / total,
+                100.0 * volume_of(&c.mesh, &after) / total,
+                mesh.tets.len(),
+                c.mesh.tets.len(),
+                c.mesh.tets.len() as f64 / mesh.tets.len() as f64,
+                r.planes,
+                r.cut.splits,
+                r.cut.straddling,
+                secs / base.max(1e-9),
+            );
+        }
+    }
+}
+
+fn diag(
+    mesh: &TetMesh,
+    nb: &[[u32; 4]],
+    scene: &Scene,
+    g: &Point,
+    reach: &[u32],
+    planes: &[stardec::decompose::cut::Plane],
+) {
+    let mut blockers = std::collections::BTreeSet::new();
+    use stardec::geometry::predicates::{orient3d, Sign};
+    let n = mesh.tets.len();
+    let mut inr = vec![false; n];
+    for &t in reach {
+        inr[t as usize] = true;
+    }
+    let vis: Vec<bool> = scene.visible_points(g, &mesh.positions);
+    let full = |t: usize| mesh.tets[t].iter().all(|&v| vis[v as usize]);
+    let entry = |t: usize, i: usize| {
+        let f = mesh.face(t, i);
+        let p = &mesh.positions;
+        orient3d(&p[f[0] as usize], &p[f[1] as usize], &p[f[2] as usize], g) != Sign::Negative
+    };
+    let (mut a, mut bnd_vis, mut bnd_hidden, mut hidden_up, mut other) = (0, 0, 0, 0, 0);
+    let mut depth_sum = 0usize;
+    for t in 0..n {
+        if inr[t] || !full(t) {
+            continue;
+        }
+        a += 1;
+        // BFS upstream
+        let mut seen = std::collections::HashSet::new();
+        let mut q = std::collections::VecDeque::new();
+        q.push_back((t, 0usize));
+        seen.insert(t);
+        let mut found = 0;
+        while let Some((u, d)) = q.pop_front() {
+            for (i, &m) in nb[u].iter().enumerate() {
+                if !entry(u, i) {
+                    continue;
+                }
+                if m == u32::MAX {
+                    let f = mesh.face(u, i);
+                    if f.iter().all(|&v| vis[v as usize]) {
+                        found = 1
+                    } else {
+                        found = 2
+                    }
+                } else if !inr[m as usize] && !full(m as usize) {
+                    found = 3;
+                    blockers.insert(m as usize);
+                } else if !inr[m as usize] && seen.insert(m as usize) {
+                    q.push_back((m as usize, d + 1));
+                }
+                if found > 0 {
+                    depth_sum += d;
+                    break;
+                }
+            }
+            if found > 0 || seen.len() > 5000 {
+                break;
+            }
+        }
+        match found {
+            1 => bnd_vis += 1,
+            2 => bnd_hidden += 1,
+            3 => hidden_up += 1,
+            _ => other += 1,
+        }
+    }
+    let nr = n - reach.len();
+    let (mut straddle, mut bvert, mut nhid) = (0, 0, [0usize; 5]);
+    let isb: Vec<bool> = {
+        let mut v = vec![false; mesh.positions.len()];
+        for (t, row) in nb.iter().enumerate() {
+            for (i, &m) in row.iter().enumerate() {
+                if m == u32::MAX {
+                    for x in mesh.face(t, i) {
+                        v[x as usize] = true;
+                    }
+                }
+            }
+        }
+        v
+    };
+    let n_in = std::env::var("STARDEC_NIN")
+        .ok()
+        .and_then(|x| x.parse::<usize>().ok())
+        .unwrap_or(0);
+    for (k, &b) in blockers.iter().enumerate() {
+        let vs = mesh.tets[b];
+        if k < 6 {
+            for (pi, p) in planes.iter().enumerate() {
+                let s: Vec<_> = vs
+                    .iter()
+                    .map(|&x| p.side(&mesh.positions[x as usize]))
+                    .collect();
+                if s.contains(&Sign::Positive) && s.contains(&Sign::Negative) {
+                    let info: Vec<String> = vs
+                        .iter()
+                        .zip(&s)
+                        .map(|(&x, sg)| {
+                            format!(
+                                "v{}{}:{:?}:{}",
+                                x,
+                                if (x as usize) >= n_in { "*" } else { "" },
+                                sg,
+                                if vis[x as usize] { "lit" } else { "HID" }
+                            )
+                        })
+                        .collect();
+                    println!("    blocker {b} plane {pi}: {}", info.join(" "));
+                }
+            }
+        }
+        if planes.iter().any(|p| {
+            let s: Vec<_> = vs
+                .iter()
+                .map(|&x| p.side(&mesh.positions[x as usize]))
+                .collect();
+            s.contains(&Sign::Positive) && s.contains(&Sign::Negative)
+        }) {
+            straddle += 1;
+        }
+        if vs.iter().any(|&x| isb[x as usize] && !vis[x as usize]) {
+            bvert += 1;
+        }
+        nhid[vs.iter().filter(|&&x| !vis[x as usize]).count()] += 1;
+    }
+    println!("  blockers {}: straddle a cut plane {straddle}, have a hidden boundary vertex {bvert}, hidden-vertex count histogram {:?}", blockers.len(), nhid);
+    println!("  diag: not reached {nr}, of them all-4-vertices-visible {a}: first cause upstream: boundary entry face all-visible {bnd_vis}, boundary entry face w/ hidden vertex {bnd_hidden}, partially-hidden tet {hidden_up}, none/limit {other}; mean depth {:.1}", depth_sum as f64 / a.max(1) as f64);
+}

@@ -1,0 +1,280 @@
+//! Shadow cuts: refine a tet mesh along the shadow surface of a guard, so that the guard's
+//! visible region is (nearly) a union of tets closed under its entry faces.
+//!
+//! What it computes: a guard `g` strictly inside the solid sees a boundary edge `e = (a, b)`
+//! as a *silhouette* when `g` is strictly on the inner side of one of its two boundary
+//! triangles (the front one) and strictly on the outer side of the other. Behind such an
+//! edge the visible region ends on the plane through `g` and `e`; the *shadow* side of that
+//! plane is the side of the front triangle's third vertex (the solid's exterior near `e`
+//! lies there). [`cut_shadows`] cuts, for every silhouette edge whose ends `g` sees
+//! (exact segment tests, [`Scene::segment_is_clear`]), the tets met by the plane through
+//! `a`, `b` and a point `q` moved from `g` towards the shadow side by `tilt` × |g − e|: `g` is
+//! then strictly on the lit side of the cut plane (exact check; an edge whose rounded `q`
+//! misses that is skipped), so the cut faces are exit faces for `g`, never entry faces. Only
+//! the tets met by the plane *behind* `e` inside the wedge of rays from `q` through `e`
+//! (found by a walk from the tets around `e`, exact side tests against the wedge's planes;
+//! the wedge test over-approximates, which only adds cuts) are cut, with [`Cutter::cut`] —
+//! every piece of each input tet met, so that a tet met by several shadow planes is cut into
+//! the cells of their arrangement (a cell cut by one plane of a seam only would straddle
+//! the other).
+//!
+//! Guarantees: those of [`Cutter::cut`] (conforming, positive, the same boundary
+//! triangles, parents recorded). The visible region itself is not certified here: what a
+//! guard may take is still decided by the growth's exact face rule on the cut mesh.
+//!
+//! Cost: one exact side test per boundary triangle and per silhouette edge, two segment
+//! visibility queries per silhouette edge, and per cut plane a walk over the tets it meets
+//! behind its edge plus the splits.
+
+use super::cut::{CutReport, Cutter, Plane};
+use crate::geometry::predicates::{orient3d, Sign};
+use crate::mesh::{cross, dot, sub, Point, NONE};
+use crate::visibility::Scene;
+use std::collections::{BTreeMap, HashMap, VecDeque};
+
+/// Options of [`cut_shadows`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadowOptions {
+    /// Angle (radians, small) by which each cut plane is turned about its edge away from the
+    /// guard, so the guard is strictly on the lit side (default 1e-7).
+    pub tilt: f64,
+    /// Cut behind silhouette edges with one end hidden from the guard too (default true; the
+    /// shadow face then starts at the edge's visible part, and the cut over-approximates it).
+    pub partly_visible: bool,
+}
+
+impl Default for ShadowOptions {
+    fn default() -> Self {
+        ShadowOptions {
+            tilt: 1e-7,
+            partly_visible: true,
+        }
+    }
+}
+
+/// What [`cut_shadows`] did for one guard.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ShadowReport {
+    /// The cut planes, in the order they were cut.
+    pub cut_planes: Vec<Plane>,
+    /// Silhouette edges of the boundary seen from the guard.
+    pub silhouette_edges: usize,
+    /// Of those, the ones whose two ends the guard sees: one cut plane each.
+    pub planes: usize,
+    /// Planes skipped because the rounded tilted plane did not put the guard strictly on
+    /// the lit side.
+    pub skipped_planes: usize,
+    /// Tets the walks offered to the cuts (with repetition over planes).
+    pub region_tets: usize,
+    /// Sum of the cuts' reports.
+    pub cut: CutReport,
+}
+
+/// A boundary edge with its two boundary triangles (outward oriented) and a tet holding it.
+struct Edge {
+    a: u32,
+    b: u32,
+    tris: [[u32; 3]; 2],
+    tet: u32,
+}
+
+fn boundary_edges(c: &Cutter) -> Vec<Edge> {
+    // Edge → its boundary triangles, each with the tet that holds it.
+    type Holders = Vec<([u32; 3], u32)>;
+    let mut by_edge: BTreeMap<(u32, u32), Holders> = BTreeMap::new();
+    for (t, nb) in c.neighbors.iter().enumerate() {
+        for i in 0..4 {
+            if nb[i] == NONE {
+                let f = c.mesh.face(t, i);
+                for k in 0..3 {
+                    let (x, y) = (f[k], f[(k + 1) % 3]);
+                    by_edge
+                        .entry((x.min(y), x.max(y)))
+                        .or_default()
+                        .push((f, t as u32));
+                }
+            }
+        }
+    }
+    by_edge
+        .into_iter()
+        .filter(|(_, v)| v.len() == 2)
+        .map(|((a, b), v)| Edge {
+            a,
+            b,
+            tris: [v[0].0, v[1].0],
+            tet: v[0].1,
+        })
+        .collect()
+}
+
+fn third(tri: &[u32; 3], a: u32, b: u32) -> u32 {
+    tri.iter().copied().find(|&x| x != a && x != b).unwrap_or(a)
+}
+
+/// Cut the tets of `cutter` along the shadow planes of guard `g` (see the module doc).
+/// `scene` is the solid's boundary surface (for the exact visibility of edge ends).
+pub fn cut_shadows(
+    cutter: &mut Cutter,
+    scene: &Scene,
+    g: &Point,
+    options: &ShadowOptions,
+) -> ShadowReport {
+    let mut report = ShadowReport::default();
+    let edges = boundary_edges(cutter);
+    let pos = |c: &Cutter, v: u32| c.mesh.positions[v as usize];
+    for e in &edges {
+        let s: Vec<Sign> = e
+            .tris
+            .iter()
+            .map(|t| {
+                let p = &cutter.mesh.positions;
+                orient3d(&p[t[0] as usize], &p[t[1] as usize], &p[t[2] as usize], g)
+            })
+            .collect();
+        // Outward triangles: the inner side is negative.
+        let front = match (s[0], s[1]) {
+            (Sign::Negative, Sign::Positive) => 0,
+            (Sign::Positive, Sign::Negative) => 1,
+            _ => continue,
+        };
+        report.silhouette_edges += 1;
+        let (pa, pb) = (pos(cutter, e.a), pos(cutter, e.b));
+        let (va, vb) = (
+            scene.segment_is_clear(g, &pa),
+            scene.segment_is_clear(g, &pb),
+        );
+        if !(va && vb || options.partly_visible && (va || vb)) {
+            continue;
+        }
+        let cf = pos(cutter, third(&e.tris[front], e.a, e.b));
+        let shadow = orient3d(&pa, &pb, g, &cf);
+        if shadow == Sign::Zero {
+            report.skipped_planes += 1;
+            continue;
+        }
+        // q = g moved towards the shadow side, normal to the plane (a, b, g).
+        let n = cross(&sub(&pb, &pa), &sub(g, &pa));
+        let nl = dot(&n, &n).sqrt();
+        let mid = [
+            0.5 * (pa[0] + pb[0]),
+            0.5 * (pa[1] + pb[1]),
+            0.5 * (pa[2] + pb[2]),
+        ];
+        let dist = dot(&sub(g, &mid), &sub(g, &mid)).sqrt();
+        if nl == 0.0 || !nl.is_finite() {
+            report.skipped_planes += 1;
+            continue;
+        }
+        let k = shadow.as_i32() as f64 * options.tilt * dist / nl;
+        let q = [g[0] + k * n[0], g[1] + k * n[1], g[2] + k * n[2]];
+        let plane = Plane { a: pa, b: pb, c: q };
+        let shadow_side = plane.side(&cf);
+        if shadow_side == Sign::Zero || plane.side(g) != shadow_side.flip() {
+            report.skipped_planes += 1;
+            continue;
+        }
+        report.planes += 1;
+        report.cut_planes.push(plane);
+        let region = wedge_region(cutter, e, &plane);
+        report.region_tets += region.len();
+        let r = cutter.cut(&plane, &region);
+        report.cut.splits += r.splits;
+        report.cut.boundary_edges += r.boundary_edges;
+        report.cut.degenerate_edges += r.degenerate_edges;
+        report.cut.straddling += r.straddling;
+    }
+    report
+}
+
+/// The tets met by `plane` behind edge `e` within the wedge of rays from the plane's third
+/// point through `e` (over-approximated), found by a walk from the tets around `e`.
+fn wedge_region(c: &Cutter, e: &Edge, plane: &Plane) -> Vec<u32> {
+    let (pa, pb, q) = (plane.a, plane.b, plane.c);
+    let n = cross(&sub(&pb, &pa), &sub(&q, &pa));
+    let scale =
+        dot(&sub(&pb, &pa), &sub(&pb, &pa)).sqrt() / dot(&n, &n).sqrt().max(f64::MIN_POSITIVE);
+    let off = |p: &Point| {
+        [
+            p[0] + scale * n[0],
+            p[1] + scale * n[1],
+            p[2] + scale * n[2],
+        ]
+    };
+    let (an, bn) = (off(&pa), off(&pb));
+    // Behind e: the side of (a, b, a + n) away from q; between the rays: towards b of
+    // (q, a, a + n) and towards a of (q, b, b + n).
+    let walls = [
+        (
+            Plane {
+                a: pa,
+                b: pb,
+                c: an,
+            },
+            orient3d(&pa, &pb, &an, &q).flip(),
+        ),
+        (Plane { a: q, b: pa, c: an }, orient3d(&q, &pa, &an, &pb)),
+        (Plane { a: q, b: pb, c: bn }, orient3d(&q, &pb, &bn, &pa)),
+    ];
+    if walls.iter().any(|w| w.1 == Sign::Zero) {
+        return Vec::new();
+    }
+    let mut side: HashMap<u32, [Sign; 4]> = HashMap::new();
+    let mut sides = |v: u32| -> [Sign; 4] {
+        *side.entry(v).or_insert_with(|| {
+            let p = &c.mesh.positions[v as usize];
+            [
+                plane.side(p),
+                walls[0].0.side(p),
+                walls[1].0.side(p),
+                walls[2].0.side(p),
+            ]
+        })
+    };
+    let mut accept = |t: u32| -> bool {
+        let v = c.mesh.tets[t as usize];
+        if v.contains(&e.a) && v.contains(&e.b) {
+            return true;
+        }
+        let s: [[Sign; 4]; 4] = std::array::from_fn(|i| sides(v[i]));
+        let straddles =
+            s.iter().any(|x| x[0] == Sign::Positive) && s.iter().any(|x| x[0] == Sign::Negative);
+        straddles && (0..3).all(|w| s.iter().any(|x| x[w + 1] != walls[w].1.flip()))
+    };
+    let start: Vec<u32> = c
+        .pieces(c.parent[e.tet as usize])
+        .filter(|&t| {
+            let v = c.mesh.tets[t as usize];
+            v.contains(&e.a) && v.contains(&e.b)
+        })
+        .collect();
+    let mut seen: HashMap<u32, bool> = HashMap::new();
+    let mut queue: VecDeque<u32> = VecDeque::new();
+    for t in start {
+        seen.insert(t, true);
+        queue.push_back(t);
+    }
+    let mut out = Vec::new();
+    while let Some(t) = queue.pop_front() {
+        out.push(t);
+        for &n in &c.neighbors[t as usize] {
+            if n == NONE || seen.contains_key(&n) {
+                continue;
+            }
+            let ok = accept(n);
+            seen.insert(n, ok);
+            if ok {
+                queue.push_back(n);
+            }
+        }
+    }
+    // Every piece of the input tets met: a tet crossed by several shadow planes is cut by
+    // each of them whole, so its cells are those of the planes' arrangement, each on one
+    // side of every plane (pieces cut by one plane only would straddle a seam of two).
+    let mut inputs: Vec<u32> = out.iter().map(|&t| c.parent[t as usize]).collect();
+    inputs.sort_unstable();
+    inputs.dedup();
+    let mut all: Vec<u32> = inputs.iter().flat_map(|&i| c.pieces(i)).collect();
+    all.sort_unstable();
+    all
+}
