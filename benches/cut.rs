@@ -16,8 +16,10 @@
 //! split a boundary edge). `STARDEC_DIAG=1` also prints, per guard, why the tets whose four
 //! vertices it sees are still out of its reach on the cut mesh: walking upstream across entry
 //! faces, the first tet met that has a hidden vertex (a *blocker*) or a boundary entry face;
-//! and for the first blockers (`STARDEC_NIN=` the input vertex count marks cut vertices with
-//! `*`) the sides of their vertices for each cut plane they straddle.
+//! and for the first blockers the boundary edge nearest the ray through the point where
+//! visibility changes on one of their edges (`STARDEC_DIAG_SIDES=1`: also the sides of
+//! their vertices for each cut plane they straddle; `STARDEC_NIN=` the input vertex count
+//! marks cut vertices with `*`).
 
 #[path = "../tests/decompose_common/mod.rs"]
 mod decompose_common;
@@ -234,7 +236,10 @@ fn diag(
         .unwrap_or(0);
     for (k, &b) in blockers.iter().enumerate() {
         let vs = mesh.tets[b];
-        if k < 6 {
+        if k < 12 {
+            forensic(mesh, nb, scene, g, &vs, &vis, planes);
+        }
+        if k < 6 && std::env::var("STARDEC_DIAG_SIDES").is_ok() {
             for (pi, p) in planes.iter().enumerate() {
                 let s: Vec<_> = vs
                     .iter()
@@ -274,4 +279,90 @@ fn diag(
     }
     println!("  blockers {}: straddle a cut plane {straddle}, have a hidden boundary vertex {bvert}, hidden-vertex count histogram {:?}", blockers.len(), nhid);
     println!("  diag: not reached {nr}, of them all-4-vertices-visible {a}: first cause upstream: boundary entry face all-visible {bnd_vis}, boundary entry face w/ hidden vertex {bnd_hidden}, partially-hidden tet {hidden_up}, none/limit {other}; mean depth {:.1}", depth_sum as f64 / a.max(1) as f64);
+}
+
+/// For a blocker: the point X where visibility changes between a lit and a hidden vertex, the
+/// boundary edge nearest the ray g → X, and whether that edge is a silhouette, visible, cut.
+fn forensic(
+    mesh: &TetMesh,
+    nb: &[[u32; 4]],
+    scene: &Scene,
+    g: &Point,
+    vs: &[u32; 4],
+    vis: &[bool],
+    planes: &[stardec::decompose::cut::Plane],
+) {
+    use stardec::geometry::predicates::{orient3d, Sign};
+    let h = vs.iter().copied().find(|&x| !vis[x as usize]).unwrap();
+    let l = vs.iter().copied().find(|&x| vis[x as usize]).unwrap();
+    let (mut lo, mut hi) = (mesh.positions[l as usize], mesh.positions[h as usize]);
+    for _ in 0..60 {
+        let m = [
+            0.5 * (lo[0] + hi[0]),
+            0.5 * (lo[1] + hi[1]),
+            0.5 * (lo[2] + hi[2]),
+        ];
+        if scene.segment_is_clear(g, &m) {
+            lo = m
+        } else {
+            hi = m
+        }
+    }
+    let x = lo;
+    // boundary edges with their two faces
+    let mut edges: std::collections::BTreeMap<(u32, u32), Vec<[u32; 3]>> = Default::default();
+    for (t, row) in nb.iter().enumerate() {
+        for (i, &m) in row.iter().enumerate() {
+            if m == u32::MAX {
+                let f = mesh.face(t, i);
+                for k in 0..3 {
+                    let (a, b) = (f[k], f[(k + 1) % 3]);
+                    edges.entry((a.min(b), a.max(b))).or_default().push(f);
+                }
+            }
+        }
+    }
+    let d = [x[0] - g[0], x[1] - g[1], x[2] - g[2]];
+    let dl = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    let u = [d[0] / dl, d[1] / dl, d[2] / dl];
+    // distance from segment ab to the segment g->x (sampled)
+    let mut best = (f64::INFINITY, (0u32, 0u32));
+    for &(a, b) in edges.keys() {
+        let (pa, pb) = (mesh.positions[a as usize], mesh.positions[b as usize]);
+        for s in 0..=20 {
+            let t = s as f64 / 20.0;
+            let p = [
+                pa[0] + t * (pb[0] - pa[0]),
+                pa[1] + t * (pb[1] - pa[1]),
+                pa[2] + t * (pb[2] - pa[2]),
+            ];
+            let w = [p[0] - g[0], p[1] - g[1], p[2] - g[2]];
+            let along = (w[0] * u[0] + w[1] * u[1] + w[2] * u[2]).clamp(0.0, dl);
+            let q = [
+                g[0] + along * u[0] - p[0],
+                g[1] + along * u[1] - p[1],
+                g[2] + along * u[2] - p[2],
+            ];
+            let dd = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
+            if dd < best.0 {
+                best = (dd, (a, b));
+            }
+        }
+    }
+    let (a, b) = best.1;
+    let fs = &edges[&(a, b)];
+    let p = &mesh.positions;
+    let sides: Vec<Sign> = fs
+        .iter()
+        .map(|f| orient3d(&p[f[0] as usize], &p[f[1] as usize], &p[f[2] as usize], g))
+        .collect();
+    let (pa, pb) = (p[a as usize], p[b as usize]);
+    let cut = planes
+        .iter()
+        .any(|pl| (pl.a == pa && pl.b == pb) || (pl.a == pb && pl.b == pa));
+    println!(
+        "    blocker: crossing at dist {:.4} of {:.4}; nearest boundary edge ({a},{b}) at {:.2e}: faces vs g {:?}, ends visible {}/{}, cut {}",
+        dl, (0..3).map(|k| (p[h as usize][k]-g[k]).powi(2)).sum::<f64>().sqrt(), best.0, sides,
+        scene.segment_is_clear(g, &pa), scene.segment_is_clear(g, &pb), cut
+    );
 }

@@ -181,6 +181,14 @@ struct PipelineArgs {
     /// with the guards, as the paper does.
     #[arg(long, default_value_t = 0)]
     seed_candidates: usize,
+    /// Decomposition (experimental, hidden: more parts than without on the shared inputs
+    /// so far, see issue 20's notes): first cut the tets along the shadow planes of every
+    /// guard, then decompose the cut mesh; parts.mesh then carries the cut tets.
+    #[arg(long, hide = true)]
+    shadow_cut: bool,
+    /// With --shadow-cut: stop cutting once the mesh has this many times the input's tets.
+    #[arg(long, default_value_t = 2.0, hide = true)]
+    max_tet_growth: f64,
     /// Write OUT/visibility.mtx (rows: tet-mesh vertices, columns: candidates).
     #[arg(long)]
     export_visibility: bool,
@@ -542,6 +550,8 @@ fn run_options(pipe: &PipelineArgs, method: Option<&str>) -> Result<(RunOptions,
     o.decompose.absorb = !pipe.no_absorb;
     o.decompose.relabel = !pipe.no_relabel;
     o.decompose.seed_candidates = pipe.seed_candidates;
+    o.decompose.shadow_cut = pipe.shadow_cut;
+    o.decompose.max_tet_growth = pipe.max_tet_growth;
     o.candidates.source = match pipe.candidates.as_str() {
         "skeleton" => skeleton::CandidateSource::Skeleton,
         "tet-vertices" => skeleton::CandidateSource::TetVertices,

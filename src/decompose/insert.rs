@@ -98,7 +98,8 @@ impl<'a> MeshEditor<'a> {
         self.n_original_vertices
     }
 
-    fn origin(&self, t: u32) -> u32 {
+    /// The tet of the original mesh that tet `t` was split from (itself if never split).
+    pub fn origin(&self, t: u32) -> u32 {
         if (t as usize) < self.n_original {
             t
         } else {

@@ -189,6 +189,21 @@ pub struct Options {
     /// The cover's size is recorded as a lower bound (`Stats::seed_lower_bound`).
     #[serde(default = "seed_pool")]
     pub seed_candidates: usize,
+    /// Before anything else, cut the tets along the shadow planes of every input guard, each
+    /// guard within the input tets nearest to it among the guards (module `shadow`;
+    /// experimental, default false: so far it gives more parts, not fewer, and a leftover
+    /// round can fail on its slivers): the decomposition then works on the cut mesh, whose
+    /// tets each record their input tet ([`Decomposition::parent`]).
+    #[serde(default)]
+    pub shadow_cut: bool,
+    /// With `shadow_cut`: stop cutting once the mesh has this many times the input's tets
+    /// (default 2).
+    #[serde(default = "two")]
+    pub max_tet_growth: f64,
+}
+
+fn two() -> f64 {
+    2.0
 }
 
 fn seed_pool() -> usize {
@@ -221,6 +236,8 @@ impl Default for Options {
             absorb: true,
             relabel: true,
             seed_candidates: seed_pool(),
+            shadow_cut: false,
+            max_tet_growth: two(),
         }
     }
 }
@@ -347,6 +364,17 @@ pub struct Stats {
     pub seed_cover_optimal: bool,
     #[serde(default)]
     pub seed_uncoverable_tets: usize,
+    /// Shadow cuts (`Options::shadow_cut`): planes cut, edges split, and the tets of the mesh
+    /// the decomposition started from (the input's when not cutting).
+    #[serde(default)]
+    pub shadow_planes: usize,
+    #[serde(default)]
+    pub shadow_splits: usize,
+    #[serde(default)]
+    pub start_tets: usize,
+    /// The `max_tet_growth` budget stopped the shadow cuts.
+    #[serde(default)]
+    pub shadow_budget_reached: bool,
 }
 
 /// Wall-clock seconds per stage.
@@ -368,6 +396,9 @@ pub struct Timings {
     /// Choosing the seeds (module `seeds`).
     #[serde(default)]
     pub seeds: f64,
+    /// Shadow cuts (module `shadow`).
+    #[serde(default)]
+    pub shadow_cut: f64,
     pub total: f64,
 }
 
@@ -379,6 +410,9 @@ pub struct Decomposition {
     pub mesh: TetMesh,
     /// Number of input vertices (vertices `input_vertices..` were inserted).
     pub input_vertices: usize,
+    /// Input tet of every tet of `mesh` (the tet it was cut or split from).
+    #[serde(default)]
+    pub parent: Vec<u32>,
     /// Part of each tet of `mesh`.
     pub part_of_tet: Vec<u32>,
     pub parts: Vec<Part>,
@@ -1067,6 +1101,56 @@ pub fn decompose(
     };
     check_input(mesh)?;
     let adj = mesh.adjacency()?;
+    stats.start_tets = mesh.tets.len();
+    let input_vertex_count = mesh.positions.len();
+    let cut_mesh;
+    let mut cut_parent: Option<Vec<u32>> = None;
+    let (mesh, adj) = if opts.shadow_cut && !guards.is_empty() {
+        let t0 = Instant::now();
+        let bar = progress.stage("shadow cuts", guards.len() as u64);
+        let boundary = mesh.boundary(&adj);
+        let scene = crate::visibility::Scene::new(&boundary.surface);
+        // Each guard cuts only the input tets nearest to it among the guards (centroid
+        // distance: it only selects where to cut), within the tet budget.
+        let nearest: Vec<u32> = (0..mesh.tets.len())
+            .into_par_iter()
+            .map(|t| {
+                let q = mesh.corners(t);
+                let c: Point =
+                    std::array::from_fn(|k| 0.25 * (q[0][k] + q[1][k] + q[2][k] + q[3][k]));
+                let d2 = |g: &Point| (0..3).map(|k| (g[k] - c[k]) * (g[k] - c[k])).sum::<f64>();
+                (0..guards.len())
+                    .min_by(|&a, &b| d2(&guards[a]).total_cmp(&d2(&guards[b])).then(a.cmp(&b)))
+                    .unwrap_or(0) as u32
+            })
+            .collect();
+        let max_tets = (opts.max_tet_growth * mesh.tets.len() as f64) as usize;
+        let mut cutter = cut::Cutter::new(mesh.clone(), adj.neighbors);
+        for (i, g) in guards.iter().enumerate() {
+            let mine = |t: u32| nearest[t as usize] == i as u32;
+            let r = shadow::cut_shadows_within(
+                &mut cutter,
+                &scene,
+                g,
+                &shadow::ShadowOptions::default(),
+                &mine,
+                max_tets,
+            );
+            stats.shadow_planes += r.planes;
+            stats.shadow_splits += r.cut.splits;
+            stats.shadow_budget_reached |= r.budget_reached;
+            bar.inc(1);
+        }
+        bar.finish();
+        cut_parent = Some(cutter.parent);
+        cut_mesh = cutter.mesh;
+        stats.start_tets = cut_mesh.tets.len();
+        let adj = cut_mesh.adjacency()?;
+        timings.shadow_cut = t0.elapsed().as_secs_f64();
+        (&cut_mesh, adj)
+    } else {
+        (mesh, adj)
+    };
 
     // 1. Guard insertion.
     let t0 = Instant::now();
@@ -1357,7 +1441,7 @@ pub fn decompose(
     }
     bar.finish();
     stats.local_rounds = local_rounds;
-    finish(
+    let mut d = finish(
         ed,
         colour,
         metas,
@@ -1367,7 +1451,14 @@ pub fn decompose(
         timings,
         t_start,
         opts,
-    )
+    )?;
+    if let Some(cp) = cut_parent {
+        for p in d.parent.iter_mut() {
+            *p = cp[*p as usize];
+        }
+        d.input_vertices = input_vertex_count;
+    }
+    Ok(d)
 }
 
 /// Merging, compaction, centres, final audit and the result.
@@ -1568,8 +1659,12 @@ fn finish(
         })
         .collect();
     timings.total = t_start.elapsed().as_secs_f64();
+    let parent = (0..ed.mesh.tets.len() as u32)
+        .map(|t| ed.origin(t))
+        .collect();
     Ok(Decomposition {
         input_vertices,
+        parent,
         mesh: ed.mesh,
         part_of_tet,
         parts,

@@ -8,7 +8,9 @@
 //! plane is the side of the front triangle's third vertex (the solid's exterior near `e`
 //! lies there). [`cut_shadows`] cuts, for every silhouette edge whose ends `g` sees
 //! (exact segment tests, [`Scene::segment_is_clear`]), the tets met by the plane through
-//! `a`, `b` and a point `q` moved from `g` towards the shadow side by `tilt` × |g − e|: `g` is
+//! `a`, `b` and a point `q` moved from `g` towards the shadow side by `tilt` × the distance
+//! from `g` to its farthest boundary vertex (one distance per guard, so that edges on one
+//! line give one plane): `g` is
 //! then strictly on the lit side of the cut plane (exact check; an edge whose rounded `q`
 //! misses that is skipped), so the cut faces are exit faces for `g`, never entry faces. Only
 //! the tets met by the plane *behind* `e` inside the wedge of rays from `q` through `e`
@@ -68,6 +70,8 @@ pub struct ShadowReport {
     pub region_tets: usize,
     /// Sum of the cuts' reports.
     pub cut: CutReport,
+    /// The tet budget stopped the cuts before every plane was cut.
+    pub budget_reached: bool,
 }
 
 /// A boundary edge with its two boundary triangles (outward oriented) and a tet holding it.
@@ -120,9 +124,32 @@ pub fn cut_shadows(
     g: &Point,
     options: &ShadowOptions,
 ) -> ShadowReport {
+    cut_shadows_within(cutter, scene, g, options, &|_| true, usize::MAX)
+}
+
+/// [`cut_shadows`] restricted to the tets cut from the input tets `allowed` accepts, stopping
+/// before a cut once the mesh has `max_tets` tets or more ([`ShadowReport::budget_reached`]).
+pub fn cut_shadows_within(
+    cutter: &mut Cutter,
+    scene: &Scene,
+    g: &Point,
+    options: &ShadowOptions,
+    allowed: &dyn Fn(u32) -> bool,
+    max_tets: usize,
+) -> ShadowReport {
     let mut report = ShadowReport::default();
     let edges = boundary_edges(cutter);
     let pos = |c: &Cutter, v: u32| c.mesh.positions[v as usize];
+    // The tilt's length scale: the farthest boundary vertex from the guard.
+    let reach = edges
+        .iter()
+        .flat_map(|e| [e.a, e.b])
+        .map(|v| {
+            let d = sub(&pos(cutter, v), g);
+            dot(&d, &d)
+        })
+        .fold(0.0, f64::max)
+        .sqrt();
     for e in &edges {
         let s: Vec<Sign> = e
             .tris
@@ -153,20 +180,15 @@ pub fn cut_shadows(
             report.skipped_planes += 1;
             continue;
         }
-        // q = g moved towards the shadow side, normal to the plane (a, b, g).
+        // q = g moved towards the shadow side, normal to the plane (a, b, g), by the same
+        // distance for every edge of this guard: edges on one line then give one plane.
         let n = cross(&sub(&pb, &pa), &sub(g, &pa));
         let nl = dot(&n, &n).sqrt();
-        let mid = [
-            0.5 * (pa[0] + pb[0]),
-            0.5 * (pa[1] + pb[1]),
-            0.5 * (pa[2] + pb[2]),
-        ];
-        let dist = dot(&sub(g, &mid), &sub(g, &mid)).sqrt();
         if nl == 0.0 || !nl.is_finite() {
             report.skipped_planes += 1;
             continue;
         }
-        let k = shadow.as_i32() as f64 * options.tilt * dist / nl;
+        let k = shadow.as_i32() as f64 * options.tilt * reach / nl;
         let q = [g[0] + k * n[0], g[1] + k * n[1], g[2] + k * n[2]];
         let plane = Plane { a: pa, b: pb, c: q };
         let shadow_side = plane.side(&cf);
@@ -174,9 +196,16 @@ pub fn cut_shadows(
             report.skipped_planes += 1;
             continue;
         }
+        if cutter.mesh.tets.len() >= max_tets {
+            report.budget_reached = true;
+            break;
+        }
+        let region = wedge_region(cutter, e, &plane, allowed);
+        if region.is_empty() {
+            continue;
+        }
         report.planes += 1;
         report.cut_planes.push(plane);
-        let region = wedge_region(cutter, e, &plane);
         report.region_tets += region.len();
         let r = cutter.cut(&plane, &region);
         report.cut.splits += r.splits;
@@ -189,7 +218,7 @@ pub fn cut_shadows(
 
 /// The tets met by `plane` behind edge `e` within the wedge of rays from the plane's third
 /// point through `e` (over-approximated), found by a walk from the tets around `e`.
-fn wedge_region(c: &Cutter, e: &Edge, plane: &Plane) -> Vec<u32> {
+fn wedge_region(c: &Cutter, e: &Edge, plane: &Plane, allowed: &dyn Fn(u32) -> bool) -> Vec<u32> {
     let (pa, pb, q) = (plane.a, plane.b, plane.c);
     let n = cross(&sub(&pb, &pa), &sub(&q, &pa));
     let scale =
@@ -232,6 +261,9 @@ fn wedge_region(c: &Cutter, e: &Edge, plane: &Plane) -> Vec<u32> {
         })
     };
     let mut accept = |t: u32| -> bool {
+        if !allowed(c.parent[t as usize]) {
+            return false;
+        }
         let v = c.mesh.tets[t as usize];
         if v.contains(&e.a) && v.contains(&e.b) {
             return true;
@@ -243,6 +275,7 @@ fn wedge_region(c: &Cutter, e: &Edge, plane: &Plane) -> Vec<u32> {
     };
     let start: Vec<u32> = c
         .pieces(c.parent[e.tet as usize])
+        .filter(|&t| allowed(c.parent[t as usize]))
         .filter(|&t| {
             let v = c.mesh.tets[t as usize];
             v.contains(&e.a) && v.contains(&e.b)
@@ -277,4 +310,67 @@ fn wedge_region(c: &Cutter, e: &Edge, plane: &Plane) -> Vec<u32> {
     let mut all: Vec<u32> = inputs.iter().flat_map(|&i| c.pieces(i)).collect();
     all.sort_unstable();
     all
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::tet_volume;
+    use crate::param::grid::kuhn_grid;
+
+    fn volume(m: &crate::mesh::TetMesh, tets: &[u32]) -> f64 {
+        tets.iter()
+            .map(|&t| {
+                let q = m.corners(t as usize);
+                tet_volume(q[0], q[1], q[2], q[3])
+            })
+            .sum()
+    }
+
+    /// An L-shaped prism guarded from one arm: the shadow of the reflex edge ends the visible
+    /// region on one plane. On the input grid the guard takes less than it sees; on the cut
+    /// mesh it takes what it sees (up to the tilt), and only tets it sees.
+    #[test]
+    fn an_l_block_guard_takes_its_visible_region_after_the_cut() {
+        let n = 4;
+        let m = kuhn_grid([2 * n, 2 * n, n], [0.0; 3], [2.0, 2.0, 1.0], |c| {
+            !(c[0] > 1.0 && c[1] > 1.0)
+        });
+        let adj = m.adjacency().expect("adjacency");
+        let scene = Scene::new(&m.boundary(&adj).surface);
+        let g = [1.73, 0.31, 0.47];
+        // Visible: the lower arm (volume 2) and, of the upper arm, the triangle behind the
+        // corner (1, 1) seen from g: from (0, 1) and (1, 1) up to where the ray through the
+        // corner leaves the arm at x = 0.
+        let slope = (1.0 - g[1]) / (g[0] - 1.0);
+        let visible = 2.0 + 0.5 * slope;
+        let before = volume(&m, &crate::decompose::lone_reach(&m, &adj.neighbors, &g));
+        let mut c = Cutter::new(m.clone(), adj.neighbors.clone());
+        let r = cut_shadows(&mut c, &scene, &g, &ShadowOptions::default());
+        assert!(r.planes >= 1, "{r:?}");
+        let cut_adj = c.mesh.adjacency().expect("the cut mesh is conforming");
+        assert_eq!(cut_adj.neighbors, c.neighbors);
+        for t in 0..c.mesh.tets.len() {
+            let q = c.mesh.corners(t);
+            assert_eq!(orient3d(q[0], q[1], q[2], q[3]), Sign::Positive);
+        }
+        let reach = crate::decompose::lone_reach(&c.mesh, &c.neighbors, &g);
+        let after = volume(&c.mesh, &reach);
+        for &t in &reach {
+            for &v in &c.mesh.tets[t as usize] {
+                assert!(
+                    scene.segment_is_clear(&g, &c.mesh.positions[v as usize]),
+                    "tet {t} of the reach has a vertex the guard does not see"
+                );
+            }
+        }
+        assert!(
+            before < visible - 0.05,
+            "before {before}, visible {visible}"
+        );
+        assert!(
+            after > visible - 1e-6 && after < visible + 1e-6,
+            "after {after}, visible {visible}"
+        );
+    }
 }
