@@ -93,20 +93,6 @@ fn binary_and_ascii_read_the_same_mesh() {
     }
 }
 
-fn meshio_available() -> Result<(), String> {
-    match Command::new("python3")
-        .args(["-c", "import meshio, numpy"])
-        .output()
-    {
-        Err(e) => Err(format!("python3 not runnable: {e}")),
-        Ok(o) if !o.status.success() => Err(format!(
-            "meshio not importable: {}",
-            String::from_utf8_lossy(&o.stderr).trim()
-        )),
-        Ok(_) => Ok(()),
-    }
-}
-
 /// meshio writes binary 2.2 (tets + triangles) and binary 4.1 (tets) from a known mesh and
 /// reads them back itself; stardec must read exactly what meshio reads, and the original.
 const MESHIO_SCRIPT: &str = r#"
@@ -143,15 +129,7 @@ print("meshio", meshio.__version__, "wrote", ", ".join(ref))
 
 #[test]
 fn meshio_binary_files_read_identically() {
-    if let Err(why) = meshio_available() {
-        use std::io::Write as _;
-        let _ = writeln!(
-            std::io::stderr(),
-            "SKIPPED: meshio binary Gmsh cross-check ({why}); install with \
-             `python3 -m pip install meshio`"
-        );
-        return;
-    }
+    require_meshio();
     let d = tempfile::tempdir().unwrap();
     let m = cube_tets(3);
     let mesh = serde_json::json!({

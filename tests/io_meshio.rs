@@ -3,8 +3,8 @@
 //! and files meshio writes (its defaults: zlib base64 VTU, binary VTK 5.1, Gmsh 4.1, binary
 //! PLY, ...) must read in stardec exactly as meshio reads them.
 //!
-//! Needs `python3` with meshio (`python3 -m pip install meshio`); where either is missing
-//! the test prints `SKIPPED: ...` to stderr and passes.
+//! Needs `python3` with meshio (`python3 -m pip install meshio`; `.ci/run` installs it); where
+//! either is missing the test fails, naming what is missing and how to install it.
 
 mod io_common;
 use io_common::*;
@@ -13,20 +13,6 @@ use std::path::Path;
 use std::process::Command;
 
 const SCRIPT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/meshio_check.py");
-
-fn meshio_available() -> Result<(), String> {
-    match Command::new("python3")
-        .args(["-c", "import meshio, numpy"])
-        .output()
-    {
-        Err(e) => Err(format!("python3 not runnable: {e}")),
-        Ok(o) if !o.status.success() => Err(format!(
-            "meshio not importable: {}",
-            String::from_utf8_lossy(&o.stderr).trim()
-        )),
-        Ok(_) => Ok(()),
-    }
-}
 
 fn bits(p: &[[f64; 3]]) -> Vec<[u64; 3]> {
     p.iter().map(|q| q.map(f64::to_bits)).collect()
@@ -49,16 +35,7 @@ fn run(mode: &str, dir: &Path) -> String {
 
 #[test]
 fn meshio_agrees_with_stardec_both_ways() {
-    if let Err(why) = meshio_available() {
-        // Written to the stderr handle itself, which the test harness does not capture, so
-        // the skip stays visible in `cargo test` output.
-        use std::io::Write as _;
-        let _ = writeln!(
-            std::io::stderr(),
-            "SKIPPED: meshio cross-check ({why}); install with `python3 -m pip install meshio`"
-        );
-        return;
-    }
+    require_meshio();
     let d = tempfile::tempdir().unwrap();
     let dir = d.path();
     let m = cube_tets(2);

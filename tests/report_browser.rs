@@ -7,9 +7,9 @@
 //! page data and `TetMesh::adjacency`, not from the viewer's code). Without WebGL the page
 //! must say so visibly.
 //!
-//! Where no Chromium is installed or it cannot start at all, each test prints
-//! `SKIPPED: ...` to stderr and passes (install it with `apt-get install -y chromium`; the CI
-//! script does). Tests run one browser at a time.
+//! Needs Chromium: where none is installed or it cannot start, each test fails, naming the
+//! missing tool and how to install it (`apt-get install -y chromium`; `.ci/run` does). The
+//! Firefox test is `#[ignore]`d (CI installs no Firefox). Tests run one browser at a time.
 
 mod report_support;
 
@@ -109,41 +109,31 @@ fn wait_for(mut cmd: Command) -> Result<Vec<u8>, String> {
     Ok(out)
 }
 
-/// Print a line on the real standard error, past the test harness's output capture.
-fn skipped(line: String) {
-    use std::io::Write;
-    let _ = writeln!(std::io::stderr(), "{line}");
-}
+/// How to get a working Chromium, named in every failure to find or start one.
+const INSTALL_CHROMIUM: &str =
+    "install it with `apt-get install -y chromium` (`.ci/run` does), or put chromium, \
+     chromium-browser or google-chrome on PATH";
 
-/// The browser, if one is installed and can render a trivial page; else `None` after printing
-/// the SKIPPED line.
-fn browser_or_skip(test: &str) -> Option<PathBuf> {
+/// The browser: installed and able to render a trivial page. A missing or broken Chromium
+/// fails the test `test`, naming the tool and how to install it.
+fn browser(test: &str) -> PathBuf {
     let Some(b) = find_browser() else {
-        skipped(format!(
-            "SKIPPED: {test}: no chromium found on PATH (apt-get install -y chromium)"
-        ));
-        return None;
+        panic!("{test}: needs Chromium, but none was found on PATH; {INSTALL_CHROMIUM}");
     };
     match run(
         &b,
         &["--dump-dom".into()],
         "data:text/html,<p id=probe>ok</p>",
     ) {
-        Ok(out) if String::from_utf8_lossy(&out).contains("id=\"probe\"") => Some(b),
-        Ok(_) => {
-            skipped(format!(
-                "SKIPPED: {test}: {} starts but renders nothing",
-                b.display()
-            ));
-            None
-        }
-        Err(e) => {
-            skipped(format!(
-                "SKIPPED: {test}: {} cannot start: {e}",
-                b.display()
-            ));
-            None
-        }
+        Ok(out) if String::from_utf8_lossy(&out).contains("id=\"probe\"") => b,
+        Ok(_) => panic!(
+            "{test}: Chromium at {} starts but renders nothing; {INSTALL_CHROMIUM}",
+            b.display()
+        ),
+        Err(e) => panic!(
+            "{test}: Chromium at {} cannot start ({e}); {INSTALL_CHROMIUM}",
+            b.display()
+        ),
     }
 }
 
@@ -282,9 +272,7 @@ fn quads(flat: &[u32]) -> Vec<[u32; 4]> {
 #[test]
 fn viewer_draws_the_parts_in_headless_chromium() {
     let _one = ONE_BROWSER.lock().unwrap_or_else(|e| e.into_inner());
-    let Some(browser) = browser_or_skip("viewer_draws_the_parts_in_headless_chromium") else {
-        return;
-    };
+    let browser = browser("viewer_draws_the_parts_in_headless_chromium");
     let dir = tempfile::tempdir().unwrap();
     let (_, scene) = demo_scene(8);
     let (path, _) = write_report(dir.path(), &scene);
@@ -345,10 +333,7 @@ fn viewer_draws_the_parts_in_headless_chromium() {
 #[test]
 fn viewer_face_counts_match_an_independent_computation() {
     let _one = ONE_BROWSER.lock().unwrap_or_else(|e| e.into_inner());
-    let Some(browser) = browser_or_skip("viewer_face_counts_match_an_independent_computation")
-    else {
-        return;
-    };
+    let browser = browser("viewer_face_counts_match_an_independent_computation");
     let (_, scene) = demo_scene(7);
     check_face_counts(
         &browser,
@@ -367,9 +352,7 @@ fn viewer_face_counts_match_an_independent_computation() {
 #[test]
 fn viewer_face_counts_on_tetgen_tets() {
     let _one = ONE_BROWSER.lock().unwrap_or_else(|e| e.into_inner());
-    let Some(browser) = browser_or_skip("viewer_face_counts_on_tetgen_tets") else {
-        return;
-    };
+    let browser = browser("viewer_face_counts_on_tetgen_tets");
     let (_, scene) = torus_cone_scene(16);
     check_face_counts(
         &browser,
@@ -456,9 +439,7 @@ fn check_face_counts(
 #[test]
 fn viewer_picks_the_part_under_the_cursor() {
     let _one = ONE_BROWSER.lock().unwrap_or_else(|e| e.into_inner());
-    let Some(browser) = browser_or_skip("viewer_picks_the_part_under_the_cursor") else {
-        return;
-    };
+    let browser = browser("viewer_picks_the_part_under_the_cursor");
     let dir = tempfile::tempdir().unwrap();
     let (_, scene) = demo_scene(6);
     let (path, _) = write_report(dir.path(), &scene);
@@ -487,9 +468,7 @@ fn viewer_picks_the_part_under_the_cursor() {
 #[test]
 fn viewer_screenshot_shows_the_ball_map_inset() {
     let _one = ONE_BROWSER.lock().unwrap_or_else(|e| e.into_inner());
-    let Some(browser) = browser_or_skip("viewer_screenshot_shows_the_ball_map_inset") else {
-        return;
-    };
+    let browser = browser("viewer_screenshot_shows_the_ball_map_inset");
     let dir = tempfile::tempdir().unwrap();
     let (_, scene) = demo_scene(6);
     let (path, _) = write_report(dir.path(), &scene);
@@ -524,9 +503,7 @@ fn viewer_screenshot_shows_the_ball_map_inset() {
 #[test]
 fn without_webgl_the_page_says_so() {
     let _one = ONE_BROWSER.lock().unwrap_or_else(|e| e.into_inner());
-    let Some(browser) = browser_or_skip("without_webgl_the_page_says_so") else {
-        return;
-    };
+    let browser = browser("without_webgl_the_page_says_so");
     let dir = tempfile::tempdir().unwrap();
     let (_, scene) = demo_scene(3);
     let (path, _) = write_report(dir.path(), &scene);
@@ -571,10 +548,13 @@ fn part_pixels(png_bytes: &[u8], parts: usize) -> Vec<usize> {
         .collect()
 }
 
-/// Firefox too, where it and a virtual X server are installed (headless Firefox gets WebGL
-/// from Mesa through Xvfb): the screenshot must show the part colours. Not installed by CI,
-/// so usually SKIPPED there (`apt-get install -y firefox-esr xvfb xauth` to run it).
+/// Firefox too (headless Firefox gets WebGL from Mesa through a virtual X server): the
+/// screenshot must show the part colours. Firefox and Xvfb are not installed by CI, so the test
+/// is ignored by default (listed as `ignored` in `cargo test`, never a silent pass); run it with
+/// `cargo test --release --test report_browser -- --ignored` after
+/// `apt-get install -y firefox-esr xvfb xauth`. Run so, a missing tool fails it.
 #[test]
+#[ignore = "needs firefox-esr, xvfb and xauth (not installed by CI); run with --ignored"]
 fn viewer_draws_the_parts_in_firefox() {
     let _one = ONE_BROWSER.lock().unwrap_or_else(|e| e.into_inner());
     let test = "viewer_draws_the_parts_in_firefox";
@@ -582,10 +562,10 @@ fn viewer_draws_the_parts_in_firefox() {
         find_on_path(&["firefox", "firefox-esr"]),
         find_on_path(&["xvfb-run"]),
     ) else {
-        skipped(format!(
-            "SKIPPED: {test}: firefox and xvfb-run are not both on PATH"
-        ));
-        return;
+        panic!(
+            "{test}: needs firefox (or firefox-esr) and xvfb-run on PATH; install them with \
+             `apt-get install -y firefox-esr xvfb xauth`"
+        );
     };
     let dir = tempfile::tempdir().unwrap();
     let (_, scene) = demo_scene(6);
@@ -619,12 +599,16 @@ fn viewer_draws_the_parts_in_firefox() {
             .stdout(Stdio::piped())
             .stderr(Stdio::null());
         if let Err(e) = wait_for(cmd) {
-            skipped(format!("SKIPPED: {test}: firefox cannot start: {e}"));
-            return;
+            panic!(
+                "{test}: firefox at {} cannot start under xvfb-run: {e}",
+                firefox.display()
+            );
         }
         let Ok(bytes) = std::fs::read(&shot) else {
-            skipped(format!("SKIPPED: {test}: firefox wrote no screenshot"));
-            return;
+            panic!(
+                "{test}: firefox at {} wrote no screenshot",
+                firefox.display()
+            );
         };
         counts = part_pixels(&bytes, 4);
         if counts.iter().any(|&n| n > 0) {

@@ -169,3 +169,21 @@ pub fn expect_err<T: std::fmt::Debug>(r: stardec::Result<T>, file: &std::path::P
     );
     e
 }
+
+/// The meshio cross-checks need `python3` with meshio and numpy: where either is missing the
+/// calling test fails, naming the missing tool and how to install it (`.ci/run` does).
+pub fn require_meshio() {
+    let why = match std::process::Command::new("python3")
+        .args(["-c", "import meshio, numpy"])
+        .output()
+    {
+        Err(e) => format!("python3 cannot be run ({e}); install it with `apt-get install -y python3 python3-pip`"),
+        Ok(o) if !o.status.success() => format!(
+            "python3 cannot import meshio/numpy ({}); install them with `python3 -m pip install meshio` \
+             (add `--break-system-packages` on Debian 12+), or `apt-get install -y python3-meshio`",
+            String::from_utf8_lossy(&o.stderr).trim()
+        ),
+        Ok(_) => return,
+    };
+    panic!("the meshio cross-check needs python3 with meshio: {why}");
+}
