@@ -1,8 +1,11 @@
 //! Gmsh `.msh` tet meshes, versions 2.2 and 4.1, ASCII and binary (either byte order).
 //!
-//! Reader: nodes carry arbitrary positive tags, mapped to 0-based ids in file order; element
-//! type 4 (4-node tetrahedron) is read, every other element type is ignored; unknown
-//! sections (`$PhysicalNames`, `$NodeData`, ...) are skipped up to their `$End` line.
+//! What: one reader ([`parse`]) over a token source ([`Source`]) with two implementations,
+//! ASCII text and binary data, so every section (`$Nodes`, `$Entities`, `$Elements`) is
+//! read by one function for both encodings; the sources differ only in how a field is
+//! encoded and where records end. Nodes carry arbitrary positive tags, mapped to 0-based ids
+//! in file order; element type 4 (4-node tetrahedron) is read, every other type is skipped;
+//! unknown sections (`$PhysicalNames`, `$NodeData`, ...) are skipped up to their `$End` line.
 //! Labels: 2.2 — the first element tag (the physical entity) when elements carry tags;
 //! 4.1 — the first physical tag of the element block's volume entity (from `$Entities`), or
 //! the entity tag when that volume has no physical tag.
@@ -11,12 +14,16 @@
 //! the format line reads 1 (Gmsh writes native order; both orders are read). Layouts as
 //! written by Gmsh and meshio: 2.2 — `$Nodes` count line, then `int tag, 3 double` per
 //! node; `$Elements` count line, then blocks `int type, int count, int ntags` followed by
-//! `count` records of `int number, ntags int tags, node ints`. 4.1 — every count and tag is a
-//! `size_t` of the header's data size (8 or 4 bytes), entity dims/tags/types and physical
-//! tags are `int`, coordinates `double` (with `u, v, w` after them for parametric nodes).
-//! Non-tet element blocks are skipped by their node count from Gmsh's element-type table
-//! (an unknown type is an error: its records cannot be skipped). Other sections are skipped
-//! up to their `$End` line. Errors in binary data name the byte offset.
+//! `count` records of `int number, ntags int tags, node ints` (in ASCII every element line is
+//! a block of one). 4.1 — every count and tag is a `size_t` of the header's data size (8 or
+//! 4 bytes), entity dims/tags/types and physical tags are `int`, coordinates `double` (with
+//! one parametric coordinate per entity dimension after them for parametric nodes).
+//! Non-tet binary records are skipped by their node count from Gmsh's element-type table
+//! (an unknown type is an error: its records cannot be skipped).
+//!
+//! Guarantee: a file is read completely or refused with an error naming the file and the
+//! line (ASCII) or byte offset (binary) and what was expected there; ASCII records (a node,
+//! an element) must sit on one line each.
 //!
 //! Writer: version 2.2 ASCII, tags `label label` (physical, elementary; 0
 //! without labels), shortest round-trip floats.
@@ -24,7 +31,8 @@
 //! Cost: O(size) plus a hash map from node tag to id when tags are sparse.
 
 use super::text::{check_utf8, reserve_cap, Lexer};
-use crate::error::Result;
+use crate::error::{Error, Result};
+use crate::io::binary::{Cursor, Scalar};
 use crate::mesh::TetMesh;
 use std::collections::HashMap;
 use std::io::Write;
@@ -35,7 +43,6 @@ pub fn read(path: &Path) -> Result<TetMesh> {
     let bytes = super::read_bytes(path)?;
     parse(path, &bytes)
 }
-
 /// Node tag → 0-based id.
 #[derive(Default)]
 struct NodeIds {
@@ -77,7 +84,7 @@ impl NodeIds {
     }
 }
 
-/// Parse Gmsh text; `path` is used in error messages only.
+/// Parse a Gmsh file; `path` is used in error messages only.
 pub fn parse(path: &Path, bytes: &[u8]) -> Result<TetMesh> {
     let mut lx = Lexer::new(path, bytes, None);
     // The format line decides ASCII vs binary; check UTF-8 only for ASCII files.
@@ -104,12 +111,86 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<TetMesh> {
         }
     };
     match ftype {
-        0 => {}
-        1 => return bin::parse(path, bytes, lx.pos(), v4, dsize),
-        _ => return Err(lx.err(format!("file type {ftype} (0 = ASCII, 1 = binary)"))),
+        0 => {
+            check_utf8(path, bytes)?;
+            lx.expect("$EndMeshFormat")?;
+            sections(Text::new(lx), v4)
+        }
+        1 => sections(Bin::open(path, bytes, lx.pos(), v4, dsize)?, v4),
+        _ => Err(lx.err(format!("file type {ftype} (0 = ASCII, 1 = binary)"))),
     }
-    check_utf8(path, bytes)?;
-    lx.expect("$EndMeshFormat")?;
+}
+
+/// Where the reader is in the file: a line (ASCII) or a byte offset (binary).
+type Mark = usize;
+
+/// The fields of a Gmsh file after its format line, as one encoding spells them: ASCII
+/// tokens ([`Text`]) or binary data ([`Bin`]). The section readers below are written once
+/// against this trait.
+trait Source<'a> {
+    /// "ASCII" or "binary", for messages.
+    const ENCODING: &'static str;
+    /// An error where the reader is.
+    fn err(&self, msg: String) -> Error;
+    /// Where the next field starts (for an error reported after reading further).
+    fn mark(&mut self) -> Mark;
+    /// An error at `at`.
+    fn err_at(&self, at: Mark, msg: String) -> Error;
+    /// The next whitespace-delimited word (a section name), `None` at the end of the input.
+    fn word(&mut self) -> Option<&'a [u8]>;
+    /// The next word, which must be `word`.
+    fn expect(&mut self, word: &str) -> Result<()>;
+    /// Skip the body of section `name` (opened at `at`) up to its `$End...` word.
+    fn skip_section(&mut self, name: &[u8], at: Mark) -> Result<()>;
+    /// End of a section's header line, after which binary data starts (4.1; ASCII: nothing).
+    fn data_starts(&mut self, after: &str) -> Result<()>;
+    /// A count written as text on its own line (the 2.2 section headers, text in both).
+    fn text_count(&mut self, what: &str) -> Result<usize>;
+    /// A Gmsh `int` (binary: 4 bytes).
+    fn int(&mut self, what: &str) -> Result<i64>;
+    /// A Gmsh `int` that must fit a 32-bit label.
+    fn label(&mut self, what: &str) -> Result<i32>;
+    /// A 4.1 `size_t` count (binary: the header's data size).
+    fn count(&mut self, what: &str) -> Result<usize>;
+    /// A 4.1 `size_t` tag (tags beyond `i64::MAX` are refused).
+    fn tag(&mut self, what: &str) -> Result<i64>;
+    /// A finite `double`.
+    fn f64(&mut self, what: &str) -> Result<f64>;
+    /// A `double` that is not used (a bounding box).
+    fn skip_f64(&mut self, what: &str) -> Result<()>;
+    /// Start a record (a node or element): ASCII records sit on one line.
+    fn begin_record(&mut self);
+    /// End a record; ASCII: the line must end here (`msg` says why otherwise).
+    fn end_record(&mut self, msg: &str) -> Result<()>;
+    /// Room for `n` records: binary: an error unless `n` records of `bin_bytes` each fit the
+    /// rest of the file, else `n`; ASCII: a capacity bounded by the text left, at
+    /// `text_bytes` per record.
+    fn room(&self, n: usize, text_bytes: usize, bin_bytes: usize, what: &str) -> Result<usize>;
+    /// Bytes of a `size_t` (binary; 1 for ASCII, where sizes are not used).
+    fn size_t(&self) -> usize;
+    /// Bytes of one record of element type `ty` (binary: `fixed` + `per_node` × its node
+    /// count from Gmsh's table, an error for an unknown type at `at`; ASCII: 0).
+    fn record_bytes(&self, ty: i64, fixed: usize, per_node: usize, at: Mark) -> Result<usize>;
+    /// Skip `count` element records of `bytes` each (ASCII: `count` lines).
+    fn skip_records(&mut self, count: usize, bytes: usize) -> Result<()>;
+    /// 2.2 `$Elements`: the header of the next run of elements of one type, at most `left`
+    /// long (binary: a block `type count ntags`; ASCII: one line's `number type ntags`).
+    fn v2_run(&mut self, left: usize) -> Result<V2Run>;
+    /// 2.2: the element number that opens each binary record (ASCII: read by `v2_run`).
+    fn v2_number(&mut self) -> Result<()>;
+}
+
+/// A run of 2.2 elements of one type.
+struct V2Run {
+    ty: i64,
+    count: usize,
+    ntags: usize,
+    /// Bytes per record (binary).
+    bytes: usize,
+}
+
+/// Read the sections after `$EndMeshFormat`.
+fn sections<'a, S: Source<'a>>(mut s: S, v4: bool) -> Result<TetMesh> {
     let mut m = TetMesh::default();
     let mut ids = NodeIds::default();
     let mut labels: Vec<i32> = Vec::new();
@@ -118,68 +199,64 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<TetMesh> {
     let mut have_elements = false;
     // 4.1: volume entity tag -> label.
     let mut volume_label: HashMap<i64, i32> = HashMap::new();
-    while let Some(tok) = lx.next() {
+    loop {
+        let at = s.mark();
+        let Some(tok) = s.word() else { break };
         match tok {
             b"$Nodes" => {
                 if have_nodes {
-                    return Err(lx.err("second $Nodes section"));
+                    return Err(s.err_at(at, "second $Nodes section".into()));
                 }
                 have_nodes = true;
                 if v4 {
-                    nodes_v4(&mut lx, &mut m, &mut ids)?;
+                    s.data_starts("$Nodes")?;
+                    nodes_v4(&mut s, &mut m, &mut ids)?;
                 } else {
-                    nodes_v2(&mut lx, &mut m, &mut ids)?;
+                    nodes_v2(&mut s, &mut m, &mut ids)?;
                 }
-                lx.expect("$EndNodes")?;
+                s.expect("$EndNodes")?;
             }
             b"$Elements" => {
                 if !have_nodes {
-                    return Err(lx.err("$Elements before $Nodes"));
+                    return Err(s.err_at(at, "$Elements before $Nodes".into()));
+                }
+                if have_elements {
+                    return Err(s.err_at(at, "second $Elements section".into()));
                 }
                 have_elements = true;
                 if v4 {
-                    elements_v4(&mut lx, &mut m, &ids, &volume_label, &mut labels)?;
+                    s.data_starts("$Elements")?;
+                    elements_v4(&mut s, &mut m, &ids, &volume_label, &mut labels)?;
                     any_label = true;
                 } else {
-                    any_label |= elements_v2(&mut lx, &mut m, &ids, &mut labels)?;
+                    any_label = elements_v2(&mut s, &mut m, &ids, &mut labels)?;
                 }
-                lx.expect("$EndElements")?;
+                s.expect("$EndElements")?;
             }
             b"$Entities" if v4 => {
-                entities_v4(&mut lx, &mut volume_label)?;
-                lx.expect("$EndEntities")?;
+                s.data_starts("$Entities")?;
+                entities_v4(&mut s, &mut volume_label)?;
+                s.expect("$EndEntities")?;
             }
-            t if t.starts_with(b"$") && !t.starts_with(b"$End") => {
-                let mut end = b"$End".to_vec();
-                end.extend_from_slice(&t[1..]);
-                let start = lx.line();
-                loop {
-                    match lx.next() {
-                        Some(x) if x == end.as_slice() => break,
-                        Some(_) => {}
-                        None => {
-                            return Err(lx.err_at(
-                                start,
-                                format!(
-                                    "section {} is not closed by {} (truncated file?)",
-                                    String::from_utf8_lossy(t),
-                                    String::from_utf8_lossy(&end)
-                                ),
-                            ))
-                        }
-                    }
-                }
+            t if t.starts_with(b"$") && t.len() > 1 && !t.starts_with(b"$End") => {
+                s.skip_section(t, at)?;
             }
             t => {
-                return Err(lx.err(format!(
-                    "expected a $Section, found {:?}",
-                    String::from_utf8_lossy(t)
-                )))
+                return Err(s.err_at(
+                    at,
+                    format!(
+                        "expected a $Section, found {:?}",
+                        String::from_utf8_lossy(&t[..t.len().min(40)])
+                    ),
+                ))
             }
         }
     }
     if !have_elements || m.tets.is_empty() {
-        return Err(lx.err("no tetrahedra (element type 4) in the file"));
+        return Err(s.err(format!(
+            "no tetrahedra (element type 4) in the {} file",
+            S::ENCODING
+        )));
     }
     m.labels = any_label.then_some(labels);
     Ok(m)
@@ -206,115 +283,112 @@ fn add_node(
     Ok(())
 }
 
-fn push_node(lx: &Lexer, m: &mut TetMesh, ids: &mut NodeIds, tag: i64, p: [f64; 3]) -> Result<()> {
-    add_node(m, ids, tag, p).map_err(|e| lx.err(e))
+fn xyz<'a, S: Source<'a>>(s: &mut S, node: usize) -> Result<[f64; 3]> {
+    let what = format!("coordinate of node {}", node + 1);
+    Ok([s.f64(&what)?, s.f64(&what)?, s.f64(&what)?])
 }
 
-fn xyz(lx: &mut Lexer, i: usize, n: usize) -> Result<[f64; 3]> {
-    let mut p = [0.0; 3];
-    for c in &mut p {
-        let Some(t) = lx.next() else {
-            return Err(lx.eof(&format!("coordinates of node {} of {n}", i + 1)));
-        };
-        *c = lx.parse_f64(t, "node coordinate")?;
-    }
-    Ok(p)
-}
-
-fn nodes_v2(lx: &mut Lexer, m: &mut TetMesh, ids: &mut NodeIds) -> Result<()> {
-    let n = lx.count("node count")?;
-    m.positions.reserve(reserve_cap(n, lx.remaining(), 8));
+fn nodes_v2<'a, S: Source<'a>>(s: &mut S, m: &mut TetMesh, ids: &mut NodeIds) -> Result<()> {
+    let n = s.text_count("node count")?;
+    m.positions.reserve(s.room(n, 8, 4 + 24, "nodes")?);
     for i in 0..n {
-        let Some(t) = lx.next() else {
-            return Err(lx.eof(&format!("node {} of {n}", i + 1)));
-        };
-        let tag = lx.parse_i64(t, "node tag")?;
-        let line = lx.line();
-        let p = xyz(lx, i, n)?;
-        if lx.line() != line {
-            return Err(lx.err_at(line, "node line needs a tag and 3 coordinates"));
-        }
-        push_node(lx, m, ids, tag, p)?;
+        let at = s.mark();
+        s.begin_record();
+        let tag = s.int("node tag")?;
+        let p = xyz(s, i)?;
+        s.end_record("a node line holds a tag and 3 coordinates")?;
+        add_node(m, ids, tag, p).map_err(|e| s.err_at(at, e))?;
     }
     Ok(())
 }
 
-fn nodes_v4(lx: &mut Lexer, m: &mut TetMesh, ids: &mut NodeIds) -> Result<()> {
-    let blocks = lx.count("entity block count")?;
-    let n = lx.count("node count")?;
-    let _min = lx.i64("min node tag")?;
-    let _max = lx.i64("max node tag")?;
-    m.positions.reserve(reserve_cap(n, lx.remaining(), 8));
+fn nodes_v4<'a, S: Source<'a>>(s: &mut S, m: &mut TetMesh, ids: &mut NodeIds) -> Result<()> {
+    let blocks = s.count("entity block count")?;
+    let n = s.count("node count")?;
+    s.tag("min node tag")?;
+    s.tag("max node tag")?;
+    let size_t = s.size_t();
+    m.positions.reserve(s.room(n, 8, size_t + 24, "nodes")?);
+    // Smallest block: 3 ints and a size_t.
+    s.room(blocks, 1, 12 + size_t, "node blocks")?;
     let mut tags: Vec<i64> = Vec::new();
     let mut seen = 0usize;
     for _ in 0..blocks {
-        let _dim = lx.i64("entity dimension")?;
-        let _tag = lx.i64("entity tag")?;
-        let parametric = lx.i64("parametric flag")?;
-        let k = lx.count("nodes in block")?;
-        if k > n - seen.min(n) {
-            return Err(lx.err(format!(
-                "node blocks hold more than the {n} nodes announced"
-            )));
+        let at = s.mark();
+        let dim = s.int("entity dimension")?;
+        s.int("entity tag")?;
+        let parametric = s.int("parametric flag")?;
+        let k = s.count("nodes in block")?;
+        if !(0..=3).contains(&dim) {
+            return Err(s.err_at(at, format!("entity dimension {dim} (0 to 3)")));
         }
+        if k > n - seen {
+            return Err(s.err_at(
+                at,
+                format!("node blocks hold more than the {n} nodes announced"),
+            ));
+        }
+        // u, v, w as far as the entity dimension goes.
+        let extra = if parametric != 0 { dim as usize } else { 0 };
         tags.clear();
-        tags.reserve(reserve_cap(k, lx.remaining(), 2));
+        tags.reserve(s.room(k, 2, size_t + 8 * (3 + extra), "nodes in block")?);
         for _ in 0..k {
-            tags.push(lx.i64("node tag")?);
+            tags.push(s.tag("node tag")?);
         }
         for (j, &tag) in tags.iter().enumerate() {
-            let p = xyz(lx, seen + j, n)?;
-            if parametric != 0 {
-                // u, v, w as far as the entity dimension goes: skip to the end of the line.
-                while lx.next_in_line().is_some() {}
+            let at = s.mark();
+            s.begin_record();
+            let p = xyz(s, seen + j)?;
+            for _ in 0..extra {
+                s.f64("parametric coordinate")?;
             }
-            push_node(lx, m, ids, tag, p)?;
+            s.end_record("a node line holds 3 coordinates and its parametric ones")?;
+            add_node(m, ids, tag, p).map_err(|e| s.err_at(at, e))?;
         }
         seen += k;
     }
     if seen != n {
-        return Err(lx.err(format!("node blocks hold {seen} nodes, header says {n}")));
+        return Err(s.err(format!("node blocks hold {seen} nodes, header says {n}")));
     }
     Ok(())
 }
 
-fn entities_v4(lx: &mut Lexer, volume_label: &mut HashMap<i64, i32>) -> Result<()> {
-    let np = lx.count("point entity count")?;
-    let nc = lx.count("curve entity count")?;
-    let ns = lx.count("surface entity count")?;
-    let nv = lx.count("volume entity count")?;
-    for _ in 0..np {
-        lx.i64("point tag")?;
-        for _ in 0..3 {
-            lx.f64("point coordinate")?;
-        }
-        let k = lx.count("physical tag count")?;
-        for _ in 0..k {
-            lx.i64("physical tag")?;
-        }
-    }
-    for dim in 1..=3 {
-        let count = [nc, ns, nv][dim - 1];
+fn entities_v4<'a, S: Source<'a>>(s: &mut S, volume_label: &mut HashMap<i64, i32>) -> Result<()> {
+    let counts = [
+        s.count("point entity count")?,
+        s.count("curve entity count")?,
+        s.count("surface entity count")?,
+        s.count("volume entity count")?,
+    ];
+    let size_t = s.size_t();
+    for (dim, &count) in counts.iter().enumerate() {
+        // Smallest entity record: a point, int + 3 double + size_t.
+        s.room(count, 1, 4 + 24 + size_t, "entities")?;
         for _ in 0..count {
-            let tag = lx.i64("entity tag")?;
-            for _ in 0..6 {
-                lx.f64("bounding box")?;
+            let tag = s.int("entity tag")?;
+            let nbox = if dim == 0 { 3 } else { 6 };
+            for _ in 0..nbox {
+                s.skip_f64("entity bounding box")?;
             }
-            let k = lx.count("physical tag count")?;
+            let k = s.count("physical tag count")?;
+            s.room(k, 1, 4, "physical tags")?;
             let mut first = None;
             for _ in 0..k {
-                let p = lx.i32("physical tag")?;
+                let p = s.label("physical tag")?;
                 first.get_or_insert(p);
             }
-            let b = lx.count("bounding entity count")?;
-            for _ in 0..b {
-                lx.i64("bounding entity tag")?;
+            if dim > 0 {
+                let nb = s.count("bounding entity count")?;
+                s.room(nb, 1, 4, "bounding entity tags")?;
+                for _ in 0..nb {
+                    s.int("bounding entity tag")?;
+                }
             }
             if dim == 3 {
                 let l = match first {
                     Some(p) => p,
                     None => i32::try_from(tag)
-                        .map_err(|_| lx.err(format!("volume tag {tag} out of label range")))?,
+                        .map_err(|_| s.err(format!("volume tag {tag} out of label range")))?,
                 };
                 volume_label.insert(tag, l);
             }
@@ -323,103 +397,594 @@ fn entities_v4(lx: &mut Lexer, volume_label: &mut HashMap<i64, i32>) -> Result<(
     Ok(())
 }
 
-fn tet_nodes(lx: &mut Lexer, ids: &NodeIds) -> Result<[u32; 4]> {
+/// The 4 node ids of a tet record whose node tags are read by `next`.
+fn tet_nodes<'a, S: Source<'a>>(
+    s: &mut S,
+    ids: &NodeIds,
+    mut next: impl FnMut(&mut S) -> Result<i64>,
+) -> Result<[u32; 4]> {
     let mut t = [0u32; 4];
     for c in &mut t {
-        let tok = lx.token_in_line("tet node tag")?;
-        let tag = lx.parse_i64(tok, "tet node tag")?;
+        let at = s.mark();
+        let tag = next(s)?;
         *c = ids.get(tag).ok_or_else(|| {
-            lx.err(format!(
-                "tet references node tag {tag}, which is not defined"
-            ))
+            s.err_at(
+                at,
+                format!("tet references node tag {tag}, which is not defined"),
+            )
         })?;
     }
     Ok(t)
 }
 
-/// Returns whether the elements carry tags (labels).
-fn elements_v2(
-    lx: &mut Lexer,
+/// Returns whether every tet carries a tag (label).
+fn elements_v2<'a, S: Source<'a>>(
+    s: &mut S,
     m: &mut TetMesh,
     ids: &NodeIds,
     labels: &mut Vec<i32>,
 ) -> Result<bool> {
-    let n = lx.count("element count")?;
-    m.tets.reserve(reserve_cap(n, lx.remaining(), 14));
+    let n = s.text_count("element count")?;
+    // The smallest binary record is a 1-node element without tags: 2 ints.
+    m.tets.reserve(s.room(n, 14, 8, "elements")?);
+    let mut read = 0usize;
     let mut tagged = true;
-    for i in 0..n {
-        let Some(t) = lx.next() else {
-            return Err(lx.eof(&format!("element {} of {n}", i + 1)));
-        };
-        lx.parse_i64(t, "element number")?;
-        let ty = lx.token_in_line("element type")?;
-        let ty = lx.parse_i64(ty, "element type")?;
-        if ty != 4 {
-            lx.skip_line();
+    while read < n {
+        let run = s.v2_run(n - read)?;
+        read += run.count;
+        if run.ty != 4 {
+            s.skip_records(run.count, run.bytes)?;
             continue;
         }
-        let nt = lx.token_in_line("number of tags")?;
-        let nt = lx.parse_count(nt, "number of tags")?;
-        let mut label = None;
-        for _ in 0..nt {
-            let tok = lx.token_in_line("element tag")?;
-            let v = lx.parse_i32(tok, "element tag")?;
-            label.get_or_insert(v);
-        }
-        tagged &= label.is_some();
-        m.tets.push(tet_nodes(lx, ids)?);
-        labels.push(label.unwrap_or(0));
-        if !lx.at_eol() {
-            return Err(lx.err("a tetrahedron (type 4) has exactly 4 nodes"));
+        labels.reserve(run.count);
+        for _ in 0..run.count {
+            s.v2_number()?;
+            let mut label = None;
+            for _ in 0..run.ntags {
+                let v = s.label("element tag")?;
+                label.get_or_insert(v);
+            }
+            tagged &= label.is_some();
+            m.tets
+                .push(tet_nodes(s, ids, |s: &mut S| s.int("tet node tag"))?);
+            labels.push(label.unwrap_or(0));
+            s.end_record("a tetrahedron (type 4) has exactly 4 nodes")?;
         }
     }
     Ok(tagged)
 }
 
-fn elements_v4(
-    lx: &mut Lexer,
+fn elements_v4<'a, S: Source<'a>>(
+    s: &mut S,
     m: &mut TetMesh,
     ids: &NodeIds,
     volume_label: &HashMap<i64, i32>,
     labels: &mut Vec<i32>,
 ) -> Result<()> {
-    let blocks = lx.count("entity block count")?;
-    let n = lx.count("element count")?;
-    let _min = lx.i64("min element tag")?;
-    let _max = lx.i64("max element tag")?;
-    m.tets.reserve(reserve_cap(n, lx.remaining(), 10));
+    let blocks = s.count("entity block count")?;
+    let n = s.count("element count")?;
+    s.tag("min element tag")?;
+    s.tag("max element tag")?;
+    let size_t = s.size_t();
+    s.room(blocks, 1, 12 + size_t, "element blocks")?;
+    // Smallest element record: a point, 2 size_t.
+    m.tets.reserve(s.room(n, 10, 2 * size_t, "elements")?);
+    let mut seen = 0usize;
     for _ in 0..blocks {
-        let dim = lx.i64("entity dimension")?;
-        let etag = lx.i64("entity tag")?;
-        let ty = lx.i64("element type")?;
-        let k = lx.count("elements in block")?;
-        lx.skip_line();
+        let at = s.mark();
+        s.begin_record();
+        let dim = s.int("entity dimension")?;
+        let etag = s.int("entity tag")?;
+        let ty = s.int("element type")?;
+        let k = s.count("elements in block")?;
+        s.end_record("an element block header holds 4 numbers")?;
+        if k > n - seen {
+            return Err(s.err_at(
+                at,
+                format!("element blocks hold more than the {n} elements announced"),
+            ));
+        }
+        let bytes = s.record_bytes(ty, size_t, size_t, at)?;
+        s.room(k, 1, bytes, "element records")?;
+        seen += k;
         if ty != 4 {
-            for _ in 0..k {
-                if lx.at_end() {
-                    return Err(lx.eof("element line"));
-                }
-                lx.skip_line();
-            }
+            s.skip_records(k, bytes)?;
             continue;
         }
         let label = match volume_label.get(&etag) {
             Some(&l) if dim == 3 => l,
-            _ => i32::try_from(etag).map_err(|_| lx.err("entity tag out of label range"))?,
+            _ => i32::try_from(etag)
+                .map_err(|_| s.err_at(at, "entity tag out of label range".into()))?,
         };
-        for i in 0..k {
-            let Some(t) = lx.next() else {
-                return Err(lx.eof(&format!("element {} of block", i + 1)));
-            };
-            lx.parse_i64(t, "element tag")?;
-            m.tets.push(tet_nodes(lx, ids)?);
+        labels.reserve(k);
+        for _ in 0..k {
+            s.begin_record();
+            s.tag("element tag")?;
+            m.tets
+                .push(tet_nodes(s, ids, |s: &mut S| s.tag("tet node tag"))?);
             labels.push(label);
-            if !lx.at_eol() {
-                return Err(lx.err("a tetrahedron (type 4) has exactly 4 nodes"));
+            s.end_record("a tetrahedron (type 4) has exactly 4 nodes")?;
+        }
+    }
+    // The blocks may hold fewer elements than the header's total (never more): the
+    // ASCII reader has always accepted that, and nothing is sized by the total alone.
+    Ok(())
+}
+
+/// ASCII `.msh`: whitespace-separated tokens; a record (node, element, block header) sits on
+/// one line.
+struct Text<'a> {
+    lx: Lexer<'a>,
+    /// Inside a record: fields after its first stay on the first one's line.
+    in_record: bool,
+    started: bool,
+}
+
+impl<'a> Text<'a> {
+    fn new(lx: Lexer<'a>) -> Self {
+        Text {
+            lx,
+            in_record: false,
+            started: false,
+        }
+    }
+
+    fn field(&mut self, what: &str) -> Result<&'a [u8]> {
+        let t = if self.in_record && self.started {
+            self.lx.token_in_line(what)?
+        } else {
+            self.lx.token(what)?
+        };
+        self.started = true;
+        Ok(t)
+    }
+}
+
+impl<'a> Source<'a> for Text<'a> {
+    const ENCODING: &'static str = "ASCII";
+
+    fn err(&self, msg: String) -> Error {
+        self.lx.err(msg)
+    }
+
+    fn mark(&mut self) -> Mark {
+        if !(self.in_record && self.started) {
+            self.lx.skip_ws();
+        }
+        self.lx.cur_line()
+    }
+
+    fn err_at(&self, at: Mark, msg: String) -> Error {
+        self.lx.err_at(at, msg)
+    }
+
+    fn word(&mut self) -> Option<&'a [u8]> {
+        self.lx.next()
+    }
+
+    fn expect(&mut self, word: &str) -> Result<()> {
+        self.lx.expect(word)
+    }
+
+    fn skip_section(&mut self, name: &[u8], at: Mark) -> Result<()> {
+        let mut end = b"$End".to_vec();
+        end.extend_from_slice(&name[1..]);
+        loop {
+            match self.lx.next() {
+                Some(x) if x == end.as_slice() => return Ok(()),
+                Some(_) => {}
+                None => {
+                    return Err(self.lx.err_at(
+                        at,
+                        format!(
+                            "section {} is not closed by {} (truncated file?)",
+                            String::from_utf8_lossy(name),
+                            String::from_utf8_lossy(&end)
+                        ),
+                    ))
+                }
             }
         }
     }
-    Ok(())
+
+    fn data_starts(&mut self, _after: &str) -> Result<()> {
+        Ok(())
+    }
+
+    fn text_count(&mut self, what: &str) -> Result<usize> {
+        self.lx.count(what)
+    }
+
+    fn int(&mut self, what: &str) -> Result<i64> {
+        let t = self.field(what)?;
+        self.lx.parse_i64(t, what)
+    }
+
+    fn label(&mut self, what: &str) -> Result<i32> {
+        let t = self.field(what)?;
+        self.lx.parse_i32(t, what)
+    }
+
+    fn count(&mut self, what: &str) -> Result<usize> {
+        let t = self.field(what)?;
+        self.lx.parse_count(t, what)
+    }
+
+    fn tag(&mut self, what: &str) -> Result<i64> {
+        self.int(what)
+    }
+
+    fn f64(&mut self, what: &str) -> Result<f64> {
+        let t = self.field(what)?;
+        self.lx.parse_f64(t, what)
+    }
+
+    fn skip_f64(&mut self, what: &str) -> Result<()> {
+        self.f64(what).map(|_| ())
+    }
+
+    fn begin_record(&mut self) {
+        self.in_record = true;
+        self.started = false;
+    }
+
+    fn end_record(&mut self, msg: &str) -> Result<()> {
+        self.in_record = false;
+        if !self.lx.at_eol() {
+            return Err(self.lx.err(msg));
+        }
+        Ok(())
+    }
+
+    fn room(&self, n: usize, text_bytes: usize, _bin: usize, _what: &str) -> Result<usize> {
+        Ok(reserve_cap(n, self.lx.remaining(), text_bytes))
+    }
+
+    fn size_t(&self) -> usize {
+        1
+    }
+
+    fn record_bytes(&self, _ty: i64, _fixed: usize, _per_node: usize, _at: Mark) -> Result<usize> {
+        Ok(0)
+    }
+
+    fn skip_records(&mut self, count: usize, _bytes: usize) -> Result<()> {
+        if self.in_record {
+            // A 2.2 element line whose number and type have been read.
+            self.in_record = false;
+            self.lx.skip_line();
+            return Ok(());
+        }
+        for _ in 0..count {
+            if self.lx.at_end() {
+                return Err(self.lx.eof("element line"));
+            }
+            self.lx.skip_line();
+        }
+        Ok(())
+    }
+
+    fn v2_run(&mut self, _left: usize) -> Result<V2Run> {
+        self.begin_record();
+        self.int("element number")?;
+        let ty = self.int("element type")?;
+        // Non-tet lines are skipped whole, whatever their tags.
+        let ntags = if ty == 4 {
+            self.count("number of tags")?
+        } else {
+            0
+        };
+        Ok(V2Run {
+            ty,
+            count: 1,
+            ntags,
+            bytes: 0,
+        })
+    }
+
+    fn v2_number(&mut self) -> Result<()> {
+        Ok(())
+    }
+}
+
+/// Binary `.msh` (file type 1): text section names and 2.2 counts, binary data in between.
+struct Bin<'a> {
+    cur: Cursor<'a>,
+    big: bool,
+    /// Size of a `size_t` (4.1: the header's data size).
+    size_t: usize,
+}
+
+impl<'a> Bin<'a> {
+    /// The data after a binary format line read up to its data size `dsize` (at `pos`):
+    /// checks the data size and reads the byte-order integer and `$EndMeshFormat`.
+    fn open(path: &'a Path, bytes: &'a [u8], pos: usize, v4: bool, dsize: i64) -> Result<Self> {
+        let mut b = Bin {
+            cur: Cursor::new(path, bytes, pos),
+            big: false,
+            size_t: 8,
+        };
+        if v4 {
+            b.size_t = match dsize {
+                8 => 8,
+                4 => 4,
+                _ => {
+                    return Err(b.cur.err(format!(
+                        "data size {dsize}: a binary 4.1 file needs 4 or 8 (the size of size_t)"
+                    )))
+                }
+            };
+        } else if dsize != 8 {
+            return Err(b.cur.err(format!(
+                "data size {dsize}: a binary 2.2 file needs 8 (the size of a double)"
+            )));
+        }
+        b.end_line("the format line")?;
+        let at = b.cur.pos;
+        let one = b.cur.take(4, "endianness check integer")?;
+        let one: [u8; 4] = one.try_into().expect("4 bytes taken");
+        b.big = if u32::from_le_bytes(one) == 1 {
+            false
+        } else if u32::from_be_bytes(one) == 1 {
+            true
+        } else {
+            return Err(b.err_at(
+                at,
+                format!(
+                    "endianness check integer is {} (expected 1 in either byte order): \
+                     corrupt binary header",
+                    u32::from_le_bytes(one)
+                ),
+            ));
+        };
+        b.expect("$EndMeshFormat")?;
+        Ok(b)
+    }
+
+    /// A `size_t` (4.1).
+    fn size(&mut self, what: &str) -> Result<u64> {
+        let b = self.cur.take(self.size_t, what)?;
+        let v = if self.size_t == 8 {
+            let a: [u8; 8] = b.try_into().expect("8 bytes taken");
+            if self.big {
+                u64::from_be_bytes(a)
+            } else {
+                u64::from_le_bytes(a)
+            }
+        } else {
+            let a: [u8; 4] = b.try_into().expect("4 bytes taken");
+            (if self.big {
+                u32::from_be_bytes(a)
+            } else {
+                u32::from_le_bytes(a)
+            }) as u64
+        };
+        Ok(v)
+    }
+
+    /// Consume the end of the current text line (spaces, `\r`, then exactly one `\n`):
+    /// binary data starts right after it, and may itself start with whitespace bytes.
+    fn end_line(&mut self, after: &str) -> Result<()> {
+        let b = self.cur.b;
+        while self.cur.pos < b.len() && matches!(b[self.cur.pos], b' ' | b'\t' | b'\r') {
+            self.cur.pos += 1;
+        }
+        match b.get(self.cur.pos) {
+            Some(b'\n') => {
+                self.cur.pos += 1;
+                Ok(())
+            }
+            Some(_) => Err(self.cur.err(format!("expected a line end after {after}"))),
+            None => Err(self.cur.err(format!(
+                "unexpected end of file after {after} (truncated file?)"
+            ))),
+        }
+    }
+}
+
+impl<'a> Source<'a> for Bin<'a> {
+    const ENCODING: &'static str = "binary";
+
+    fn err(&self, msg: String) -> Error {
+        self.cur.err(msg)
+    }
+
+    fn mark(&mut self) -> Mark {
+        self.cur.pos
+    }
+
+    fn err_at(&self, at: Mark, msg: String) -> Error {
+        Error::parse(self.cur.path, format!("byte {at}"), msg)
+    }
+
+    /// The next whitespace-delimited ASCII word (section name or count), or `None` at the
+    /// end of the input.
+    fn word(&mut self) -> Option<&'a [u8]> {
+        let b = self.cur.b;
+        let mut p = self.cur.pos;
+        while p < b.len() && b[p].is_ascii_whitespace() {
+            p += 1;
+        }
+        if p >= b.len() {
+            self.cur.pos = p;
+            return None;
+        }
+        let start = p;
+        while p < b.len() && !b[p].is_ascii_whitespace() {
+            p += 1;
+        }
+        self.cur.pos = p;
+        Some(&b[start..p])
+    }
+
+    fn expect(&mut self, word: &str) -> Result<()> {
+        let at = self.cur.pos;
+        match self.word() {
+            Some(w) if w == word.as_bytes() => Ok(()),
+            Some(w) => Err(self.err_at(
+                at,
+                format!(
+                    "expected {word}, found {:?}",
+                    String::from_utf8_lossy(&w[..w.len().min(40)])
+                ),
+            )),
+            None => Err(self.cur.err(format!(
+                "unexpected end of file: expected {word} (truncated file?)"
+            ))),
+        }
+    }
+
+    fn skip_section(&mut self, name: &[u8], at: Mark) -> Result<()> {
+        let mut end = b"$End".to_vec();
+        end.extend_from_slice(&name[1..]);
+        let b = self.cur.b;
+        let from = self.cur.pos;
+        let found = b[from..]
+            .windows(end.len())
+            .position(|w| w == end.as_slice());
+        match found {
+            Some(k) => {
+                self.cur.pos = from + k + end.len();
+                Ok(())
+            }
+            None => Err(self.err_at(
+                at,
+                format!(
+                    "section {} is not closed by {} (truncated file?)",
+                    String::from_utf8_lossy(name),
+                    String::from_utf8_lossy(&end)
+                ),
+            )),
+        }
+    }
+
+    fn data_starts(&mut self, after: &str) -> Result<()> {
+        self.end_line(after)
+    }
+
+    /// An ASCII count on its own line (2.2 `$Nodes` / `$Elements`).
+    fn text_count(&mut self, what: &str) -> Result<usize> {
+        let at = self.cur.pos;
+        let Some(w) = self.word() else {
+            return Err(self.cur.err(format!(
+                "unexpected end of file: expected {what} (truncated file?)"
+            )));
+        };
+        let v = crate::io::text::parse_i64(w).ok_or_else(|| {
+            self.err_at(
+                at,
+                format!(
+                    "{what}: expected an integer, found {:?}",
+                    String::from_utf8_lossy(&w[..w.len().min(40)])
+                ),
+            )
+        })?;
+        let v = usize::try_from(v)
+            .map_err(|_| self.err_at(at, format!("{what}: negative value {v}")))?;
+        self.end_line(what)?;
+        Ok(v)
+    }
+
+    fn int(&mut self, what: &str) -> Result<i64> {
+        self.cur.i64(Scalar::I32, self.big, what)
+    }
+
+    fn label(&mut self, what: &str) -> Result<i32> {
+        let at = self.cur.pos;
+        let v = self.int(what)?;
+        i32::try_from(v).map_err(|_| self.err_at(at, format!("{what} out of range")))
+    }
+
+    /// A `size_t` count that fits `usize`.
+    fn count(&mut self, what: &str) -> Result<usize> {
+        let at = self.cur.pos;
+        let v = self.size(what)?;
+        usize::try_from(v).map_err(|_| self.err_at(at, format!("{what}: {v} is too large")))
+    }
+
+    fn tag(&mut self, what: &str) -> Result<i64> {
+        let at = self.cur.pos;
+        let v = self.size(what)?;
+        i64::try_from(v).map_err(|_| self.err_at(at, format!("{what}: {v} is too large")))
+    }
+
+    fn f64(&mut self, what: &str) -> Result<f64> {
+        let at = self.cur.pos;
+        let v = self.cur.f64(Scalar::F64, self.big, what)?;
+        if !v.is_finite() {
+            return Err(self.err_at(at, format!("{what}: non-finite number {v}")));
+        }
+        Ok(v)
+    }
+
+    fn skip_f64(&mut self, what: &str) -> Result<()> {
+        self.cur.take(8, what).map(|_| ())
+    }
+
+    fn begin_record(&mut self) {}
+
+    fn end_record(&mut self, _msg: &str) -> Result<()> {
+        Ok(())
+    }
+
+    fn room(&self, n: usize, _text: usize, bin_bytes: usize, what: &str) -> Result<usize> {
+        self.cur.check_fits(n, bin_bytes, what)?;
+        Ok(n)
+    }
+
+    fn size_t(&self) -> usize {
+        self.size_t
+    }
+
+    fn record_bytes(&self, ty: i64, fixed: usize, per_node: usize, at: Mark) -> Result<usize> {
+        let Some(nn) = nodes_of_element_type(ty) else {
+            return Err(self.err_at(
+                at,
+                format!("unknown element type {ty}: its binary records cannot be skipped"),
+            ));
+        };
+        Ok(fixed + per_node * nn)
+    }
+
+    fn skip_records(&mut self, count: usize, bytes: usize) -> Result<()> {
+        // `room` has checked that they fit.
+        self.cur.take(count * bytes, "element records").map(|_| ())
+    }
+
+    fn v2_run(&mut self, left: usize) -> Result<V2Run> {
+        let at = self.cur.pos;
+        let ty = self.int("element type")?;
+        let count = self.int("elements in block")?;
+        let ntags = self.int("number of tags")?;
+        let (Ok(count), Ok(ntags)) = (usize::try_from(count), usize::try_from(ntags)) else {
+            return Err(self.err_at(
+                at,
+                format!("element block header with {count} elements and {ntags} tags"),
+            ));
+        };
+        if count > left {
+            return Err(self.err_at(
+                at,
+                format!("element block of {count} elements exceeds the {left} left to read"),
+            ));
+        }
+        // number, tags, nodes: 4 bytes each.
+        let Ok(fixed) = usize::try_from(4 * (1 + ntags as u128)) else {
+            return Err(self.err_at(at, format!("{ntags} tags per element")));
+        };
+        let bytes = self.record_bytes(ty, fixed, 4, at)?;
+        self.room(count, 1, bytes, "element records")?;
+        Ok(V2Run {
+            ty,
+            count,
+            ntags,
+            bytes,
+        })
+    }
+
+    fn v2_number(&mut self) -> Result<()> {
+        self.int("element number").map(|_| ())
+    }
 }
 
 /// Write Gmsh 2.2 ASCII text to `w`.
@@ -574,565 +1139,4 @@ pub fn nodes_of_element_type(ty: i64) -> Option<usize> {
         140 => 4,
         _ => return None,
     })
-}
-
-/// Binary `.msh` 2.2 and 4.1 (see the module doc).
-mod bin {
-    use super::{add_node, nodes_of_element_type, NodeIds};
-    use crate::error::{Error, Result};
-    use crate::io::binary::{Cursor, Scalar};
-    use crate::mesh::TetMesh;
-    use std::collections::HashMap;
-    use std::path::Path;
-
-    struct Bin<'a> {
-        cur: Cursor<'a>,
-        big: bool,
-        /// Size of a `size_t` (4.1: the header's data size).
-        size_t: usize,
-    }
-
-    impl<'a> Bin<'a> {
-        fn err(&self, msg: impl Into<String>) -> Error {
-            self.cur.err(msg)
-        }
-
-        fn err_at(&self, at: usize, msg: impl Into<String>) -> Error {
-            Error::parse(self.cur.path, format!("byte {at}"), msg)
-        }
-
-        fn int(&mut self, what: &str) -> Result<i64> {
-            self.cur.i64(Scalar::I32, self.big, what)
-        }
-
-        /// A `size_t` (4.1).
-        fn size(&mut self, what: &str) -> Result<u64> {
-            let b = self.cur.take(self.size_t, what)?;
-            let v = if self.size_t == 8 {
-                let a: [u8; 8] = b.try_into().expect("8 bytes taken");
-                if self.big {
-                    u64::from_be_bytes(a)
-                } else {
-                    u64::from_le_bytes(a)
-                }
-            } else {
-                let a: [u8; 4] = b.try_into().expect("4 bytes taken");
-                (if self.big {
-                    u32::from_be_bytes(a)
-                } else {
-                    u32::from_le_bytes(a)
-                }) as u64
-            };
-            Ok(v)
-        }
-
-        /// A `size_t` count that fits `usize`.
-        fn count(&mut self, what: &str) -> Result<usize> {
-            let at = self.cur.pos;
-            let v = self.size(what)?;
-            usize::try_from(v).map_err(|_| self.err_at(at, format!("{what}: {v} is too large")))
-        }
-
-        /// A `size_t` tag as i64 (tags beyond `i64::MAX` are refused).
-        fn tag(&mut self, what: &str) -> Result<i64> {
-            let at = self.cur.pos;
-            let v = self.size(what)?;
-            i64::try_from(v).map_err(|_| self.err_at(at, format!("{what}: {v} is too large")))
-        }
-
-        fn f64(&mut self, what: &str) -> Result<f64> {
-            let at = self.cur.pos;
-            let v = self.cur.f64(Scalar::F64, self.big, what)?;
-            if !v.is_finite() {
-                return Err(self.err_at(at, format!("{what}: non-finite number {v}")));
-            }
-            Ok(v)
-        }
-
-        fn xyz(&mut self, node: usize) -> Result<[f64; 3]> {
-            let what = format!("coordinate of node {}", node + 1);
-            Ok([self.f64(&what)?, self.f64(&what)?, self.f64(&what)?])
-        }
-
-        /// The next whitespace-delimited ASCII word (section name or count), or `None` at the
-        /// end of the input.
-        fn word(&mut self) -> Option<&'a [u8]> {
-            let b = self.cur.b;
-            let mut p = self.cur.pos;
-            while p < b.len() && b[p].is_ascii_whitespace() {
-                p += 1;
-            }
-            if p >= b.len() {
-                self.cur.pos = p;
-                return None;
-            }
-            let start = p;
-            while p < b.len() && !b[p].is_ascii_whitespace() {
-                p += 1;
-            }
-            self.cur.pos = p;
-            Some(&b[start..p])
-        }
-
-        fn expect(&mut self, word: &str) -> Result<()> {
-            let at = self.cur.pos;
-            match self.word() {
-                Some(w) if w == word.as_bytes() => Ok(()),
-                Some(w) => Err(self.err_at(
-                    at,
-                    format!(
-                        "expected {word}, found {:?}",
-                        String::from_utf8_lossy(&w[..w.len().min(40)])
-                    ),
-                )),
-                None => Err(self.err(format!(
-                    "unexpected end of file: expected {word} (truncated file?)"
-                ))),
-            }
-        }
-
-        /// Consume the end of the current text line (spaces, `\r`, then exactly one `\n`):
-        /// binary data starts right after it, and may itself start with whitespace bytes.
-        fn end_line(&mut self, after: &str) -> Result<()> {
-            let b = self.cur.b;
-            while self.cur.pos < b.len() && matches!(b[self.cur.pos], b' ' | b'\t' | b'\r') {
-                self.cur.pos += 1;
-            }
-            match b.get(self.cur.pos) {
-                Some(b'\n') => {
-                    self.cur.pos += 1;
-                    Ok(())
-                }
-                Some(_) => Err(self.err(format!("expected a line end after {after}"))),
-                None => Err(self.err(format!(
-                    "unexpected end of file after {after} (truncated file?)"
-                ))),
-            }
-        }
-
-        /// An ASCII count on its own line (2.2 `$Nodes` / `$Elements`).
-        fn count_line(&mut self, what: &str) -> Result<usize> {
-            let at = self.cur.pos;
-            let Some(w) = self.word() else {
-                return Err(self.err(format!(
-                    "unexpected end of file: expected {what} (truncated file?)"
-                )));
-            };
-            let v = crate::io::text::parse_i64(w).ok_or_else(|| {
-                self.err_at(
-                    at,
-                    format!(
-                        "{what}: expected an integer, found {:?}",
-                        String::from_utf8_lossy(&w[..w.len().min(40)])
-                    ),
-                )
-            })?;
-            let v = usize::try_from(v)
-                .map_err(|_| self.err_at(at, format!("{what}: negative value {v}")))?;
-            self.end_line(what)?;
-            Ok(v)
-        }
-
-        /// Skip an unknown section up to its `$End...` word.
-        fn skip_section(&mut self, name: &[u8], at: usize) -> Result<()> {
-            let mut end = b"$End".to_vec();
-            end.extend_from_slice(&name[1..]);
-            let b = self.cur.b;
-            let from = self.cur.pos;
-            let found = b[from..]
-                .windows(end.len())
-                .position(|w| w == end.as_slice());
-            match found {
-                Some(k) => {
-                    self.cur.pos = from + k + end.len();
-                    Ok(())
-                }
-                None => Err(self.err_at(
-                    at,
-                    format!(
-                        "section {} is not closed by {} (truncated file?)",
-                        String::from_utf8_lossy(name),
-                        String::from_utf8_lossy(&end)
-                    ),
-                )),
-            }
-        }
-    }
-
-    /// Parse a binary `.msh` whose format line has been read up to the data size (`pos`).
-    pub(super) fn parse(
-        path: &Path,
-        bytes: &[u8],
-        pos: usize,
-        v4: bool,
-        dsize: i64,
-    ) -> Result<TetMesh> {
-        let mut b = Bin {
-            cur: Cursor::new(path, bytes, pos),
-            big: false,
-            size_t: 8,
-        };
-        if v4 {
-            b.size_t = match dsize {
-                8 => 8,
-                4 => 4,
-                _ => {
-                    return Err(b.err(format!(
-                        "data size {dsize}: a binary 4.1 file needs 4 or 8 (the size of size_t)"
-                    )))
-                }
-            };
-        } else if dsize != 8 {
-            return Err(b.err(format!(
-                "data size {dsize}: a binary 2.2 file needs 8 (the size of a double)"
-            )));
-        }
-        b.end_line("the format line")?;
-        let at = b.cur.pos;
-        let one = b.cur.take(4, "endianness check integer")?;
-        let one: [u8; 4] = one.try_into().expect("4 bytes taken");
-        b.big = if u32::from_le_bytes(one) == 1 {
-            false
-        } else if u32::from_be_bytes(one) == 1 {
-            true
-        } else {
-            return Err(b.err_at(
-                at,
-                format!(
-                    "endianness check integer is {} (expected 1 in either byte order): \
-                     corrupt binary header",
-                    u32::from_le_bytes(one)
-                ),
-            ));
-        };
-        b.expect("$EndMeshFormat")?;
-
-        let mut m = TetMesh::default();
-        let mut ids = NodeIds::default();
-        let mut labels: Vec<i32> = Vec::new();
-        let mut any_label = false;
-        let mut have_nodes = false;
-        let mut have_elements = false;
-        let mut volume_label: HashMap<i64, i32> = HashMap::new();
-        loop {
-            let at = b.cur.pos;
-            let Some(tok) = b.word() else { break };
-            match tok {
-                b"$Nodes" => {
-                    if have_nodes {
-                        return Err(b.err_at(at, "second $Nodes section"));
-                    }
-                    have_nodes = true;
-                    if v4 {
-                        b.end_line("$Nodes")?;
-                        nodes_v4(&mut b, &mut m, &mut ids)?;
-                    } else {
-                        nodes_v2(&mut b, &mut m, &mut ids)?;
-                    }
-                    b.expect("$EndNodes")?;
-                }
-                b"$Elements" => {
-                    if !have_nodes {
-                        return Err(b.err_at(at, "$Elements before $Nodes"));
-                    }
-                    if have_elements {
-                        return Err(b.err_at(at, "second $Elements section"));
-                    }
-                    have_elements = true;
-                    if v4 {
-                        b.end_line("$Elements")?;
-                        elements_v4(&mut b, &mut m, &ids, &volume_label, &mut labels)?;
-                        any_label = true;
-                    } else {
-                        any_label = elements_v2(&mut b, &mut m, &ids, &mut labels)?;
-                    }
-                    b.expect("$EndElements")?;
-                }
-                b"$Entities" if v4 => {
-                    b.end_line("$Entities")?;
-                    entities_v4(&mut b, &mut volume_label)?;
-                    b.expect("$EndEntities")?;
-                }
-                t if t.starts_with(b"$") && t.len() > 1 && !t.starts_with(b"$End") => {
-                    b.skip_section(t, at)?;
-                }
-                t => {
-                    return Err(b.err_at(
-                        at,
-                        format!(
-                            "expected a $Section, found {:?}",
-                            String::from_utf8_lossy(&t[..t.len().min(40)])
-                        ),
-                    ))
-                }
-            }
-        }
-        if !have_elements || m.tets.is_empty() {
-            return Err(b.err("no tetrahedra (element type 4) in the binary file"));
-        }
-        m.labels = any_label.then_some(labels);
-        Ok(m)
-    }
-
-    fn nodes_v2(b: &mut Bin, m: &mut TetMesh, ids: &mut NodeIds) -> Result<()> {
-        let n = b.count_line("node count")?;
-        b.cur.check_fits(n, 4 + 24, "nodes")?;
-        m.positions.reserve(n);
-        for i in 0..n {
-            let at = b.cur.pos;
-            let tag = b.int("node tag")?;
-            let p = b.xyz(i)?;
-            add_node(m, ids, tag, p).map_err(|e| b.err_at(at, e))?;
-        }
-        Ok(())
-    }
-
-    /// Returns whether every tet carries a tag (label).
-    fn elements_v2(
-        b: &mut Bin,
-        m: &mut TetMesh,
-        ids: &NodeIds,
-        labels: &mut Vec<i32>,
-    ) -> Result<bool> {
-        let n = b.count_line("element count")?;
-        // The smallest record is a 1-node element without tags: 2 ints.
-        b.cur.check_fits(n, 8, "elements")?;
-        let mut read = 0usize;
-        let mut tagged = true;
-        while read < n {
-            let at = b.cur.pos;
-            let ty = b.int("element type")?;
-            let count = b.int("elements in block")?;
-            let ntags = b.int("number of tags")?;
-            let (Ok(count), Ok(ntags)) = (usize::try_from(count), usize::try_from(ntags)) else {
-                return Err(b.err_at(
-                    at,
-                    format!("element block header with {count} elements and {ntags} tags"),
-                ));
-            };
-            if count > n - read {
-                return Err(b.err_at(
-                    at,
-                    format!(
-                        "element block of {count} elements exceeds the {n} announced \
-                         ({read} read)"
-                    ),
-                ));
-            }
-            let Some(nn) = nodes_of_element_type(ty) else {
-                return Err(b.err_at(
-                    at,
-                    format!("unknown element type {ty}: its binary records cannot be skipped"),
-                ));
-            };
-            let record = 4 * (1 + ntags as u128 + nn as u128);
-            let Ok(record) = usize::try_from(record) else {
-                return Err(b.err_at(at, format!("{ntags} tags per element")));
-            };
-            b.cur.check_fits(count, record, "element records")?;
-            if ty != 4 {
-                b.cur.pos += count * record;
-                read += count;
-                continue;
-            }
-            m.tets.reserve(count);
-            labels.reserve(count);
-            for _ in 0..count {
-                b.int("element number")?;
-                let mut label = None;
-                for _ in 0..ntags {
-                    let at = b.cur.pos;
-                    let v = b.int("element tag")?;
-                    label.get_or_insert(
-                        i32::try_from(v).map_err(|_| b.err_at(at, "element tag out of range"))?,
-                    );
-                }
-                tagged &= label.is_some();
-                let mut t = [0u32; 4];
-                for c in &mut t {
-                    let at = b.cur.pos;
-                    let tag = b.int("tet node tag")?;
-                    *c = ids.get(tag).ok_or_else(|| {
-                        b.err_at(
-                            at,
-                            format!("tet references node tag {tag}, which is not defined"),
-                        )
-                    })?;
-                }
-                m.tets.push(t);
-                labels.push(label.unwrap_or(0));
-            }
-            read += count;
-        }
-        Ok(tagged)
-    }
-
-    fn entities_v4(b: &mut Bin, volume_label: &mut HashMap<i64, i32>) -> Result<()> {
-        let counts = [
-            b.count("point entity count")?,
-            b.count("curve entity count")?,
-            b.count("surface entity count")?,
-            b.count("volume entity count")?,
-        ];
-        for (dim, &count) in counts.iter().enumerate() {
-            // Smallest entity record: a point, int + 3 double + size_t.
-            b.cur.check_fits(count, 4 + 24 + b.size_t, "entities")?;
-            for _ in 0..count {
-                let tag = b.int("entity tag")?;
-                let nbox = if dim == 0 { 3 } else { 6 };
-                for _ in 0..nbox {
-                    b.cur.take(8, "entity bounding box")?;
-                }
-                let k = b.count("physical tag count")?;
-                b.cur.check_fits(k, 4, "physical tags")?;
-                let mut first = None;
-                for _ in 0..k {
-                    let at = b.cur.pos;
-                    let p = b.int("physical tag")?;
-                    first.get_or_insert(
-                        i32::try_from(p).map_err(|_| b.err_at(at, "physical tag out of range"))?,
-                    );
-                }
-                if dim > 0 {
-                    let nb = b.count("bounding entity count")?;
-                    b.cur.check_fits(nb, 4, "bounding entity tags")?;
-                    b.cur.pos += 4 * nb;
-                }
-                if dim == 3 {
-                    let l = match first {
-                        Some(p) => p,
-                        None => i32::try_from(tag)
-                            .map_err(|_| b.err(format!("volume tag {tag} out of label range")))?,
-                    };
-                    volume_label.insert(tag, l);
-                }
-            }
-        }
-        Ok(())
-    }
-
-    fn nodes_v4(b: &mut Bin, m: &mut TetMesh, ids: &mut NodeIds) -> Result<()> {
-        let blocks = b.count("entity block count")?;
-        let n = b.count("node count")?;
-        b.size("min node tag")?;
-        b.size("max node tag")?;
-        b.cur.check_fits(n, b.size_t + 24, "nodes")?;
-        // Smallest block: 3 ints and a size_t.
-        b.cur.check_fits(blocks, 12 + b.size_t, "node blocks")?;
-        m.positions.reserve(n);
-        let mut tags: Vec<i64> = Vec::new();
-        let mut seen = 0usize;
-        for _ in 0..blocks {
-            let at = b.cur.pos;
-            let dim = b.int("entity dimension")?;
-            b.int("entity tag")?;
-            let parametric = b.int("parametric flag")?;
-            let k = b.count("nodes in block")?;
-            if !(0..=3).contains(&dim) {
-                return Err(b.err_at(at, format!("entity dimension {dim}")));
-            }
-            if k > n - seen {
-                return Err(b.err_at(
-                    at,
-                    format!("node blocks hold more than the {n} nodes announced"),
-                ));
-            }
-            let extra = if parametric != 0 { dim as usize } else { 0 };
-            b.cur
-                .check_fits(k, b.size_t + 8 * (3 + extra), "nodes in block")?;
-            tags.clear();
-            tags.reserve(k);
-            for _ in 0..k {
-                tags.push(b.tag("node tag")?);
-            }
-            for (j, &tag) in tags.iter().enumerate() {
-                let at = b.cur.pos;
-                let p = b.xyz(seen + j)?;
-                for _ in 0..extra {
-                    b.f64("parametric coordinate")?;
-                }
-                add_node(m, ids, tag, p).map_err(|e| b.err_at(at, e))?;
-            }
-            seen += k;
-        }
-        if seen != n {
-            return Err(b.err(format!("node blocks hold {seen} nodes, header says {n}")));
-        }
-        Ok(())
-    }
-
-    fn elements_v4(
-        b: &mut Bin,
-        m: &mut TetMesh,
-        ids: &NodeIds,
-        volume_label: &HashMap<i64, i32>,
-        labels: &mut Vec<i32>,
-    ) -> Result<()> {
-        let blocks = b.count("entity block count")?;
-        let n = b.count("element count")?;
-        b.size("min element tag")?;
-        b.size("max element tag")?;
-        b.cur.check_fits(blocks, 12 + b.size_t, "element blocks")?;
-        // Smallest element record: a point, 2 size_t.
-        b.cur.check_fits(n, 2 * b.size_t, "elements")?;
-        let mut seen = 0usize;
-        for _ in 0..blocks {
-            let at = b.cur.pos;
-            let dim = b.int("entity dimension")?;
-            let etag = b.int("entity tag")?;
-            let ty = b.int("element type")?;
-            let k = b.count("elements in block")?;
-            if k > n - seen {
-                return Err(b.err_at(
-                    at,
-                    format!("element blocks hold more than the {n} elements announced"),
-                ));
-            }
-            let Some(nn) = nodes_of_element_type(ty) else {
-                return Err(b.err_at(
-                    at,
-                    format!("unknown element type {ty}: its binary records cannot be skipped"),
-                ));
-            };
-            let record = b.size_t * (1 + nn);
-            b.cur.check_fits(k, record, "element records")?;
-            seen += k;
-            if ty != 4 {
-                b.cur.pos += k * record;
-                continue;
-            }
-            let label = match volume_label.get(&etag) {
-                Some(&l) if dim == 3 => l,
-                _ => i32::try_from(etag)
-                    .map_err(|_| b.err_at(at, "entity tag out of label range"))?,
-            };
-            m.tets.reserve(k);
-            labels.reserve(k);
-            for _ in 0..k {
-                b.size("element tag")?;
-                let mut t = [0u32; 4];
-                for c in &mut t {
-                    let at = b.cur.pos;
-                    let tag = b.size("tet node tag")?;
-                    *c = i64::try_from(tag)
-                        .ok()
-                        .and_then(|tag| ids.get(tag))
-                        .ok_or_else(|| {
-                            b.err_at(
-                                at,
-                                format!("tet references node tag {tag}, which is not defined"),
-                            )
-                        })?;
-                }
-                m.tets.push(t);
-                labels.push(label);
-            }
-        }
-        if seen != n {
-            return Err(b.err(format!(
-                "element blocks hold {seen} elements, header says {n}"
-            )));
-        }
-        Ok(())
-    }
 }

@@ -351,13 +351,6 @@ impl<'a> Lexer<'a> {
         self.parse_count(t, what)
     }
 
-    /// The next token as an i32.
-    #[inline]
-    pub fn i32(&mut self, what: &str) -> Result<i32> {
-        let t = self.token(what)?;
-        self.parse_i32(t, what)
-    }
-
     /// The next token, which must equal `word` (ASCII case-insensitively).
     pub fn expect(&mut self, word: &str) -> Result<()> {
         let t = self.token(word)?;
