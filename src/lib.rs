@@ -18,6 +18,7 @@ pub mod error;
 pub mod geometry;
 pub mod guard;
 pub mod io;
+pub mod math;
 pub mod memory;
 pub mod mesh;
 pub mod output;

@@ -323,7 +323,7 @@ fn warn_all(warnings: &[String]) {
     }
 }
 
-fn fmt_bbox(b: &stardec::mesh::Aabb) -> String {
+fn fmt_bbox(b: &stardec::math::Aabb) -> String {
     format!(
         "[{:.6}, {:.6}, {:.6}] .. [{:.6}, {:.6}, {:.6}]",
         b.min[0], b.min[1], b.min[2], b.max[0], b.max[1], b.max[2]

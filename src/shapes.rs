@@ -27,7 +27,8 @@
 //! of interior guards that see the whole boundary, and the genus.
 
 use crate::error::{Error, Result};
-use crate::mesh::{Point, Surface, TET_FACES};
+use crate::math::{Point, TET_FACES};
+use crate::mesh::Surface;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;

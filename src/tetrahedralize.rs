@@ -47,7 +47,8 @@
 
 use crate::error::{Error, Result};
 use crate::geometry::predicates::{orient3d, Sign};
-use crate::mesh::{validate, Point, Surface, TetMesh, NONE};
+use crate::math::Point;
+use crate::mesh::{validate, Surface, TetMesh, NONE};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
@@ -462,7 +463,7 @@ mod backend {
     //! FFI to csrc/tetgen_shim.cpp.
     use super::Raw;
     use crate::error::{Error, Result};
-    use crate::mesh::Point;
+    use crate::math::Point;
     use std::ffi::{c_char, c_void, CString};
     use std::sync::Mutex;
     // Links tritet, whose build script compiles TetGen (the shim's `tetrahedralize`).
@@ -594,7 +595,7 @@ mod backend {
 mod backend {
     use super::Raw;
     use crate::error::{Error, Result};
-    use crate::mesh::Point;
+    use crate::math::Point;
 
     pub(super) fn run(switches: &str, _: &[Point], _: &[[u32; 3]]) -> Result<Raw> {
         let what = if switches.contains('p') {
@@ -669,7 +670,7 @@ mod tests {
         let vol: f64 = tets
             .iter()
             .map(|t| {
-                crate::mesh::tet_volume(
+                crate::math::tet_volume(
                     &pts[t[0] as usize],
                     &pts[t[1] as usize],
                     &pts[t[2] as usize],

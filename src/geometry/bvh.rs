@@ -9,7 +9,7 @@
 //! conservativeness against rounding (e.g. boxes derived from computed points) enlarge their
 //! boxes before building; the boxes of input triangles are exact (min/max of coordinates).
 
-use crate::mesh::{Aabb, Point};
+use crate::math::{Aabb, Point};
 use std::ops::ControlFlow;
 
 /// One node: its box, and either two children or a range of `items`.

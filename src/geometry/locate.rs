@@ -30,9 +30,45 @@
 use crate::geometry::bvh::{Bvh, SegmentRay};
 use crate::geometry::predicates::{orient3d, orient3d_perturbed, Sign};
 use crate::geometry::segment::{point_on_triangle, PointOnTriangle};
-use crate::mesh::{Aabb, Point, Surface, TetMesh, TET_FACES};
+use crate::math::{Aabb, Point, TET_FACES};
 use serde::{Deserialize, Serialize};
 use std::ops::ControlFlow;
+
+/// A triangle surface as plain arrays, what [`SolidLocator`] reads (`&Surface` converts into
+/// it, so `SolidLocator::new(&surface)` works; geometry does not depend on `mesh`).
+#[derive(Clone, Copy, Debug)]
+pub struct Triangles<'a> {
+    pub positions: &'a [Point],
+    pub triangles: &'a [[u32; 3]],
+}
+
+/// A tet mesh as plain arrays, what [`TetLocator`] reads (`&TetMesh` converts into it).
+#[derive(Clone, Copy, Debug)]
+pub struct Tets<'a> {
+    pub positions: &'a [Point],
+    pub tets: &'a [[u32; 4]],
+}
+
+impl<'a> Triangles<'a> {
+    #[inline]
+    fn tri(&self, t: &[u32; 3]) -> [&'a Point; 3] {
+        let p = self.positions;
+        [&p[t[0] as usize], &p[t[1] as usize], &p[t[2] as usize]]
+    }
+}
+
+impl<'a> Tets<'a> {
+    #[inline]
+    fn corners(&self, t: usize) -> [&'a Point; 4] {
+        let (p, v) = (self.positions, &self.tets[t]);
+        [
+            &p[v[0] as usize],
+            &p[v[1] as usize],
+            &p[v[2] as usize],
+            &p[v[3] as usize],
+        ]
+    }
+}
 
 /// Where a point lies relative to a solid.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -58,7 +94,8 @@ pub struct SolidLocator {
 
 impl SolidLocator {
     /// Prepare a closed surface. O(n log n).
-    pub fn new(surface: &Surface) -> SolidLocator {
+    pub fn new<'a>(surface: impl Into<Triangles<'a>>) -> SolidLocator {
+        let surface: Triangles<'a> = surface.into();
         let boxes: Vec<Aabb> = surface
             .triangles
             .iter()
@@ -79,8 +116,8 @@ impl SolidLocator {
             bbox.union(b);
         }
         SolidLocator {
-            positions: surface.positions.clone(),
-            triangles: surface.triangles.clone(),
+            positions: surface.positions.to_vec(),
+            triangles: surface.triangles.to_vec(),
             flat,
             bvh: Bvh::build(&boxes),
             bbox,
@@ -199,7 +236,7 @@ impl SolidLocator {
 
 /// Exact location of `p` relative to the closed surface `surface` (builds a
 /// [`SolidLocator`]: O(n log n); use one locator for many points).
-pub fn point_in_solid(surface: &Surface, p: &Point) -> Location {
+pub fn point_in_solid<'a>(surface: impl Into<Triangles<'a>>, p: &Point) -> Location {
     SolidLocator::new(surface).locate(p)
 }
 
@@ -250,7 +287,7 @@ pub fn point_in_tet(c: [&Point; 4], p: &Point) -> Option<InTet> {
 /// A tet mesh prepared for exact point location (BVH over tet boxes).
 #[derive(Clone, Debug)]
 pub struct TetLocator<'a> {
-    mesh: &'a TetMesh,
+    mesh: Tets<'a>,
     bvh: Bvh,
     /// Per tet: positively oriented (others are skipped).
     valid: Vec<bool>,
@@ -258,7 +295,8 @@ pub struct TetLocator<'a> {
 
 impl<'a> TetLocator<'a> {
     /// Prepare `mesh` (indices must be in range, see `mesh::validate`). O(n log n).
-    pub fn new(mesh: &'a TetMesh) -> TetLocator<'a> {
+    pub fn new(mesh: impl Into<Tets<'a>>) -> TetLocator<'a> {
+        let mesh: Tets<'a> = mesh.into();
         let boxes: Vec<Aabb> = (0..mesh.tets.len())
             .map(|t| Aabb::of_points(mesh.corners(t)))
             .collect();
@@ -312,6 +350,7 @@ impl<'a> TetLocator<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::mesh::{Surface, TetMesh};
 
     fn cube() -> Surface {
         let positions = (0..8)

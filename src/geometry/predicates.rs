@@ -13,7 +13,7 @@
 //! Cost: O(1) per call; a few nanoseconds when the filter succeeds, up to ~1 µs in exactly
 //! degenerate configurations.
 
-use crate::mesh::Point;
+use crate::math::Point;
 use robust::{Coord, Coord3D};
 
 /// Sign of an exact determinant.

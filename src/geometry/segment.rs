@@ -29,7 +29,7 @@
 //! case, a bounded number of `orient2d` in the coplanar case.
 
 use crate::geometry::predicates::{orient2d_projected, orient3d, Sign};
-use crate::mesh::Point;
+use crate::math::Point;
 
 /// How an open segment meets a closed triangle.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

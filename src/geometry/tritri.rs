@@ -23,7 +23,7 @@
 //! Cost: O(1) per test, at most ~20 predicate calls.
 
 use crate::geometry::predicates::{orient2d_projected, orient3d, Sign};
-use crate::mesh::Point;
+use crate::math::Point;
 
 /// Coordinate axis to drop so that the (non-degenerate) triangle projects to a
 /// non-degenerate triangle, or `None` if the triangle is degenerate (collinear corners).

@@ -6,7 +6,7 @@
 //! matrix. Guarantee: `rows` and `cols` are transposes of each other and every list is sorted
 //! ascending. Cost: building or restricting a block is O(nnz + rows + cols) time and memory.
 
-use crate::mesh::Csr;
+use crate::math::Csr;
 use crate::visibility::VisibilityMatrix;
 
 /// A compact sub-matrix of a visibility matrix.

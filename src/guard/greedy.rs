@@ -13,7 +13,7 @@
 //! is O(nnz of the chosen columns).
 
 use super::block::Block;
-use crate::mesh::Csr;
+use crate::math::Csr;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 

@@ -29,7 +29,8 @@
 use super::block::Block;
 use super::{solve_cover, Mode, Options, Phase};
 use crate::error::{Error, Result};
-use crate::mesh::{Csr, Point, Surface};
+use crate::math::{Csr, Point};
+use crate::mesh::Surface;
 use crate::progress::Progress;
 use crate::visibility::VisibilityMatrix;
 use serde::{Deserialize, Serialize};

@@ -40,7 +40,8 @@ pub use hilp::{HilpOptions, LevelStats};
 pub use reduce::{ReduceOptions, ReductionStats, Rule, Size};
 
 use crate::error::{Error, Result};
-use crate::mesh::{Csr, Point, Surface};
+use crate::math::{Csr, Point};
+use crate::mesh::Surface;
 use crate::progress::Progress;
 use crate::visibility::VisibilityMatrix;
 use serde::{Deserialize, Serialize};

@@ -29,7 +29,8 @@
 
 use super::block::Block;
 use crate::error::{Error, Result};
-use crate::mesh::{Csr, NONE};
+use crate::math::Csr;
+use crate::mesh::NONE;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -6,7 +6,7 @@
 //! any fault. Cost: O(size).
 
 use crate::error::{Error, Result};
-use crate::mesh::Point;
+use crate::math::Point;
 use std::path::Path;
 
 /// Write `points` and `edges` (0-based) as an OBJ polyline file, atomically.

@@ -17,7 +17,8 @@
 use super::binary::Cursor;
 use super::text::{check_utf8, Lexer};
 use crate::error::{Error, Result};
-use crate::mesh::{cross, sub, Point, Surface};
+use crate::math::{tri_normal, Point};
+use crate::mesh::Surface;
 use std::collections::HashMap;
 use std::io::Write;
 use std::path::Path;
@@ -234,7 +235,7 @@ pub fn write_to(w: &mut dyn Write, s: &Surface) -> std::io::Result<()> {
                 )));
             }
         }
-        let nrm = cross(&sub(&b, &a), &sub(&c, &a));
+        let nrm = tri_normal(&a, &b, &c);
         let len = (nrm[0] * nrm[0] + nrm[1] * nrm[1] + nrm[2] * nrm[2]).sqrt();
         let nrm = if len > 0.0 {
             [nrm[0] / len, nrm[1] / len, nrm[2] / len]

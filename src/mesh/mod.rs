@@ -18,15 +18,31 @@ use crate::error::{Error, Result};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-/// A point in space. One type for the whole crate.
-pub type Point = [f64; 3];
+// The vocabulary types and vector math live in `crate::math` (below `mesh` and `geometry`);
+// re-exported so that `crate::mesh::{Point, Aabb, Csr, ...}` keeps working.
+pub(crate) use crate::math::{cross, dot, sub};
+pub use crate::math::{pairwise_sum, tet_volume, triangle_area, Aabb, Csr, Point, TET_FACES};
 
 /// Marker for "no element" in `u32` index arrays.
 pub const NONE: u32 = u32::MAX;
 
-/// Local vertex indices of face `i` (opposite vertex `i`) of a tet, ordered so that the face
-/// normal (right-hand rule) points *out of* a positively oriented tet.
-pub const TET_FACES: [[usize; 3]; 4] = [[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]];
+impl<'a> From<&'a Surface> for crate::geometry::locate::Triangles<'a> {
+    fn from(s: &'a Surface) -> Self {
+        Self {
+            positions: &s.positions,
+            triangles: &s.triangles,
+        }
+    }
+}
+
+impl<'a> From<&'a TetMesh> for crate::geometry::locate::Tets<'a> {
+    fn from(m: &'a TetMesh) -> Self {
+        Self {
+            positions: &m.positions,
+            tets: &m.tets,
+        }
+    }
+}
 
 /// A triangle surface: positions and counter-clockwise (seen from outside) triangles.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -43,99 +59,6 @@ pub struct TetMesh {
     pub positions: Vec<Point>,
     pub tets: Vec<[u32; 4]>,
     pub labels: Option<Vec<i32>>,
-}
-
-/// Axis-aligned bounding box.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Aabb {
-    pub min: Point,
-    pub max: Point,
-}
-
-impl Aabb {
-    /// The empty box (min = +inf, max = -inf).
-    pub const EMPTY: Aabb = Aabb {
-        min: [f64::INFINITY; 3],
-        max: [f64::NEG_INFINITY; 3],
-    };
-
-    /// Smallest box containing `points`.
-    pub fn of_points<'a>(points: impl IntoIterator<Item = &'a Point>) -> Aabb {
-        let mut b = Aabb::EMPTY;
-        for p in points {
-            b.grow(p);
-        }
-        b
-    }
-
-    /// Enlarge to contain `p`.
-    #[inline]
-    pub fn grow(&mut self, p: &Point) {
-        for k in 0..3 {
-            self.min[k] = self.min[k].min(p[k]);
-            self.max[k] = self.max[k].max(p[k]);
-        }
-    }
-
-    /// Enlarge to contain `other`.
-    #[inline]
-    pub fn union(&mut self, other: &Aabb) {
-        for k in 0..3 {
-            self.min[k] = self.min[k].min(other.min[k]);
-            self.max[k] = self.max[k].max(other.max[k]);
-        }
-    }
-
-    /// Length of the diagonal (0 for an empty or single-point box).
-    pub fn diagonal(&self) -> f64 {
-        if self.min[0] > self.max[0] {
-            return 0.0;
-        }
-        let d = [
-            self.max[0] - self.min[0],
-            self.max[1] - self.min[1],
-            self.max[2] - self.min[2],
-        ];
-        (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
-    }
-
-    /// Closed-box overlap test (touching boxes overlap).
-    #[inline]
-    pub fn overlaps(&self, other: &Aabb) -> bool {
-        (0..3).all(|k| self.min[k] <= other.max[k] && other.min[k] <= self.max[k])
-    }
-
-    /// Centre of the box.
-    pub fn center(&self) -> Point {
-        [
-            0.5 * (self.min[0] + self.max[0]),
-            0.5 * (self.min[1] + self.max[1]),
-            0.5 * (self.min[2] + self.max[2]),
-        ]
-    }
-}
-
-#[inline]
-pub(crate) fn sub(a: &Point, b: &Point) -> Point {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-#[inline]
-pub(crate) fn cross(a: &Point, b: &Point) -> Point {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-#[inline]
-pub(crate) fn dot(a: &Point, b: &Point) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-/// Floating-point signed volume of the tet `(a, b, c, d)` (for measurement, never decisions).
-#[inline]
-pub fn tet_volume(a: &Point, b: &Point, c: &Point, d: &Point) -> f64 {
-    dot(&sub(b, a), &cross(&sub(c, a), &sub(d, a))) / 6.0
 }
 
 impl Surface {
@@ -207,12 +130,6 @@ impl Surface {
     }
 }
 
-/// Area of a triangle given by its corners. Measurement only.
-pub fn triangle_area(p: [&Point; 3]) -> f64 {
-    let n = cross(&sub(p[1], p[0]), &sub(p[2], p[0]));
-    0.5 * dot(&n, &n).sqrt()
-}
-
 fn unique_edge_count(triangles: &[[u32; 3]]) -> usize {
     let mut edges: Vec<u64> = triangles
         .iter()
@@ -227,16 +144,6 @@ fn unique_edge_count(triangles: &[[u32; 3]]) -> usize {
     edges.par_sort_unstable();
     edges.dedup();
     edges.len()
-}
-
-/// Sum with pairwise (cascade) summation: error O(log n · ε) instead of O(n · ε).
-pub fn pairwise_sum(x: &[f64]) -> f64 {
-    if x.len() <= 16 {
-        x.iter().sum()
-    } else {
-        let (a, b) = x.split_at(x.len() / 2);
-        pairwise_sum(a) + pairwise_sum(b)
-    }
 }
 
 /// Face-to-face adjacency of a tet mesh, and its boundary.
@@ -417,71 +324,6 @@ pub struct BoundarySurface {
     pub of_mesh: Vec<u32>,
     /// For each boundary triangle, its `(tet, local face)`.
     pub faces: Vec<(u32, u8)>,
-}
-
-/// Compressed sparse rows: row `r` holds `indices[offsets[r]..offsets[r + 1]]`.
-#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Csr {
-    pub offsets: Vec<usize>,
-    pub indices: Vec<u32>,
-}
-
-impl Csr {
-    /// Number of rows.
-    #[inline]
-    pub fn rows(&self) -> usize {
-        self.offsets.len().saturating_sub(1)
-    }
-
-    /// Entries of row `r`.
-    #[inline]
-    pub fn row(&self, r: usize) -> &[u32] {
-        &self.indices[self.offsets[r]..self.offsets[r + 1]]
-    }
-
-    /// Build from per-row lists.
-    pub fn from_rows<I, R>(rows: I) -> Csr
-    where
-        I: IntoIterator<Item = R>,
-        R: AsRef<[u32]>,
-    {
-        let mut offsets = vec![0usize];
-        let mut indices = Vec::new();
-        for r in rows {
-            indices.extend_from_slice(r.as_ref());
-            offsets.push(indices.len());
-        }
-        Csr { offsets, indices }
-    }
-
-    /// Transpose to `n_cols` rows; each output row is sorted ascending when input rows are
-    /// visited in order.
-    pub fn transpose(&self, n_cols: usize) -> Csr {
-        let mut counts = vec![0usize; n_cols + 1];
-        for &c in &self.indices {
-            counts[c as usize + 1] += 1;
-        }
-        for i in 0..n_cols {
-            counts[i + 1] += counts[i];
-        }
-        let mut fill = counts.clone();
-        let mut indices = vec![0u32; self.indices.len()];
-        for r in 0..self.rows() {
-            for &c in self.row(r) {
-                indices[fill[c as usize]] = r as u32;
-                fill[c as usize] += 1;
-            }
-        }
-        Csr {
-            offsets: counts,
-            indices,
-        }
-    }
-
-    /// Total number of entries.
-    pub fn nnz(&self) -> usize {
-        self.indices.len()
-    }
 }
 
 #[cfg(test)]

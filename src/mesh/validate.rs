@@ -45,11 +45,12 @@
 //! O(s · n) worst case for orientation and nesting with s shells (one ray per shell and per
 //! bounding-box-nested pair of shells, BVH-pruned), O(n) memory.
 
-use super::{Aabb, Surface, TetMesh, NONE};
+use super::{Surface, TetMesh, NONE};
 use crate::error::{Error, Result};
 use crate::geometry::bvh::Bvh;
 use crate::geometry::predicates::{collinear, orient3d, Sign};
 use crate::geometry::tritri::{mesh_triangles_intersect, segment_crossing};
+use crate::math::Aabb;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::ops::ControlFlow;
@@ -635,7 +636,7 @@ pub fn compact_surface(surface: &Surface) -> (Surface, Vec<u32>) {
 // ---------------------------------------------------------------------------------------
 // Combinatorial checks.
 
-fn check_finite(positions: &[super::Point], what: &str) -> Result<()> {
+fn check_finite(positions: &[crate::math::Point], what: &str) -> Result<()> {
     if let Some(i) = positions
         .iter()
         .position(|p| !p.iter().all(|c| c.is_finite()))
@@ -945,7 +946,7 @@ pub fn self_intersection(surface: &Surface) -> Option<(u32, u32)> {
     first_self_intersection(&surface.positions, &surface.triangles, &bvh)
 }
 
-fn triangle_bvh(positions: &[super::Point], triangles: &[[u32; 3]]) -> Bvh {
+fn triangle_bvh(positions: &[crate::math::Point], triangles: &[[u32; 3]]) -> Bvh {
     let boxes: Vec<Aabb> = triangles
         .par_iter()
         .map(|t| Aabb::of_points(t.iter().map(|&v| &positions[v as usize])))
@@ -972,7 +973,7 @@ fn shared_note(a: [u32; 3], b: [u32; 3]) -> String {
 /// The lexicographically smallest pair `(i, j)`, `i < j`, of triangles that intersect other
 /// than in shared vertices/edges.
 fn first_self_intersection(
-    positions: &[super::Point],
+    positions: &[crate::math::Point],
     triangles: &[[u32; 3]],
     bvh: &Bvh,
 ) -> Option<(u32, u32)> {
@@ -1006,7 +1007,7 @@ fn first_self_intersection(
 // Exact winding numbers by ray casting.
 
 struct RayContext<'a> {
-    positions: &'a [super::Point],
+    positions: &'a [crate::math::Point],
     triangles: &'a [[u32; 3]],
     shell_of: &'a [u32],
     bvh: &'a Bvh,
@@ -1029,7 +1030,11 @@ fn ray_directions() -> impl Iterator<Item = [f64; 3]> {
 }
 
 /// A point `from + s · dir` strictly outside `bbox` (checked exactly on the computed point).
-fn beyond_box(from: &super::Point, dir: &[f64; 3], bbox: &Aabb) -> Option<super::Point> {
+fn beyond_box(
+    from: &crate::math::Point,
+    dir: &[f64; 3],
+    bbox: &Aabb,
+) -> Option<crate::math::Point> {
     let size = bbox.diagonal().max(1e-300);
     let mut s = 2.0
         * (size
@@ -1063,9 +1068,9 @@ impl RayContext<'_> {
     fn winding(
         &self,
         shell: u32,
-        from: &super::Point,
+        from: &crate::math::Point,
         from_vertex: Option<u32>,
-        to: &super::Point,
+        to: &crate::math::Point,
     ) -> Option<i32> {
         let query = Aabb::of_points([from, to]);
         let mut sum = 0i32;
@@ -1105,11 +1110,11 @@ fn shell_orientation(ctx: &RayContext, shell: u32, tris: &[u32], bbox: &Aabb) ->
         let t = ctx.triangles[f as usize];
         let [a, b, c] = t.map(|v| &ctx.positions[v as usize]);
         let centroid: [f64; 3] = std::array::from_fn(|k| (a[k] + b[k] + c[k]) / 3.0);
-        let n = super::cross(&super::sub(b, a), &super::sub(c, a));
+        let n = crate::math::tri_normal(a, b, c);
         let toward: [f64; 3] = std::array::from_fn(|k| centroid[k] - a[k]);
         let (ln, lt) = (
-            super::dot(&n, &n).sqrt(),
-            super::dot(&toward, &toward).sqrt(),
+            crate::math::dot(&n, &n).sqrt(),
+            crate::math::dot(&toward, &toward).sqrt(),
         );
         if !(ln > 0.0 && lt > 0.0) {
             continue;
@@ -1267,7 +1272,7 @@ mod tests {
         // Second tet (0, 1, 4, 5): negative of the first's shape mirrored; build its outward
         // faces from a positive ordering.
         let t = [0u32, 1, 5, 4];
-        for f in crate::mesh::TET_FACES {
+        for f in crate::math::TET_FACES {
             s.triangles.push([t[f[0]], t[f[1]], t[f[2]]]);
         }
         let e = surface(&mut s).unwrap_err().to_string();

@@ -7,7 +7,7 @@
 //! camera decides what is drawn where, never a geometric predicate.
 
 use super::scene::{UpAxis, ViewHints};
-use crate::mesh::{Aabb, Point};
+use crate::math::{cross, dot, normalize, Aabb, Point};
 
 /// Vertical field of view, degrees.
 pub const FOV_Y_DEG: f64 = 30.0;
@@ -28,25 +28,9 @@ pub struct Camera {
     pub tan_y: f64,
 }
 
-fn dot(a: &Point, b: &Point) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn cross(a: &Point, b: &Point) -> Point {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn normalize(a: Point) -> Point {
-    let l = dot(&a, &a).sqrt();
-    if l > 0.0 {
-        [a[0] / l, a[1] / l, a[2] / l]
-    } else {
-        a
-    }
+/// `a / |a|`, or `a` itself when it has no direction.
+fn unit(a: Point) -> Point {
+    normalize(&a).unwrap_or(a)
 }
 
 /// Unit vector from the target towards the eye, and the model's up vector.
@@ -81,7 +65,7 @@ impl Camera {
         let bbox = Aabb::of_points(points);
         let (d, up_model) = eye_direction(view);
         let forward = [-d[0], -d[1], -d[2]];
-        let right = normalize(cross(&forward, &up_model));
+        let right = unit(cross(&forward, &up_model));
         let up = cross(&right, &forward);
         let tan_y = (FOV_Y_DEG.to_radians() * 0.5).tan();
         let aspect = if aspect.is_finite() && aspect > 0.0 {

@@ -29,7 +29,8 @@ use super::png::{AMBIENT, FILL, FILL_W, HIDDEN_GUARD_ALPHA, KEY, KEY_W};
 use super::scene::{Scene, UpAxis};
 use crate::error::{Error, Result};
 use crate::geometry::predicates::{orient3d, Sign};
-use crate::mesh::{Point, TetMesh};
+use crate::math::Point;
+use crate::mesh::TetMesh;
 use base64::Engine as _;
 use serde::Serialize;
 

@@ -25,7 +25,8 @@ use super::camera::Camera;
 use super::colors::{self, Rgb};
 use super::scene::{Scene, ViewHints};
 use crate::error::{Error, Result};
-use crate::mesh::{Aabb, Point, NONE};
+use crate::math::{dot, normalize, tri_normal, Aabb, Point};
+use crate::mesh::NONE;
 use rayon::prelude::*;
 
 /// Corners whose face normals differ by less than this are smoothed together.
@@ -122,26 +123,9 @@ struct ScreenTri {
     area: f64,
 }
 
-fn sub(a: &Point, b: &Point) -> Point {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn cross(a: &Point, b: &Point) -> Point {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn dot(a: &Point, b: &Point) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
+/// `a / |a|`, or 0 when `a` has no direction.
 fn normalized(a: Point) -> Point {
-    let l = dot(&a, &a).sqrt();
-    if l > 0.0 && l.is_finite() {
-        [a[0] / l, a[1] / l, a[2] / l]
-    } else {
-        [0.0, 0.0, 0.0]
-    }
+    normalize(&a).unwrap_or([0.0; 3])
 }
 
 fn check_options(o: &PreviewOptions) -> Result<()> {
@@ -205,7 +189,7 @@ fn collect_triangles(scene: &Scene, explode: f64) -> Result<Vec<DrawTri>> {
                 &pos[t[1] as usize],
                 &pos[t[2] as usize],
             );
-            cross(&sub(b, a), &sub(c, a))
+            tri_normal(a, b, c)
         })
         .collect();
     let unit: Vec<Point> = raw.iter().map(|n| normalized(*n)).collect();

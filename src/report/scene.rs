@@ -11,7 +11,8 @@
 //! boundary triangles.
 
 use crate::error::{Error, Result};
-use crate::mesh::{pairwise_sum, tet_volume, Aabb, Point, Surface, TetMesh, NONE};
+use crate::math::{pairwise_sum, tet_volume, Aabb, Point};
+use crate::mesh::{Surface, TetMesh, NONE};
 use serde::{Deserialize, Serialize};
 
 /// The data of one run, for the HTML viewer and the PNG preview.

@@ -24,7 +24,8 @@ use super::{strictly_inside, Skeleton};
 use crate::error::{Error, Result};
 use crate::geometry::locate::SolidLocator;
 use crate::geometry::locate::{point_in_tet, InTet};
-use crate::mesh::{cross, dot, sub, tet_volume, Csr, Point, Surface, TetMesh, NONE};
+use crate::math::{dot, normalize, sub, tet_volume, tri_normal, Csr, Point};
+use crate::mesh::{Surface, TetMesh, NONE};
 use crate::progress::Progress;
 use crate::visibility::VisibilityMatrix;
 use rayon::prelude::*;
@@ -353,11 +354,6 @@ fn strictly_in_tet(mesh: &TetMesh, t: usize, p: &Point) -> bool {
     point_in_tet(mesh.corners(t), p) == Some(InTet::Interior)
 }
 
-fn normalize(v: Point) -> Option<Point> {
-    let l = dot(&v, &v).sqrt();
-    (l > 0.0 && l.is_finite()).then(|| [v[0] / l, v[1] / l, v[2] / l])
-}
-
 /// Per-vertex data for proposals without a tet mesh.
 struct Local {
     /// Shortest incident edge length.
@@ -379,13 +375,13 @@ fn local_frames(surface: &Surface) -> Vec<Local> {
     let mut nsum = vec![[0.0; 3]; n];
     for t in &surface.triangles {
         let p = surface.tri(t);
-        let fnrm = cross(&sub(p[1], p[0]), &sub(p[2], p[0]));
+        let fnrm = tri_normal(p[0], p[1], p[2]);
         let c = [
             (p[0][0] + p[1][0] + p[2][0]) / 3.0,
             (p[0][1] + p[1][1] + p[2][1]) / 3.0,
             (p[0][2] + p[1][2] + p[2][2]) / 3.0,
         ];
-        let un = normalize(fnrm);
+        let un = normalize(&fnrm);
         for k in 0..3 {
             let v = t[k] as usize;
             for kk in 0..3 {
@@ -395,15 +391,15 @@ fn local_frames(surface: &Surface) -> Vec<Local> {
             loc[v].h = loc[v].h.min(dot(&e, &e).sqrt());
             let e2 = sub(p[(k + 2) % 3], p[k]);
             loc[v].h = loc[v].h.min(dot(&e2, &e2).sqrt());
-            if let (Some(un), Some(tc)) = (un, normalize(sub(&c, p[k]))) {
-                if let Some(d) = normalize([tc[0] - un[0], tc[1] - un[1], tc[2] - un[2]]) {
+            if let (Some(un), Some(tc)) = (un, normalize(&sub(&c, p[k]))) {
+                if let Some(d) = normalize(&[tc[0] - un[0], tc[1] - un[1], tc[2] - un[2]]) {
                     loc[v].dirs.push(d);
                 }
             }
         }
     }
     for v in 0..n {
-        loc[v].normal = normalize(nsum[v]);
+        loc[v].normal = normalize(&nsum[v]);
     }
     loc
 }

@@ -12,7 +12,7 @@
 //! Cost: O(m log m) for m edges (a heap with lazy deletion), times the small vertex degrees.
 
 use super::remesh::MesoMesh;
-use crate::mesh::{dot, sub, Point};
+use crate::math::{dot, sub, Point};
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
 

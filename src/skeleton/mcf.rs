@@ -29,7 +29,8 @@
 
 use super::remesh::MesoMesh;
 use crate::error::{Error, Result};
-use crate::mesh::{cross, dot, sub, Point, NONE};
+use crate::math::{cross, dot, sub, Point};
+use crate::mesh::NONE;
 use crate::progress::Bar;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltRegularization;

@@ -47,7 +47,8 @@ pub use candidates::{
 
 use crate::error::{Error, Result};
 use crate::geometry::locate::{Location, SolidLocator};
-use crate::mesh::{dot, sub, Csr, Point, Surface};
+use crate::math::{dot, lerp, sub, Csr, Point};
+use crate::mesh::Surface;
 use crate::progress::Progress;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -408,14 +409,6 @@ fn check_options(o: &Options) -> Result<()> {
 #[inline]
 pub(crate) fn strictly_inside(locator: &SolidLocator, p: &Point) -> bool {
     locator.locate(p) == Location::Inside
-}
-
-fn lerp(a: &Point, b: &Point, t: f64) -> Point {
-    [
-        a[0] + t * (b[0] - a[0]),
-        a[1] + t * (b[1] - a[1]),
-        a[2] + t * (b[2] - a[2]),
-    ]
 }
 
 fn sq_dist(a: &Point, b: &Point) -> f64 {

@@ -17,7 +17,8 @@
 use super::strictly_inside;
 use crate::error::Result;
 use crate::geometry::locate::SolidLocator;
-use crate::mesh::{cross, dot, sub, Point, Surface};
+use crate::math::{cross, dot, sub, tri_normal, Point};
+use crate::mesh::Surface;
 
 /// Delaunay tetrahedralization of `points` (TetGen, serialized by
 /// [`crate::tetrahedralize`]).
@@ -50,7 +51,7 @@ pub fn vertex_normals(surface: &Surface) -> Vec<Point> {
     let mut n = vec![[0.0; 3]; surface.positions.len()];
     for t in &surface.triangles {
         let p = surface.tri(t);
-        let f = cross(&sub(p[1], p[0]), &sub(p[2], p[0]));
+        let f = tri_normal(p[0], p[1], p[2]);
         for &v in t {
             for k in 0..3 {
                 n[v as usize][k] += f[k];
@@ -151,7 +152,7 @@ mod tests {
             let p = |i: usize| &pts[t[i] as usize];
             let o = orient3d(p(0), p(1), p(2), p(3));
             assert_ne!(o, Sign::Zero);
-            vol += crate::mesh::tet_volume(p(0), p(1), p(2), p(3)).abs();
+            vol += crate::math::tet_volume(p(0), p(1), p(2), p(3)).abs();
             for (i, q) in pts.iter().enumerate() {
                 if t.contains(&(i as u32)) {
                     continue;

@@ -16,7 +16,7 @@
 //! Cost: a collapse or a split is O(d²) in the vertex degree d; one remeshing pass is
 //! O(n log n) for n vertices (a heap of short edges); compaction is O(n).
 
-use crate::mesh::{dot, sub, Point};
+use crate::math::{dot, sub, Point};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
@@ -110,14 +110,14 @@ impl MesoMesh {
             .zip(&self.tri_alive)
             .filter(|(_, &a)| a)
             .map(|(t, _)| {
-                crate::mesh::triangle_area([
+                crate::math::triangle_area([
                     &self.pos[t[0] as usize],
                     &self.pos[t[1] as usize],
                     &self.pos[t[2] as usize],
                 ])
             })
             .collect();
-        crate::mesh::pairwise_sum(&terms)
+        crate::math::pairwise_sum(&terms)
     }
 
     /// Undirected edges `(a, b)`, `a < b`, each once (from the directed half-edges a→b of an
