@@ -63,17 +63,18 @@ impl Aabb {
         }
     }
 
+    /// Edge lengths `max − min`, or `None` for the empty box.
+    #[inline]
+    pub fn extent(&self) -> Option<Point> {
+        if self.min[0] > self.max[0] {
+            return None;
+        }
+        Some(sub(&self.max, &self.min))
+    }
+
     /// Length of the diagonal (0 for an empty or single-point box).
     pub fn diagonal(&self) -> f64 {
-        if self.min[0] > self.max[0] {
-            return 0.0;
-        }
-        let d = [
-            self.max[0] - self.min[0],
-            self.max[1] - self.min[1],
-            self.max[2] - self.min[2],
-        ];
-        (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+        self.extent().map_or(0.0, |d| dot(&d, &d).sqrt())
     }
 
     /// Closed-box overlap test (touching boxes overlap).

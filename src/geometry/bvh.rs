@@ -169,15 +169,8 @@ const SAH_BINS: usize = 16;
 
 #[inline]
 fn half_area(b: &Aabb) -> f64 {
-    if b.min[0] > b.max[0] {
-        return 0.0;
-    }
-    let d = [
-        b.max[0] - b.min[0],
-        b.max[1] - b.min[1],
-        b.max[2] - b.min[2],
-    ];
-    d[0] * d[1] + d[1] * d[2] + d[2] * d[0]
+    b.extent()
+        .map_or(0.0, |d| d[0] * d[1] + d[1] * d[2] + d[2] * d[0])
 }
 
 /// Binned surface-area-heuristic split of `items` along `axis` (centroid bounds `cbox`):

@@ -180,6 +180,22 @@ trait Source<'a> {
     fn v2_number(&mut self) -> Result<()>;
 }
 
+/// The `$End...` word that closes section `name`.
+fn end_word(name: &[u8]) -> Vec<u8> {
+    let mut end = b"$End".to_vec();
+    end.extend_from_slice(&name[1..]);
+    end
+}
+
+/// The message for a section `name` that its `end` word never closes.
+fn unclosed(name: &[u8], end: &[u8]) -> String {
+    format!(
+        "section {} is not closed by {} (truncated file?)",
+        String::from_utf8_lossy(name),
+        String::from_utf8_lossy(end)
+    )
+}
+
 /// A run of 2.2 elements of one type.
 struct V2Run {
     ty: i64,
@@ -567,22 +583,12 @@ impl<'a> Source<'a> for Text<'a> {
     }
 
     fn skip_section(&mut self, name: &[u8], at: Mark) -> Result<()> {
-        let mut end = b"$End".to_vec();
-        end.extend_from_slice(&name[1..]);
+        let end = end_word(name);
         loop {
             match self.lx.next() {
                 Some(x) if x == end.as_slice() => return Ok(()),
                 Some(_) => {}
-                None => {
-                    return Err(self.lx.err_at(
-                        at,
-                        format!(
-                            "section {} is not closed by {} (truncated file?)",
-                            String::from_utf8_lossy(name),
-                            String::from_utf8_lossy(&end)
-                        ),
-                    ))
-                }
+                None => return Err(self.lx.err_at(at, unclosed(name, &end))),
             }
         }
     }
@@ -835,8 +841,7 @@ impl<'a> Source<'a> for Bin<'a> {
     }
 
     fn skip_section(&mut self, name: &[u8], at: Mark) -> Result<()> {
-        let mut end = b"$End".to_vec();
-        end.extend_from_slice(&name[1..]);
+        let end = end_word(name);
         let b = self.cur.b;
         let from = self.cur.pos;
         let found = b[from..]
@@ -847,14 +852,7 @@ impl<'a> Source<'a> for Bin<'a> {
                 self.cur.pos = from + k + end.len();
                 Ok(())
             }
-            None => Err(self.err_at(
-                at,
-                format!(
-                    "section {} is not closed by {} (truncated file?)",
-                    String::from_utf8_lossy(name),
-                    String::from_utf8_lossy(&end)
-                ),
-            )),
+            None => Err(self.err_at(at, unclosed(name, &end))),
         }
     }
 
