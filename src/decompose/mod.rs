@@ -206,6 +206,18 @@ fn two() -> f64 {
     2.0
 }
 
+fn is_zero(x: &usize) -> bool {
+    *x == 0
+}
+
+fn is_false(x: &bool) -> bool {
+    !*x
+}
+
+fn is_zero_f64(x: &f64) -> bool {
+    *x == 0.0
+}
+
 fn seed_pool() -> usize {
     0
 }
@@ -364,16 +376,16 @@ pub struct Stats {
     pub seed_cover_optimal: bool,
     #[serde(default)]
     pub seed_uncoverable_tets: usize,
-    /// Shadow cuts (`Options::shadow_cut`): planes cut, edges split, and the tets of the mesh
-    /// the decomposition started from (the input's when not cutting).
-    #[serde(default)]
+    /// Shadow cuts (`Options::shadow_cut`; absent from the file without): planes cut, edges
+    /// split, the tets of the cut mesh the decomposition started from, and whether the
+    /// `max_tet_growth` budget stopped the cuts.
+    #[serde(default, skip_serializing_if = "is_zero")]
     pub shadow_planes: usize,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "is_zero")]
     pub shadow_splits: usize,
-    #[serde(default)]
-    pub start_tets: usize,
-    /// The `max_tet_growth` budget stopped the shadow cuts.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub cut_tets: usize,
+    #[serde(default, skip_serializing_if = "is_false")]
     pub shadow_budget_reached: bool,
 }
 
@@ -396,8 +408,8 @@ pub struct Timings {
     /// Choosing the seeds (module `seeds`).
     #[serde(default)]
     pub seeds: f64,
-    /// Shadow cuts (module `shadow`).
-    #[serde(default)]
+    /// Shadow cuts (module `shadow`; absent from the file without).
+    #[serde(default, skip_serializing_if = "is_zero_f64")]
     pub shadow_cut: f64,
     pub total: f64,
 }
@@ -1101,7 +1113,6 @@ pub fn decompose(
     };
     check_input(mesh)?;
     let adj = mesh.adjacency()?;
-    stats.start_tets = mesh.tets.len();
     let input_vertex_count = mesh.positions.len();
     let cut_mesh;
     let mut cut_parent: Option<Vec<u32>> = None;
@@ -1144,7 +1155,7 @@ pub fn decompose(
         bar.finish();
         cut_parent = Some(cutter.parent);
         cut_mesh = cutter.mesh;
-        stats.start_tets = cut_mesh.tets.len();
+        stats.cut_tets = cut_mesh.tets.len();
         let adj = cut_mesh.adjacency()?;
         timings.shadow_cut = t0.elapsed().as_secs_f64();
         (&cut_mesh, adj)
