@@ -872,7 +872,17 @@ fn check_cmd(dir: &Path, json: bool) -> Result<ExitCode> {
                     format!("param/part-{k}.ball.mesh does not have the connectivity of param/part-{k}.mesh"),
                 ));
             }
-            let rep = param::verify_meshes(&part, &ball.positions, g as u32);
+            let mut rep = param::verify_meshes(&part, &ball.positions, g as u32);
+            // Without refinement the mapped mesh must have the part's own boundary (the cone
+            // fallback replaces the part's tets: this is what makes it the same solid).
+            if p.get("splits").and_then(|x| x.as_u64()) == Some(0) {
+                let (own, _) = pipeline::part_mesh(&stored.mesh, &stored.part_of_tet, k as u32);
+                if let Err(e) = param::same_boundary(&own, &part) {
+                    rep.ok = false;
+                    rep.problems
+                        .push(format!("param/part-{k}.mesh does not cover part {k}: {e}"));
+                }
+            }
             all_ok &= rep.ok;
             if !json {
                 println!(

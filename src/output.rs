@@ -216,7 +216,7 @@ pub fn param_json(maps: &[crate::pipeline::PartMap]) -> Value {
                 "success": b.success,
                 "tets": b.tets.len(),
                 "vertices": b.positions.len(),
-                "guard_vertex": m.guard_vertex,
+                "guard_vertex": b.mesh_guard_vertex(),
                 "guard_position": b.guard_position,
                 "residuals": to_value(&b.residuals),
                 "initial_inverted": b.initial_inverted,
@@ -227,6 +227,8 @@ pub fn param_json(maps: &[crate::pipeline::PartMap]) -> Value {
                 "max_radius": b.max_radius,
                 "volume_ratio": to_value(&b.volume_ratio),
                 "scaled_jacobian": to_value(&b.scaled_jacobian),
+                "distortion": to_value(&b.distortion),
+                "construction": to_value(&b.construction),
                 "sources": b.sources,
                 "offset": b.offset,
                 "fixes": to_value(&b.fixes),
@@ -335,8 +337,13 @@ pub fn scene(run: &Run, opts: &OutputOptions) -> Result<Scene> {
 }
 
 /// Original-space positions of a part's (possibly refined) ball-map mesh: the part's
-/// vertices, the moved guard, then the midpoints of the recorded edge splits.
+/// vertices, the moved guard, then the midpoints of the recorded edge splits (or the
+/// remeshed part's own positions, [`crate::param::BallMap::mesh_positions`]).
 pub fn refined_positions(m: &crate::pipeline::PartMap) -> Vec<crate::Point> {
+    if !m.map.mesh_positions.is_empty() {
+        // A remeshed part (the cone fallback) carries its own positions.
+        return m.map.mesh_positions.clone();
+    }
     let mut pos = m.mesh.positions.clone();
     pos[m.guard_vertex as usize] = m.map.guard_position;
     for s in &m.map.splits {

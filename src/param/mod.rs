@@ -42,6 +42,7 @@
 //! validation and adjacency O(n log n); MFS fit O(m·s²) per tried offset; evaluation
 //! O((n + b)·s); exact checks O(n); FEM O(nnz(L)) for the Cholesky factor.
 
+mod cone;
 pub mod fem;
 pub mod grid;
 mod kernel;
@@ -51,7 +52,7 @@ pub mod verify;
 
 pub use mfs::{MfsField, Residuals};
 pub use repair::EdgeRule;
-pub use verify::{verify, verify_meshes, VerifyReport};
+pub use verify::{same_boundary, verify, verify_meshes, VerifyReport};
 
 use crate::error::{Error, Result};
 use crate::geometry::predicates::{orient3d, Sign};
@@ -94,6 +95,28 @@ pub struct Options {
     /// When the map stays defective after the fixes, or the guard is not strictly inside
     /// the kernel, retry with the guard vertex moved to the kernel's Chebyshev centre.
     pub move_guard: bool,
+    /// When the harmonic map stays defective, replace it by the cone map from a kernel point
+    /// over the part's boundary (always bijective for a strictly star part; see
+    /// [`Construction::Cone`]).
+    #[serde(default = "yes")]
+    pub fallback: bool,
+    /// Work budget of the repairs of one part, shared by the whole portfolio and every moved
+    /// guard, in units of joint-LP constraint rows (see `repair::Budget`); when it is spent
+    /// the repairs stop (and the cone fallback takes over). Deterministic, unlike a time
+    /// limit. 0: no repair at all.
+    #[serde(default = "default_repair_budget")]
+    pub repair_budget: u64,
+}
+
+/// Default of [`Options::repair_budget`].
+pub const DEFAULT_REPAIR_BUDGET: u64 = 400_000;
+
+fn default_repair_budget() -> u64 {
+    DEFAULT_REPAIR_BUDGET
+}
+
+fn yes() -> bool {
+    true
 }
 
 fn one_round() -> usize {
@@ -113,6 +136,8 @@ impl Default for Options {
             max_refine_rounds: 40,
             max_added_vertices: 0,
             move_guard: true,
+            fallback: true,
+            repair_budget: DEFAULT_REPAIR_BUDGET,
         }
     }
 }
@@ -170,6 +195,11 @@ pub enum Fix {
     /// constraints by `penalty` instead of the default 1e4, so that near-flat tets are not
     /// left inverted to save radius moves.
     FirmLp { penalty: f64 },
+    /// The harmonic map was left with `bad_left` inverted or flat tets (or its repairs ran
+    /// out of budget): the cone fallback ([`Construction::Cone`]) replaced it.
+    ConeFallback { bad_left: usize, layers: usize },
+    /// The repair budget ([`Options::repair_budget`]) was spent; the portfolio stopped there.
+    BudgetSpent { units: u64 },
     /// Conforming edge bisection of tets no radius could fix, then re-mapping (followed by
     /// radial repairs).
     Refine {
@@ -185,6 +215,62 @@ pub enum Fix {
 pub struct MinMean {
     pub min: f64,
     pub mean: f64,
+}
+
+/// Minimum, 1st percentile and median of a per-tet quantity (the sorted values at ranks
+/// `0`, `⌊0.01·(n−1)⌋` and `⌊(n−1)/2⌋`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Quantiles {
+    pub min: f64,
+    pub p01: f64,
+    pub median: f64,
+}
+
+impl Quantiles {
+    /// Of `values` (NaN sorts last; an empty slice gives zeros).
+    pub fn of(values: &[f64]) -> Quantiles {
+        if values.is_empty() {
+            return Quantiles::default();
+        }
+        let mut v = values.to_vec();
+        v.sort_by(|a, b| a.total_cmp(b));
+        let n = v.len() - 1;
+        Quantiles {
+            min: v[0],
+            p01: v[n / 100],
+            median: v[n / 2],
+        }
+    }
+}
+
+/// The distribution of the distortion of a map (measurement only).
+///
+/// The symmetric Dirichlet energy of a tet is `|J|²_F + |J⁻¹|²_F` for the Jacobian `J` of
+/// the affine map from the original tet (scaled so that the part has the volume of its
+/// image) to the mapped tet: 6 for a rigid motion, large for a distorted tet, infinite for a
+/// flat or inverted one.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Distortion {
+    /// Scaled Jacobian of the mapped tets (1 for a regular tet).
+    pub scaled_jacobian: Quantiles,
+    /// Per-tet `(mapped volume / total mapped) / (original volume / total original)`.
+    pub volume_ratio: Quantiles,
+    /// Symmetric Dirichlet energy: mean weighted by original volume, and the maximum.
+    pub symmetric_dirichlet_mean: f64,
+    pub symmetric_dirichlet_max: f64,
+}
+
+/// How the mapped mesh was made.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub enum Construction {
+    /// The part's own tets (possibly refined by edge bisection), mapped by `F = w·u`.
+    #[default]
+    Harmonic,
+    /// The last resort: the part's boundary triangles coned from a kernel point
+    /// ([`BallMap::guard_position`]), cut into `layers` layers at `t = ratio^k` (see
+    /// `cone`); the mapped mesh replaces the part's tets (same boundary triangles, same
+    /// solid) and its original-space positions are [`BallMap::mesh_positions`].
+    Cone { layers: usize, ratio: f64 },
 }
 
 /// The ball map of one part (plain data).
@@ -241,6 +327,27 @@ pub struct BallMap {
     /// No inverted or flat tet, boundary on the sphere within 1e-9, all vertices in the
     /// closed unit ball.
     pub success: bool,
+    /// How the mapped mesh was made (the harmonic map of the part's tets, or the cone
+    /// fallback).
+    #[serde(default)]
+    pub construction: Construction,
+    /// Original-space positions of the mapped mesh when it is not a refinement of the part
+    /// ([`Construction::Cone`]: vertex 0 is the apex); empty otherwise.
+    #[serde(default)]
+    pub mesh_positions: Vec<Point>,
+    /// Distribution of the distortion.
+    #[serde(default)]
+    pub distortion: Distortion,
+}
+
+impl BallMap {
+    /// The id of the guard (the point mapped to the origin) in the mapped mesh.
+    pub fn mesh_guard_vertex(&self) -> u32 {
+        match self.construction {
+            Construction::Harmonic => self.guard_vertex,
+            Construction::Cone { .. } => 0,
+        }
+    }
 }
 
 /// A validated part: boundary, star certificate.
@@ -411,6 +518,14 @@ pub(crate) fn star_certificate(prep: &Prepared<'_>) -> Result<()> {
     Ok(())
 }
 
+/// Whether `p` is strictly on the inner side of every triangle (exact).
+pub(crate) fn strictly_inside(positions: &[Point], triangles: &[[u32; 3]], p: &Point) -> bool {
+    triangles.par_iter().all(|f| {
+        let q = |i: usize| &positions[f[i] as usize];
+        orient3d(q(0), q(1), q(2), p) == Sign::Negative
+    })
+}
+
 /// Unit direction from `pole` to `p` (`[0; 3]` at the pole).
 #[inline]
 pub(crate) fn direction(p: &Point, pole: &Point) -> Point {
@@ -473,18 +588,160 @@ pub fn fem_ball_map(part: &TetMesh, guard_vertex: u32, options: &Options) -> Res
     run(part, guard_vertex, options, Method::Fem)
 }
 
+/// The harmonic map ([`run_harmonic`]); when it stays defective and `options.fallback`, the
+/// cone fallback.
+fn run(part: &TetMesh, guard: u32, options: &Options, method: Method) -> Result<BallMap> {
+    let start = Instant::now();
+    let harmonic = run_harmonic(part, guard, options, method);
+    if !options.fallback {
+        return harmonic;
+    }
+    let harmonic = match harmonic {
+        Ok(m) if m.success => return Ok(m),
+        other => other,
+    };
+    let prep = validate_part(part, guard)?;
+    let Some(mut m) = cone_fallback(&prep, harmonic.as_ref().ok()) else {
+        return harmonic;
+    };
+    m.seconds = start.elapsed().as_secs_f64();
+    Ok(m)
+}
+
+/// The best cone map of a part (apex at the kernel's Chebyshev centre, else at the guard;
+/// layered, else a plain cone), if one has every tet positive; `harmonic` is the defective
+/// map it replaces (its fit and fixes are kept for the record).
+pub(crate) fn cone_fallback(prep: &Prepared<'_>, harmonic: Option<&BallMap>) -> Option<BallMap> {
+    let mut apexes = Vec::new();
+    if let Some((c, _)) = kernel::kernel_center(prep.part, prep.guard, &prep.boundary_triangles) {
+        apexes.push(c);
+    }
+    if !apexes.contains(&prep.pole) {
+        apexes.push(prep.pole);
+    }
+    let (layers, ratio) = cone::default_layers(prep.boundary_triangles.len());
+    for apex in apexes {
+        // The apex must be strictly on the inner side of every boundary face (exact).
+        if !strictly_inside(&prep.part.positions, &prep.boundary_triangles, &apex) {
+            continue;
+        }
+        let mut tried = vec![(layers, ratio)];
+        if layers > 1 {
+            tried.push((1, ratio));
+        }
+        for (l, r) in tried {
+            let Some(c) = cone::build(
+                &prep.part.positions,
+                &prep.boundary_triangles,
+                &apex,
+                &cone::layer_params(l, r),
+            ) else {
+                continue;
+            };
+            let m = cone_ball_map(prep, harmonic, apex, c, l, r);
+            if m.success {
+                return Some(m);
+            }
+        }
+    }
+    None
+}
+
+/// The [`BallMap`] of a cone mesh (exact classification, statistics).
+fn cone_ball_map(
+    prep: &Prepared<'_>,
+    harmonic: Option<&BallMap>,
+    apex: Point,
+    cone: cone::Cone,
+    layers: usize,
+    ratio: f64,
+) -> BallMap {
+    let tets = cone.mesh.tets;
+    let (inverted, flat, bad_tets) = classify(&cone.ball, &tets);
+    let stats = distortion(&cone.mesh.positions, &cone.ball, &tets);
+    let mut sphere_error = 0.0f64;
+    let mut max_radius = 0.0f64;
+    let n_boundary = (cone.ball.len() - 1) / layers;
+    for (v, p) in cone.ball.iter().enumerate() {
+        let r = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+        max_radius = max_radius.max(r);
+        if (1..=n_boundary).contains(&v) {
+            sphere_error = sphere_error.max((r - 1.0).abs());
+        }
+    }
+    let success = inverted == 0
+        && flat == 0
+        && sphere_error <= SPHERE_TOLERANCE
+        && max_radius <= 1.0 + SPHERE_TOLERANCE;
+    let mut fixes = harmonic.map_or_else(Vec::new, |h| h.fixes.clone());
+    fixes.push(Fix::ConeFallback {
+        bad_left: harmonic.map_or(0, |h| h.inverted + h.flat),
+        layers,
+    });
+    BallMap {
+        method: harmonic.map_or(Method::Mfs, |h| h.method),
+        guard_vertex: prep.guard,
+        guard_position: apex,
+        positions: cone.ball,
+        splits: Vec::new(),
+        tets,
+        parent: Vec::new(),
+        residuals: harmonic.and_then(|h| h.residuals),
+        initial_inverted: harmonic.map_or(0, |h| h.initial_inverted),
+        initial_flat: harmonic.map_or(0, |h| h.initial_flat),
+        inverted,
+        flat,
+        bad_tets,
+        w_out_of_range: harmonic.map_or(0, |h| h.w_out_of_range),
+        nonmonotone_vertices: harmonic.map_or(0, |h| h.nonmonotone_vertices),
+        sphere_error,
+        max_radius,
+        volume_ratio: stats.0,
+        scaled_jacobian: stats.1,
+        sources: harmonic.map_or(0, |h| h.sources),
+        offset: harmonic.map_or(0.0, |h| h.offset),
+        fixes,
+        seconds: 0.0,
+        field: None,
+        success,
+        construction: Construction::Cone { layers, ratio },
+        mesh_positions: cone.mesh.positions,
+        distortion: stats.2,
+    }
+}
+
 /// Map, and when the map stays defective (or the guard is not strictly inside the kernel)
 /// and `options.move_guard`, retry with the guard moved to the kernel's Chebyshev centre;
 /// keep the better map.
-fn run(part: &TetMesh, guard: u32, options: &Options, method: Method) -> Result<BallMap> {
+fn run_harmonic(part: &TetMesh, guard: u32, options: &Options, method: Method) -> Result<BallMap> {
     let start = Instant::now();
     check_options(options)?;
+    let budget = repair::Budget::new(options.repair_budget);
+    let mut best = run_poles(part, guard, options, method, &budget)?;
+    if budget.exhausted() && !best.success {
+        best.fixes.push(Fix::BudgetSpent {
+            units: options.repair_budget,
+        });
+    }
+    best.seconds = start.elapsed().as_secs_f64();
+    Ok(best)
+}
+
+/// [`run_harmonic`] with the budget.
+fn run_poles(
+    part: &TetMesh,
+    guard: u32,
+    options: &Options,
+    method: Method,
+    budget: &repair::Budget,
+) -> Result<BallMap> {
+    let start = Instant::now();
     let prep = validate_part(part, guard)?;
     let star = star_certificate(&prep);
     let first = match star {
         Ok(()) => {
-            let m = map_once(&prep, options, method)?;
-            if m.success || !options.repair || !options.move_guard {
+            let m = map_once(&prep, options, method, budget)?;
+            if m.success || !options.repair || !options.move_guard || budget.exhausted() {
                 let mut m = m;
                 m.seconds = start.elapsed().as_secs_f64();
                 return Ok(m);
@@ -500,7 +757,7 @@ fn run(part: &TetMesh, guard: u32, options: &Options, method: Method) -> Result<
                 return Err(e);
             };
             let mprep = prepare(&moved_part, guard).map_err(|_| e)?;
-            let mut m = map_once(&mprep, options, method)?;
+            let mut m = map_once(&mprep, options, method, budget)?;
             m.fixes.insert(
                 0,
                 Fix::MoveGuard {
@@ -524,7 +781,7 @@ fn run(part: &TetMesh, guard: u32, options: &Options, method: Method) -> Result<
         let c = centre_part.positions[guard as usize];
         let g = prep.pole;
         for t in [1.0, 0.5, 0.25, 0.75] {
-            if best.success {
+            if best.success || budget.exhausted() {
                 break;
             }
             let mut moved_part = centre_part.clone();
@@ -540,7 +797,7 @@ fn run(part: &TetMesh, guard: u32, options: &Options, method: Method) -> Result<
             let Ok(mprep) = prepare(&moved_part, guard) else {
                 continue;
             };
-            let Ok(mut m) = map_once(&mprep, options, method) else {
+            let Ok(mut m) = map_once(&mprep, options, method, budget) else {
                 continue;
             };
             if m.inverted + m.flat < best.inverted + best.flat || (m.success && !best.success) {
@@ -593,10 +850,15 @@ fn moved_guard(prep: &Prepared<'_>) -> Option<(TetMesh, f64)> {
 }
 
 /// One map with the guard where it is (the part already validated and certified).
-fn map_once(prep: &Prepared<'_>, options: &Options, method: Method) -> Result<BallMap> {
+fn map_once(
+    prep: &Prepared<'_>,
+    options: &Options,
+    method: Method,
+    budget: &repair::Budget,
+) -> Result<BallMap> {
     match method {
-        Method::Mfs => map_once_mfs(prep, options),
-        Method::Fem => map_once_fem(prep, options),
+        Method::Mfs => map_once_mfs(prep, options, budget),
+        Method::Fem => map_once_fem(prep, options, budget),
     }
 }
 
@@ -612,7 +874,11 @@ pub(crate) fn fit_settings(options: &Options) -> mfs::FitSettings {
     }
 }
 
-fn map_once_mfs(prep: &Prepared<'_>, options: &Options) -> Result<BallMap> {
+fn map_once_mfs(
+    prep: &Prepared<'_>,
+    options: &Options,
+    budget: &repair::Budget,
+) -> Result<BallMap> {
     let part = prep.part;
     let guard_vertex = prep.guard;
     let fit = mfs::fit(
@@ -648,6 +914,7 @@ fn map_once_mfs(prep: &Prepared<'_>, options: &Options) -> Result<BallMap> {
         &|p: &Point, _ra: f64, _rb: f64| field.w(p),
         options,
         fixes,
+        budget,
     );
     map.residuals = Some(fit.residuals);
     map.nonmonotone_vertices = nonmonotone;
@@ -657,7 +924,11 @@ fn map_once_mfs(prep: &Prepared<'_>, options: &Options) -> Result<BallMap> {
     Ok(map)
 }
 
-fn map_once_fem(prep: &Prepared<'_>, options: &Options) -> Result<BallMap> {
+fn map_once_fem(
+    prep: &Prepared<'_>,
+    options: &Options,
+    budget: &repair::Budget,
+) -> Result<BallMap> {
     let w = fem::harmonic_radial(prep.part, &prep.is_boundary, prep.guard)?;
     Ok(finish(
         prep,
@@ -666,6 +937,7 @@ fn map_once_fem(prep: &Prepared<'_>, options: &Options) -> Result<BallMap> {
         &|_p: &Point, ra: f64, rb: f64| 0.5 * (ra + rb),
         options,
         Vec::new(),
+        budget,
     ))
 }
 
@@ -698,6 +970,7 @@ fn finish(
     new_radius: &(dyn Fn(&Point, f64, f64) -> f64 + Sync),
     options: &Options,
     mut fixes: Vec<Fix>,
+    budget: &repair::Budget,
 ) -> BallMap {
     let part = prep.part;
     let w_out_of_range = (0..radii.len())
@@ -707,7 +980,7 @@ fn finish(
         .count();
     let mut state = repair::State::new(prep, radii.clone());
     let (initial_inverted, initial_flat, bad) = classify(&state.mapped, &state.mesh.tets);
-    if options.repair && !bad.is_empty() {
+    if options.repair && !bad.is_empty() && !budget.exhausted() {
         let max_added = if options.max_added_vertices == 0 {
             part.positions.len() / 10 + 1000
         } else {
@@ -734,6 +1007,9 @@ fn finish(
             attempts.push((repair::EdgeRule::BoundaryFaceFirst, pre, FIRM_LP_PENALTY));
         }
         for (attempt, &(rule, presplit, penalty)) in attempts.iter().enumerate() {
+            if budget.exhausted() {
+                break;
+            }
             let mut trial = first
                 .take()
                 .unwrap_or_else(|| repair::State::new(prep, radii.clone()));
@@ -761,6 +1037,7 @@ fn finish(
                 options.max_refine_rounds,
                 max_added,
                 &mut trial_fixes,
+                budget,
             );
             let (i, f, _) = classify(&trial.mapped, &trial.mesh.tets);
             if best.as_ref().map_or(true, |b| i + f < b.2) {
@@ -770,9 +1047,17 @@ fn finish(
                 break;
             }
         }
-        let (s, mut f, _) = best.expect("at least one attempt");
-        state = s;
-        fixes.append(&mut f);
+        match best {
+            Some((s, mut f, _)) => {
+                state = s;
+                fixes.append(&mut f);
+            }
+            None => {
+                state = first
+                    .take()
+                    .unwrap_or_else(|| repair::State::new(prep, radii.clone()))
+            }
+        }
     }
     let (inverted, flat, bad_tets) = classify(&state.mapped, &state.mesh.tets);
     let stats = distortion(state.orig(), &state.mapped, &state.mesh.tets);
@@ -815,15 +1100,19 @@ fn finish(
         seconds: 0.0,
         field: None,
         success,
+        construction: Construction::Harmonic,
+        mesh_positions: Vec::new(),
+        distortion: stats.2,
     }
 }
 
-/// Volume ratio and scaled Jacobian statistics (measurement only).
+/// Volume ratio and scaled Jacobian statistics, and their distribution with the symmetric
+/// Dirichlet energy (measurement only).
 pub(crate) fn distortion(
     orig: &[Point],
     mapped: &[Point],
     tets: &[[u32; 4]],
-) -> (MinMean, MinMean) {
+) -> (MinMean, MinMean, Distortion) {
     let vol = |pos: &[Point], t: &[u32; 4]| {
         tet_volume(
             &pos[t[0] as usize],
@@ -845,11 +1134,71 @@ pub(crate) fn distortion(
         .par_iter()
         .map(|t| scaled_jacobian(mapped, t))
         .collect();
+    // Original lengths scaled by (sm/so)^(1/3): the energy measures shape, not size.
+    let k = (sm / so).cbrt();
+    let sd: Vec<f64> = tets
+        .par_iter()
+        .map(|t| symmetric_dirichlet(orig, mapped, t, k))
+        .collect();
+    let weighted: Vec<f64> = sd.iter().zip(&vo).map(|(e, v)| e * v).collect();
     let mm = |x: &[f64]| MinMean {
         min: x.iter().copied().fold(f64::INFINITY, f64::min),
         mean: crate::mesh::pairwise_sum(x) / x.len().max(1) as f64,
     };
-    (mm(&ratios), mm(&sj))
+    let d = Distortion {
+        scaled_jacobian: Quantiles::of(&sj),
+        volume_ratio: Quantiles::of(&ratios),
+        symmetric_dirichlet_mean: crate::mesh::pairwise_sum(&weighted) / so,
+        symmetric_dirichlet_max: sd.iter().copied().fold(0.0, f64::max),
+    };
+    (mm(&ratios), mm(&sj), d)
+}
+
+/// Symmetric Dirichlet energy `|J|²_F + |J⁻¹|²_F` of the affine map from tet `t` over
+/// `orig` (lengths scaled by `k`) to `t` over `mapped`; infinite when either is flat or the
+/// map inverts the tet.
+pub fn symmetric_dirichlet(orig: &[Point], mapped: &[Point], t: &[u32; 4], k: f64) -> f64 {
+    let edges = |pos: &[Point], s: f64| -> [Point; 3] {
+        let o = &pos[t[0] as usize];
+        let e = |i: usize| {
+            let d = sub(&pos[t[i] as usize], o);
+            [d[0] * s, d[1] * s, d[2] * s]
+        };
+        [e(1), e(2), e(3)]
+    };
+    // Columns: E (original edges), M (mapped); J = M E⁻¹.
+    let e = edges(orig, k);
+    let m = edges(mapped, 1.0);
+    let inv = |c: &[Point; 3]| -> Option<[Point; 3]> {
+        // Rows of the inverse of the matrix with columns c: cross products / det.
+        let det = crate::mesh::dot(&c[0], &crate::mesh::cross(&c[1], &c[2]));
+        if !(det > 0.0) || !det.is_finite() {
+            return None;
+        }
+        let r0 = crate::mesh::cross(&c[1], &c[2]);
+        let r1 = crate::mesh::cross(&c[2], &c[0]);
+        let r2 = crate::mesh::cross(&c[0], &c[1]);
+        Some([
+            [r0[0] / det, r0[1] / det, r0[2] / det],
+            [r1[0] / det, r1[1] / det, r1[2] / det],
+            [r2[0] / det, r2[1] / det, r2[2] / det],
+        ])
+    };
+    let (Some(ei), Some(mi)) = (inv(&e), inv(&m)) else {
+        return f64::INFINITY;
+    };
+    // J[a][b] = Σ_i m_i[a] ei[i][b]; J⁻¹[a][b] = Σ_i e_i[a] mi[i][b].
+    let frob = |c: &[Point; 3], r: &[Point; 3]| -> f64 {
+        let mut s = 0.0;
+        for a in 0..3 {
+            for b in 0..3 {
+                let v: f64 = (0..3).map(|i| c[i][a] * r[i][b]).sum();
+                s += v * v;
+            }
+        }
+        s
+    };
+    frob(&m, &ei) + frob(&e, &mi)
 }
 
 /// Scaled Jacobian of a tet: min over corners of `det(e₁, e₂, e₃)/(|e₁||e₂||e₃|)`, times √2

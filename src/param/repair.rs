@@ -50,6 +50,59 @@ use crate::mesh::{Point, TetMesh, TET_FACES};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
 
+/// Work units charged per edge bisection of a refinement round (its re-mapping and exact
+/// re-checks; the LPs that follow are charged by their size).
+const SPLIT_COST: u64 = 20;
+
+/// A deterministic work budget for the repairs of one part, in units of LP constraint rows
+/// (every joint LP is charged its rows + variables, every bisection [`SPLIT_COST`]). Shared
+/// by every member of the portfolio and every moved guard: when it is spent the repairs
+/// stop and the caller falls back. Counting work, not seconds, keeps the result the same on
+/// every machine and thread count.
+#[derive(Debug)]
+pub(crate) struct Budget(std::sync::atomic::AtomicU64);
+
+impl Budget {
+    pub fn new(units: u64) -> Budget {
+        Budget(std::sync::atomic::AtomicU64::new(units))
+    }
+
+    #[cfg(test)]
+    pub fn unlimited() -> Budget {
+        Budget::new(u64::MAX)
+    }
+
+    pub fn exhausted(&self) -> bool {
+        self.left() == 0
+    }
+
+    pub fn left(&self) -> u64 {
+        self.0.load(std::sync::atomic::Ordering::Relaxed)
+    }
+
+    /// Pay `units` if they are left (true), else empty the budget (false).
+    pub fn charge(&self, units: u64) -> bool {
+        let left = self.left();
+        if units <= left {
+            self.0
+                .store(left - units, std::sync::atomic::Ordering::Relaxed);
+            true
+        } else {
+            self.0.store(0, std::sync::atomic::Ordering::Relaxed);
+            false
+        }
+    }
+
+    /// Pay `units`, or whatever is left.
+    pub fn charge_saturating(&self, units: u64) {
+        let left = self.left();
+        self.0.store(
+            left.saturating_sub(units),
+            std::sync::atomic::Ordering::Relaxed,
+        );
+    }
+}
+
 /// A tet mesh under conforming edge bisection (shared by the fixer and the verifier).
 #[derive(Clone)]
 pub(crate) struct Refiner {
@@ -655,7 +708,7 @@ impl State {
     /// positive with a margin (soft constraints with a large penalty, so the LP is always
     /// feasible; tets whose constraint stays violated are left to refinement). Returns the
     /// number of vertices moved.
-    fn lp_repair(&mut self, bad: &mut BTreeSet<u32>, rings: usize) -> usize {
+    fn lp_repair(&mut self, bad: &mut BTreeSet<u32>, rings: usize, budget: &Budget) -> usize {
         // Variable vertices.
         let mut var: BTreeSet<u32> = BTreeSet::new();
         for &t in bad.iter() {
@@ -719,13 +772,13 @@ impl State {
         }
         let mut moved = 0;
         for (_, region) in regions {
-            moved += self.lp_region(region, bad);
+            moved += self.lp_region(region, bad, budget);
         }
         moved
     }
 
     /// The LP of [`Self::lp_repair`] over one region of variable vertices (sorted ids).
-    fn lp_region(&mut self, vars: Vec<u32>, bad: &mut BTreeSet<u32>) -> usize {
+    fn lp_region(&mut self, vars: Vec<u32>, bad: &mut BTreeSet<u32>, budget: &Budget) -> usize {
         use highs::{HighsModelStatus, RowProblem, Sense};
         let mut col_of = std::collections::HashMap::with_capacity(vars.len());
         let mut pb = RowProblem::default();
@@ -758,6 +811,11 @@ impl State {
                     tets.insert(t);
                 }
             }
+        }
+        // The LP's cost is charged to the budget before it is built (an LP the budget cannot
+        // pay for is not solved, and empties the budget).
+        if !budget.charge((tets.len() + vars.len()) as u64) {
+            return 0;
         }
         const MARGIN: f64 = 1e-7;
         for &t in &tets {
@@ -842,6 +900,7 @@ impl State {
         rounds: usize,
         max_added: usize,
         fixes: &mut Vec<Fix>,
+        budget: &Budget,
     ) {
         self.mesh.build_vertex_tets();
         let mut bad: BTreeSet<u32> = bad.into_iter().collect();
@@ -856,7 +915,7 @@ impl State {
         }
         if !bad.is_empty() {
             let before = bad.len();
-            let moved = self.lp_repair(&mut bad, 4);
+            let moved = self.lp_repair(&mut bad, 4, budget);
             if moved > 0 {
                 fixes.push(Fix::JointRadialRepair {
                     vertices_moved: moved,
@@ -873,7 +932,8 @@ impl State {
             (!bad.is_empty()).then(|| (0, self.clone(), bad.clone()));
         let mut stalled = 0;
         for round in 1..=rounds {
-            if bad.is_empty() || added >= max_added || stalled >= STALL_ROUNDS {
+            if bad.is_empty() || added >= max_added || stalled >= STALL_ROUNDS || budget.exhausted()
+            {
                 break;
             }
             let before = bad.len();
@@ -882,11 +942,12 @@ impl State {
             if split == 0 {
                 break;
             }
+            budget.charge_saturating(split as u64 * SPLIT_COST);
             self.radial_repair(&mut bad);
             if !bad.is_empty() {
                 // One ring in the rounds: the bad tets are few and local by then, and four rings
                 // merge them into LPs that cost seconds each (fandisk: 21 s instead of 583 s).
-                self.lp_repair(&mut bad, 1);
+                self.lp_repair(&mut bad, 1, budget);
             }
             fixes.push(Fix::Refine {
                 round,
@@ -1038,7 +1099,7 @@ mod tests {
             let mut bad: BTreeSet<u32> = bad.into_iter().collect();
             assert!(!bad.is_empty());
             st.radial_repair(&mut bad);
-            st.lp_repair(&mut bad, 4);
+            st.lp_repair(&mut bad, 4, &Budget::unlimited());
             let (inv, flat, list) = crate::param::classify(&st.mapped, &st.mesh.tets);
             assert_eq!(list.len(), bad.len(), "the tracked bad set is exact");
             inv + flat

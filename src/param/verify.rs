@@ -21,7 +21,7 @@
 //! Cost: O(n log n) for `n` tets (adjacency), O(n) exact predicates, O(k·d) for `k` splits.
 
 use super::repair::Refiner;
-use super::{classify, prepare, BallMap, SPHERE_TOLERANCE};
+use super::{classify, prepare, BallMap, Construction, SPHERE_TOLERANCE};
 use crate::geometry::predicates::{orient3d, Sign};
 use crate::mesh::{Point, TetMesh, TET_FACES};
 use rayon::prelude::*;
@@ -60,6 +60,9 @@ pub struct VerifyReport {
 
 /// Re-verify `map` for `part`. Never panics on inconsistent data: problems are reported.
 pub fn verify(part: &TetMesh, map: &BallMap) -> VerifyReport {
+    if let Construction::Cone { layers, ratio } = map.construction {
+        return verify_cone(part, map, layers, ratio);
+    }
     let mut rep = VerifyReport::default();
     let g = map.guard_vertex as usize;
     if g >= part.positions.len() {
@@ -194,6 +197,84 @@ pub fn verify(part: &TetMesh, map: &BallMap) -> VerifyReport {
     rep
 }
 
+/// A cone map ([`Construction::Cone`]): the apex strictly inside every boundary face of the
+/// part, the stored mesh exactly the cone rebuilt from the part's boundary, then every check
+/// of [`verify_meshes`] on that mesh and the stored ball coordinates.
+fn verify_cone(part: &TetMesh, map: &BallMap, layers: usize, ratio: f64) -> VerifyReport {
+    let mut rep = VerifyReport::default();
+    let prep = match super::validate_part(part, map.guard_vertex) {
+        Ok(p) => p,
+        Err(e) => {
+            rep.problems.push(e.to_string());
+            return rep;
+        }
+    };
+    let apex = map.guard_position;
+    rep.guard_moved = apex != part.positions[map.guard_vertex as usize];
+    if !super::strictly_inside(&part.positions, &prep.boundary_triangles, &apex) {
+        rep.problems
+            .push("the cone apex is not strictly inside every boundary face of the part".into());
+        return rep;
+    }
+    if !(1..=1000).contains(&layers) || !(ratio > 0.0 && ratio < 1.0) {
+        rep.problems
+            .push(format!("invalid cone layers {layers} / ratio {ratio}"));
+        return rep;
+    }
+    let params = super::cone::layer_params(layers, ratio);
+    let Some(cone) = super::cone::build(&part.positions, &prep.boundary_triangles, &apex, &params)
+    else {
+        rep.problems
+            .push("the cone over the part's boundary has a flat tet".into());
+        return rep;
+    };
+    if cone.mesh.tets != map.tets || cone.mesh.positions != map.mesh_positions {
+        rep.problems
+            .push("the stored mesh is not the cone over the part's boundary".into());
+    }
+    let mut r = verify_meshes(&cone.mesh, &map.positions, 0);
+    r.guard_moved = rep.guard_moved;
+    r.problems.extend(rep.problems);
+    r.ok &= r.problems.is_empty();
+    r
+}
+
+/// Whether two tet meshes have the same boundary triangles (same coordinates, same
+/// orientation, any order and any rotation of each triangle): then a mesh that passes
+/// [`verify_meshes`] covers exactly the solid of the other. `Err` names the first
+/// difference.
+pub fn same_boundary(a: &TetMesh, b: &TetMesh) -> std::result::Result<(), String> {
+    fn key(m: &TetMesh) -> std::result::Result<Vec<[[u64; 3]; 3]>, String> {
+        crate::mesh::validate::check_tet_indices(m).map_err(|e| e.to_string())?;
+        let adj = m.adjacency().map_err(|e| e.to_string())?;
+        let mut v: Vec<[[u64; 3]; 3]> = adj
+            .boundary_faces
+            .iter()
+            .map(|&(t, i)| {
+                let f = m.face(t as usize, i as usize);
+                let p = f.map(|v| m.positions[v as usize].map(f64::to_bits));
+                // The rotation starting at the smallest corner.
+                let k = (0..3).min_by_key(|&k| p[k]).unwrap_or(0);
+                [p[k], p[(k + 1) % 3], p[(k + 2) % 3]]
+            })
+            .collect();
+        v.sort_unstable();
+        Ok(v)
+    }
+    let (ka, kb) = (key(a)?, key(b)?);
+    if ka.len() != kb.len() {
+        return Err(format!(
+            "{} boundary triangles instead of {}",
+            kb.len(),
+            ka.len()
+        ));
+    }
+    match ka.iter().zip(&kb).position(|(x, y)| x != y) {
+        None => Ok(()),
+        Some(_) => Err("the boundary triangles differ".into()),
+    }
+}
+
 /// Re-verify a ball map given only as files: the part's (already refined) mesh in original
 /// coordinates, the ball coordinates of its vertices (same order), and the guard's vertex
 /// id. Nothing computed earlier is trusted: this is [`verify`] on a map with no recorded
@@ -230,6 +311,9 @@ pub fn verify_meshes(part: &TetMesh, ball: &[Point], guard_vertex: u32) -> Verif
         seconds: 0.0,
         field: None,
         success: false,
+        construction: Default::default(),
+        mesh_positions: Vec::new(),
+        distortion: Default::default(),
     };
     verify(part, &map)
 }
