@@ -1,5 +1,12 @@
 //! Ball-map throughput on a 130k-tet model (target: all parts ≤ 5 s on 2 cores).
 //!
+//! (0) comes first: frame invariance. A generated solid (a Kuhn-grid ball squashed to an
+//! ellipsoid 1 × 0.5 × 0.3, one star part, guard at the centre) and its copies translated by
+//! 1e3 and 1e6 and scaled by 1e-3 and 1e3 are mapped; the repaired tets and the ball-map time
+//! of each copy are reported as ratios to the origin copy's, measured in the same run, and
+//! written to `benches/RESULTS.md` (the param section). `STARDEC_BENCH_FRAME_ONLY=1` stops
+//! after (0).
+//!
 //! (c) comes first and is the real case: the shared models rocker-arm (125k tets) and bunny
 //! (146k tets) run through the pipeline up to the decomposition (untimed), then the ball maps
 //! of all their parts are timed, against a baseline measured in the same run (one exact
@@ -76,9 +83,94 @@ fn real_model(name: &str, opt: &Options) {
     assert_eq!(ok, maps.len(), "{name}: a part map failed");
 }
 
+/// (0) The same solid at the origin, translated and scaled: repaired tets and time as ratios
+/// to the origin copy (median of 3 timings each).
+fn frame_invariance(opt: &Options) -> String {
+    use stardec::mesh::{Point, TetMesh};
+    let (ball, g) = grid::ball(16).expect("ball");
+    let part = grid::deform(&ball, |p: &Point| [p[0], 0.5 * p[1], 0.3 * p[2]]).expect("ellipsoid");
+    let copy = |f: &dyn Fn(f64) -> f64| -> TetMesh {
+        let mut m = part.clone();
+        for p in &mut m.positions {
+            *p = [f(p[0]), f(p[1]), f(p[2])];
+        }
+        m
+    };
+    let cases: [(&str, Box<dyn Fn(f64) -> f64>); 5] = [
+        ("origin", Box::new(|x| x)),
+        ("translated by 1e3", Box::new(|x| x + 1e3)),
+        ("translated by 1e6", Box::new(|x| x + 1e6)),
+        ("scaled by 1e-3", Box::new(|x| x * 1e-3)),
+        ("scaled by 1e3", Box::new(|x| x * 1e3)),
+    ];
+    let mut rows = Vec::new();
+    for (name, f) in &cases {
+        let p = copy(f.as_ref());
+        let mut times = Vec::new();
+        let mut last = None;
+        for _ in 0..3 {
+            let (m, t) = time(|| ball_map(&p, g, opt).expect("ball_map"));
+            times.push(t);
+            last = Some(m);
+        }
+        times.sort_by(|a, b| a.total_cmp(b));
+        let m = last.expect("three runs");
+        rows.push((
+            *name,
+            m.initial_inverted + m.initial_flat,
+            times[1],
+            m.success,
+            format!("{:?}", m.construction),
+        ));
+    }
+    let (r0, t0) = (rows[0].1.max(1) as f64, rows[0].2);
+    let mut out = format!(
+        "Frame invariance: ellipsoid (Kuhn-grid ball 16, squashed 1 × 0.5 × 0.3), {} tets, one part, {} threads; ratios to the origin copy of the same run (time: median of 3).\n\n| copy | repaired tets | ratio | ball-map time (s) | ratio | bijective | construction |\n|---|---|---|---|---|---|---|\n",
+        part.tets.len(),
+        rayon::current_num_threads()
+    );
+    for (name, n, t, ok, c) in &rows {
+        out += &format!(
+            "| {name} | {n} | {:.2} | {t:.3} | {:.2} | {ok} | {c} |\n",
+            *n as f64 / r0,
+            t / t0
+        );
+    }
+    print!("{out}");
+    for (name, _, _, ok, _) in &rows {
+        assert!(ok, "{name}: not bijective");
+    }
+    out
+}
+
+/// Replace the param section of `benches/RESULTS.md` (between its markers) with `body`.
+fn write_results(body: &str) {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/RESULTS.md");
+    let (begin, end) = ("<!-- param:begin -->", "<!-- param:end -->");
+    let old = std::fs::read_to_string(path).unwrap_or_default();
+    let section = format!("{begin}\n## param (`cargo bench --bench param`)\n\n{body}{end}");
+    let new = match (old.find(begin), old.find(end)) {
+        (Some(a), Some(b)) if a < b => format!("{}{section}{}", &old[..a], &old[b + end.len()..]),
+        _ if old.is_empty() => {
+            format!("# Benchmark results (written by the benches)\n\n{section}\n")
+        }
+        _ => format!("{}\n{section}\n", old.trim_end()),
+    };
+    if let Err(e) = std::fs::write(path, new) {
+        eprintln!("could not write {path}: {e}");
+    }
+}
+
 fn main() {
     let opt = Options::default();
     println!("threads: {}", rayon::current_num_threads());
+
+    // (0) frame invariance.
+    let frame = frame_invariance(&opt);
+    write_results(&frame);
+    if std::env::var_os("STARDEC_BENCH_FRAME_ONLY").is_some() {
+        return;
+    }
 
     // (c) real models.
     for name in ["rocker-arm", "bunny"] {

@@ -1,8 +1,10 @@
-//! Ball maps do not depend on where the part sits or on its unit (local frame), and the
-//! cone fallback maps a part bijectively when the harmonic portfolio is not allowed to.
+//! Ball maps do not depend on where the part sits or on its unit, and the cone fallback maps
+//! a part bijectively when the harmonic portfolio is not allowed to (no timing here: timing
+//! is the param bench's).
 
+use stardec::geometry::predicates::{orient3d, Sign};
 use stardec::mesh::{Point, TetMesh};
-use stardec::param::{ball_map, grid, verify, Construction, Options};
+use stardec::param::{ball_map, grid, same_boundary, verify, Construction, Fix, Options};
 
 fn moved(part: &TetMesh, f: impl Fn(f64) -> f64) -> TetMesh {
     let mut m = part.clone();
@@ -12,42 +14,153 @@ fn moved(part: &TetMesh, f: impl Fn(f64) -> f64) -> TetMesh {
     m
 }
 
+/// A Kuhn-grid ball squashed to an ellipsoid 1 × 0.5 × 0.3 (guard at the centre): its
+/// harmonic map has inverted tets to repair.
+fn ellipsoid() -> (TetMesh, u32) {
+    let (b, g) = grid::ball(12).unwrap();
+    (
+        grid::deform(&b, |p: &Point| [p[0], 0.5 * p[1], 0.3 * p[2]]).unwrap(),
+        g,
+    )
+}
+
 #[test]
-fn scratch_frames() {
-    let cases: Vec<(&str, (TetMesh, u32))> = vec![
-        ("ball", grid::ball(10).unwrap()),
-        ("blob", grid::star_blob(16, 0.15).unwrap()),
-        ("ellipsoid", {
-            let (b, g) = grid::ball(12).unwrap();
-            (
-                grid::deform(&b, |p: &Point| [p[0], 0.5 * p[1], 0.3 * p[2]]).unwrap(),
-                g,
-            )
-        }),
+fn translated_and_scaled_parts_repair_the_same_tets() {
+    let (part, g) = ellipsoid();
+    let base = ball_map(&part, g, &Options::default()).unwrap();
+    let repaired = |m: &stardec::param::BallMap| m.initial_inverted + m.initial_flat;
+    let n0 = repaired(&base);
+    assert!(
+        base.success && n0 > 0,
+        "the fixture must need repairs: {n0}"
+    );
+    assert_eq!(base.construction, Construction::Harmonic);
+    let cases: [(&str, Box<dyn Fn(f64) -> f64>); 4] = [
+        ("+1e3", Box::new(|x| x + 1e3)),
+        ("+1e6", Box::new(|x| x + 1e6)),
+        ("*1e-3", Box::new(|x| x * 1e-3)),
+        ("*1e3", Box::new(|x| x * 1e3)),
     ];
-    for (name, (part, g)) in cases {
-        for (tag, f) in [
-            ("origin", Box::new(|x: f64| x) as Box<dyn Fn(f64) -> f64>),
-            ("+1e3", Box::new(|x: f64| x + 1e3)),
-            ("+1e6", Box::new(|x: f64| x + 1e6)),
-            ("*1e-3", Box::new(|x: f64| x * 1e-3)),
-            ("*1e3", Box::new(|x: f64| x * 1e3)),
-        ] {
-            let p = moved(&part, f);
-            let m = ball_map(&p, g, &Options::default()).unwrap();
-            eprintln!(
-                "{name} {tag}: tets {} inv0 {} flat0 {} success {} res {:?} fixes {} {:.3}s construction {:?} dist {:?}",
-                p.tets.len(),
-                m.initial_inverted,
-                m.initial_flat,
-                m.success,
-                m.residuals.map(|r| r.held_out_mean),
-                m.fixes.len(),
-                m.seconds,
-                m.construction,
-                m.distortion
-            );
-            assert!(verify(&p, &m).ok);
-        }
+    for (name, f) in cases {
+        let p = moved(&part, f);
+        let m = ball_map(&p, g, &Options::default()).unwrap();
+        let n = repaired(&m);
+        eprintln!("{name}: repaired {n} (origin {n0}), fixes {:?}", m.fixes);
+        assert!(
+            (n as f64 - n0 as f64).abs() <= 0.1 * n0 as f64,
+            "{name}: {n} tets to repair instead of {n0}"
+        );
+        assert!(m.success, "{name}: not bijective");
+        assert_eq!(m.construction, Construction::Harmonic, "{name}");
+        assert!(verify(&p, &m).ok, "{name}: verify");
     }
+}
+
+/// Every check of a successful cone map, recomputed here.
+fn assert_cone_bijective(part: &TetMesh, m: &stardec::param::BallMap) {
+    assert!(
+        m.success,
+        "cone map failed: {} inverted, {} flat",
+        m.inverted, m.flat
+    );
+    assert!(matches!(m.construction, Construction::Cone { .. }));
+    assert!(m
+        .fixes
+        .iter()
+        .any(|f| matches!(f, Fix::ConeFallback { .. })));
+    let mesh = TetMesh {
+        positions: m.mesh_positions.clone(),
+        tets: m.tets.clone(),
+        labels: None,
+    };
+    // Same solid: the part's own boundary triangles.
+    same_boundary(part, &mesh).unwrap();
+    for t in &m.tets {
+        let o = |i: usize| &m.mesh_positions[t[i] as usize];
+        assert_eq!(orient3d(o(0), o(1), o(2), o(3)), Sign::Positive);
+        let b = |i: usize| &m.positions[t[i] as usize];
+        assert_eq!(orient3d(b(0), b(1), b(2), b(3)), Sign::Positive);
+    }
+    assert_eq!(m.positions[m.mesh_guard_vertex() as usize], [0.0; 3]);
+    for p in &m.positions {
+        assert!((p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt() <= 1.0 + 1e-9);
+    }
+    let rep = verify(part, m);
+    assert!(rep.ok, "verify: {rep:?}");
+    let rep = stardec::param::verify_meshes(&mesh, &m.positions, m.mesh_guard_vertex());
+    assert!(rep.ok, "verify_meshes: {rep:?}");
+}
+
+#[test]
+fn cone_fallback_maps_a_part_the_portfolio_may_not_repair() {
+    let (part, g) = ellipsoid();
+    // No repair budget: the harmonic map keeps its inverted tets ...
+    let none = Options {
+        repair_budget: 0,
+        fallback: false,
+        ..Options::default()
+    };
+    let h = ball_map(&part, g, &none).unwrap();
+    assert!(
+        !h.success && h.inverted > 0,
+        "the harmonic map must fail here"
+    );
+    // ... and the fallback replaces it by a bijective cone map.
+    let opts = Options {
+        repair_budget: 0,
+        ..Options::default()
+    };
+    let m = ball_map(&part, g, &opts).unwrap();
+    assert_cone_bijective(&part, &m);
+    assert!(m.distortion.scaled_jacobian.min > 0.0);
+    // The same far from the origin.
+    let far = moved(&part, |x| x + 1e6);
+    let m = ball_map(&far, g, &opts).unwrap();
+    assert_cone_bijective(&far, &m);
+}
+
+#[test]
+fn verify_rejects_a_tampered_cone_map() {
+    let (part, g) = ellipsoid();
+    let opts = Options {
+        repair_budget: 0,
+        ..Options::default()
+    };
+    let m = ball_map(&part, g, &opts).unwrap();
+    assert!(verify(&part, &m).ok);
+    // An inner vertex pushed through the apex inverts its tets.
+    let mut bad = m.clone();
+    let v = bad.positions.len() - 1;
+    let p = bad.positions[v];
+    bad.positions[v] = [-p[0], -p[1], -p[2]];
+    assert!(!verify(&part, &bad).ok);
+    // A cone over another boundary is not this part's.
+    let mut other = m.clone();
+    other.tets.swap(0, 1);
+    assert!(!verify(&part, &other).ok);
+    // The apex outside the kernel.
+    let mut out = m.clone();
+    out.guard_position = [10.0, 0.0, 0.0];
+    assert!(!verify(&part, &out).ok);
+}
+
+#[test]
+fn layered_cone_is_positive_in_both_spaces() {
+    let (part, g) = ellipsoid();
+    let opts = Options {
+        repair_budget: 0,
+        ..Options::default()
+    };
+    let m = ball_map(&part, g, &opts).unwrap();
+    let Construction::Cone { layers, .. } = m.construction else {
+        panic!("not a cone")
+    };
+    eprintln!(
+        "layers {layers}, {} tets (part {}), distortion {:?}",
+        m.tets.len(),
+        part.tets.len(),
+        m.distortion
+    );
+    assert!(layers > 1, "the fixture is fine enough for layers");
+    assert_cone_bijective(&part, &m);
 }

@@ -40,15 +40,18 @@ pub(crate) fn layer_params(layers: usize, ratio: f64) -> Vec<f64> {
         .collect()
 }
 
-/// Number of layers and their ratio for a part with `faces` boundary triangles: the layer
-/// thickness near the sphere about the mean edge length of the mapped boundary, at most 12.
-pub(crate) fn default_layers(faces: usize) -> (usize, f64) {
-    // A unit sphere cut into `faces` triangles has edges of about sqrt(4π·4/(√3·faces)).
-    let h = (16.0 * std::f64::consts::PI / (3f64.sqrt() * faces.max(1) as f64)).sqrt();
+/// Number of layers and their ratio for a part of `tets` tets with `faces` boundary
+/// triangles: geometric layers whose thickness near the sphere is about the mean edge length
+/// of the mapped boundary, as many as keep the cone mesh at most about as large as the part
+/// (every layer but the innermost costs 3 tets per face), at most 8. The innermost cone is
+/// homothetic to the plain cone, so layers refine the interior, not the worst tet.
+pub(crate) fn default_layers(tets: usize, faces: usize) -> (usize, f64) {
+    // A unit sphere cut into `faces` triangles has edges of about sqrt(16π/(√3·faces)).
+    let f = faces.max(1) as f64;
+    let h = (16.0 * std::f64::consts::PI / (3f64.sqrt() * f)).sqrt();
     let ratio = (1.0 / (1.0 + h)).clamp(0.5, 0.98);
-    // Stop when the innermost layer is at a tenth of the radius.
-    let l = ((0.1f64).ln() / ratio.ln()).ceil() as usize + 1;
-    (l.clamp(1, 12), ratio)
+    let cap = ((tets as f64 / f + 2.0) / 3.0).floor().max(1.0) as usize;
+    (cap.min(8), ratio)
 }
 
 /// The cone over `triangles` (outward, over `positions`) from `apex` with layers at

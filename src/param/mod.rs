@@ -619,7 +619,7 @@ pub(crate) fn cone_fallback(prep: &Prepared<'_>, harmonic: Option<&BallMap>) -> 
     if !apexes.contains(&prep.pole) {
         apexes.push(prep.pole);
     }
-    let (layers, ratio) = cone::default_layers(prep.boundary_triangles.len());
+    let (layers, ratio) = cone::default_layers(prep.part.tets.len(), prep.boundary_triangles.len());
     for apex in apexes {
         // The apex must be strictly on the inner side of every boundary face (exact).
         if !strictly_inside(&prep.part.positions, &prep.boundary_triangles, &apex) {
