@@ -29,7 +29,32 @@
 //! parts. If tets are still bad (or the guard is on
 //! the kernel's boundary) the guard vertex is moved to the Chebyshev centre of the kernel,
 //! then to points between the guard and the centre, and everything is redone, keeping the
-//! best map. Nothing is dropped or hidden: the
+//! best map. When more than 1 % of the tets are bad before any fix, the unrepaired map from
+//! the kernel's centre is compared first and used if it has less than half the bad tets (a
+//! guard near the tip of a long part, where the guard choice may put it, is the usual cause
+//! of thousands of repairs). All repairs of a part share one deterministic work budget
+//! ([`Options::repair_budget`], in LP rows), so that a hard part stops early instead of
+//! running the whole portfolio for minutes.
+//!
+//! Last resort ([`Options::fallback`]): when the harmonic map stays defective, the part's
+//! tets are replaced by the (layered) cone from a kernel point over the part's own boundary
+//! triangles, mapped radially (`cone`; [`Construction::Cone`]). For a part with a point
+//! strictly inside every boundary face this is always bijective (each cone tet keeps its
+//! orientation under radial projection; checked exactly on the rounded coordinates), so no
+//! part of a certified decomposition is left without a map; [`BallMap::construction`] says
+//! which parts got it.
+//!
+//! Frame: nothing depends on where the part sits or on its unit. The MFS fit works in
+//! coordinates translated to the pole and scaled by the largest boundary distance, the
+//! repairs on unit directions from the pole (differences of nearby coordinates, exact), the
+//! kernel LP in coordinates normalized around the guard, and every decision is an exact
+//! predicate on the part's own coordinates, which are never altered (tested on copies
+//! translated by 1e3, 1e6 and scaled by 1e±3).
+//!
+//! Distortion ([`BallMap::distortion`], measurement only): minimum, 1st percentile and median
+//! of the scaled Jacobian and of the volume ratio, and the symmetric Dirichlet energy.
+//!
+//! Nothing is dropped or hidden: the
 //! result counts the tets still inverted or flat ([`BallMap::inverted`], [`BallMap::flat`]) and
 //! [`BallMap::success`] is false when any remain. [`verify()`] re-checks a map from the part
 //! and the map alone.
@@ -39,8 +64,9 @@
 //! so the output does not depend on the thread count (only [`BallMap::seconds`] does).
 //!
 //! Cost (part with `n` tets, `b` boundary faces, `s` sources, `m ≈ 4s` fit points):
-//! validation and adjacency O(n log n); MFS fit O(m·s²) per tried offset; evaluation
-//! O((n + b)·s); exact checks O(n); FEM O(nnz(L)) for the Cholesky factor.
+//! validation and adjacency O(n log n); MFS fit O(m·s²) per tried offset (and per pole
+//! tried); evaluation O((n + b)·s); exact checks O(n); repairs bounded by the budget; the
+//! cone fallback O(b·L) for `L` layers; FEM O(nnz(L)) for the Cholesky factor.
 
 mod cone;
 pub mod fem;
@@ -106,6 +132,19 @@ pub struct Options {
     /// limit. 0: no repair at all.
     #[serde(default = "default_repair_budget")]
     pub repair_budget: u64,
+    /// Wall-clock safety net of the same budget, in seconds (0, the default: none). Results
+    /// are deterministic for parts that do not reach it; one that does falls back to the
+    /// cone map, recorded as [`Fix::BudgetSpent`]. Off by default: parts are mapped in
+    /// parallel and a part's wall time includes the work its thread steals from others.
+    #[serde(default = "default_repair_seconds")]
+    pub repair_seconds: f64,
+}
+
+/// Default of [`Options::repair_seconds`].
+pub const DEFAULT_REPAIR_SECONDS: f64 = 0.0;
+
+fn default_repair_seconds() -> f64 {
+    DEFAULT_REPAIR_SECONDS
 }
 
 /// Default of [`Options::repair_budget`].
@@ -138,6 +177,7 @@ impl Default for Options {
             move_guard: true,
             fallback: true,
             repair_budget: DEFAULT_REPAIR_BUDGET,
+            repair_seconds: DEFAULT_REPAIR_SECONDS,
         }
     }
 }
@@ -291,6 +331,7 @@ pub struct BallMap {
     /// Edge bisections applied by refinement, in order.
     pub splits: Vec<[u32; 2]>,
     pub tets: Vec<[u32; 4]>,
+    /// Empty for [`Construction::Cone`] (its tets are not inside single part tets).
     pub parent: Vec<u32>,
     /// Boundary residual `|w − 1|` of the MFS fit (None for FEM, exact on vertices).
     pub residuals: Option<Residuals>,
@@ -596,15 +637,40 @@ fn run(part: &TetMesh, guard: u32, options: &Options, method: Method) -> Result<
     if !options.fallback {
         return harmonic;
     }
+    if std::env::var_os("STARDEC_PARAM_TRACE").is_some() {
+        if let Ok(m) = &harmonic {
+            eprintln!(
+                "TRACE harmonic: {} tets, success {}, bad0 {}, {:.2} s, fixes {:?}",
+                part.tets.len(),
+                m.success,
+                m.initial_inverted + m.initial_flat,
+                m.seconds,
+                m.fixes
+                    .iter()
+                    .map(|f| format!("{f:?}").chars().take(40).collect::<String>())
+                    .collect::<Vec<_>>()
+            );
+        }
+    }
     let harmonic = match harmonic {
         Ok(m) if m.success => return Ok(m),
         other => other,
     };
     let prep = validate_part(part, guard)?;
+    let t_h = start.elapsed().as_secs_f64();
     let Some(mut m) = cone_fallback(&prep, harmonic.as_ref().ok()) else {
         return harmonic;
     };
     m.seconds = start.elapsed().as_secs_f64();
+    if std::env::var_os("STARDEC_PARAM_TRACE").is_some() {
+        eprintln!(
+            "TRACE cone: {} tets, harmonic {:.2} s, total {:.2} s, {:?}",
+            part.tets.len(),
+            t_h,
+            m.seconds,
+            m.construction
+        );
+    }
     Ok(m)
 }
 
@@ -716,7 +782,7 @@ fn cone_ball_map(
 fn run_harmonic(part: &TetMesh, guard: u32, options: &Options, method: Method) -> Result<BallMap> {
     let start = Instant::now();
     check_options(options)?;
-    let budget = repair::Budget::new(options.repair_budget);
+    let budget = repair::Budget::new(options.repair_budget, options.repair_seconds);
     let mut best = run_poles(part, guard, options, method, &budget)?;
     if budget.exhausted() && !best.success {
         best.fixes.push(Fix::BudgetSpent {
@@ -738,9 +804,15 @@ fn run_poles(
     let start = Instant::now();
     let prep = validate_part(part, guard)?;
     let star = star_certificate(&prep);
+    let centred;
     let first = match star {
         Ok(()) => {
-            let m = map_once(&prep, options, method, budget)?;
+            let (m, c) = if options.repair && options.move_guard && method == Method::Mfs {
+                centred_first(&prep, options, budget)?
+            } else {
+                (map_once(&prep, options, method, budget)?, false)
+            };
+            centred = c;
             if m.success || !options.repair || !options.move_guard || budget.exhausted() {
                 let mut m = m;
                 m.seconds = start.elapsed().as_secs_f64();
@@ -784,6 +856,9 @@ fn run_poles(
             if best.success || budget.exhausted() {
                 break;
             }
+            if t == 1.0 && centred {
+                continue;
+            }
             let mut moved_part = centre_part.clone();
             moved_part.positions[guard as usize] = if t == 1.0 {
                 c
@@ -820,6 +895,67 @@ fn run_poles(
     }
     best.seconds = start.elapsed().as_secs_f64();
     Ok(best)
+}
+
+/// Share of the tets (1 in `POOR_POLE`) inverted or flat before any fix above which the map
+/// is also tried from the kernel's Chebyshev centre.
+const POOR_POLE: usize = 100;
+
+/// The pole decides most of the map: a guard near the tip of a long part (where the guard
+/// choice put it, which depends on the tet mesh and on the solid's position and unit) gives a
+/// poor fit and thousands of tets to repair where the kernel's Chebyshev centre needs few.
+/// When more than 1 in [`POOR_POLE`] tets are bad before any fix, the unrepaired maps from
+/// the guard and from the centre are compared, and when the centre's has less than half the
+/// bad tets the map is made from there (recorded as [`Fix::MoveGuard`]). `None`: keep the
+/// guard. Cost: one or two extra fits, only for such parts.
+fn centred_first(
+    prep: &Prepared<'_>,
+    options: &Options,
+    budget: &repair::Budget,
+) -> Result<(BallMap, bool)> {
+    let probe = Options {
+        repair: false,
+        ..options.clone()
+    };
+    let fit_g = fit_mfs(prep, options)?;
+    let at_guard = map_with_fit(prep, fit_g.clone(), &probe, budget);
+    let bad_g = at_guard.inverted + at_guard.flat;
+    if bad_g == 0 {
+        // Nothing to repair: the unrepaired map is the map.
+        return Ok((at_guard, false));
+    }
+    let keep = |fit_g: mfs::Fit| Ok((map_with_fit(prep, fit_g, options, budget), false));
+    if bad_g * POOR_POLE <= prep.part.tets.len() {
+        return keep(fit_g);
+    }
+    let Some((centre_part, margin)) = moved_guard(prep) else {
+        return keep(fit_g);
+    };
+    let Ok(cprep) = prepare(&centre_part, prep.guard) else {
+        return keep(fit_g);
+    };
+    let Ok(fit_c) = fit_mfs(&cprep, options) else {
+        return keep(fit_g);
+    };
+    let at_centre = map_with_fit(&cprep, fit_c.clone(), &probe, budget);
+    if 2 * (at_centre.inverted + at_centre.flat) >= bad_g {
+        return keep(fit_g);
+    }
+    let mut m = if at_centre.success {
+        at_centre
+    } else {
+        map_with_fit(&cprep, fit_c, options, budget)
+    };
+    m.fixes.insert(
+        0,
+        Fix::MoveGuard {
+            from: prep.pole,
+            to: cprep.pole,
+            margin,
+        },
+    );
+    m.guard_position = cprep.pole;
+    Ok((m, true))
 }
 
 /// Distance from the pole to the nearest plane of a boundary face (a measurement, not a
@@ -879,14 +1015,28 @@ fn map_once_mfs(
     options: &Options,
     budget: &repair::Budget,
 ) -> Result<BallMap> {
-    let part = prep.part;
-    let guard_vertex = prep.guard;
-    let fit = mfs::fit(
-        &part.positions,
+    let fit = fit_mfs(prep, options)?;
+    Ok(map_with_fit(prep, fit, options, budget))
+}
+
+fn fit_mfs(prep: &Prepared<'_>, options: &Options) -> Result<mfs::Fit> {
+    mfs::fit(
+        &prep.part.positions,
         &prep.boundary_triangles,
         &prep.pole,
         &fit_settings(options),
-    )?;
+    )
+}
+
+/// The MFS map with a given fit: radii, exact check, fixes, statistics.
+fn map_with_fit(
+    prep: &Prepared<'_>,
+    fit: mfs::Fit,
+    options: &Options,
+    budget: &repair::Budget,
+) -> BallMap {
+    let part = prep.part;
+    let guard_vertex = prep.guard;
     let field = fit.field;
     let mut fixes = Vec::new();
     if field.sources.len() > fit.initial_sources {
@@ -921,7 +1071,7 @@ fn map_once_mfs(
     map.sources = field.sources.len();
     map.offset = fit.offset;
     map.field = Some(field);
-    Ok(map)
+    map
 }
 
 fn map_once_fem(

@@ -54,41 +54,67 @@ use std::collections::BTreeSet;
 /// re-checks; the LPs that follow are charged by their size).
 const SPLIT_COST: u64 = 20;
 
-/// A deterministic work budget for the repairs of one part, in units of LP constraint rows
-/// (every joint LP is charged its rows + variables, every bisection [`SPLIT_COST`]). Shared
-/// by every member of the portfolio and every moved guard: when it is spent the repairs
-/// stop and the caller falls back. Counting work, not seconds, keeps the result the same on
-/// every machine and thread count.
+/// Work units charged per joint LP on top of its rows (HiGHS' set-up and the re-checks make
+/// many small LPs cost more than their rows say).
+const LP_COST: u64 = 1000;
+
+/// Work units charged per refinement round on top of its bisections.
+const ROUND_COST: u64 = 1000;
+
+/// The budget of the repairs of one part: deterministic work units (every joint LP is
+/// charged its rows + variables + [`LP_COST`], every refinement round [`ROUND_COST`] +
+/// [`SPLIT_COST`] per bisection) and, as a safety net, a
+/// wall-clock deadline (also passed to HiGHS as its time limit). Shared by every member of
+/// the portfolio and every moved guard: when it is spent the repairs stop and the caller
+/// falls back to the cone map. Work units keep results identical across machines and thread
+/// counts; only a part that reaches the deadline (recorded, [`super::Fix::BudgetSpent`]) may
+/// end differently elsewhere.
 #[derive(Debug)]
-pub(crate) struct Budget(std::sync::atomic::AtomicU64);
+pub(crate) struct Budget {
+    units: std::sync::atomic::AtomicU64,
+    deadline: Option<std::time::Instant>,
+}
 
 impl Budget {
-    pub fn new(units: u64) -> Budget {
-        Budget(std::sync::atomic::AtomicU64::new(units))
+    pub fn new(units: u64, seconds: f64) -> Budget {
+        Budget {
+            units: std::sync::atomic::AtomicU64::new(units),
+            deadline: (seconds > 0.0 && seconds.is_finite())
+                .then(|| std::time::Instant::now() + std::time::Duration::from_secs_f64(seconds)),
+        }
     }
 
     #[cfg(test)]
     pub fn unlimited() -> Budget {
-        Budget::new(u64::MAX)
+        Budget::new(u64::MAX, 0.0)
+    }
+
+    /// Seconds left before the deadline (infinite without one).
+    pub fn seconds_left(&self) -> f64 {
+        self.deadline.map_or(f64::INFINITY, |d| {
+            d.saturating_duration_since(std::time::Instant::now())
+                .as_secs_f64()
+        })
     }
 
     pub fn exhausted(&self) -> bool {
-        self.left() == 0
+        self.left() == 0 || self.seconds_left() <= 0.0
     }
 
     pub fn left(&self) -> u64 {
-        self.0.load(std::sync::atomic::Ordering::Relaxed)
+        self.units.load(std::sync::atomic::Ordering::Relaxed)
     }
 
-    /// Pay `units` if they are left (true), else empty the budget (false).
+    /// Pay `units` if they are left and the deadline is not passed (true), else empty the
+    /// budget (false).
     pub fn charge(&self, units: u64) -> bool {
         let left = self.left();
-        if units <= left {
-            self.0
+        if units <= left && self.seconds_left() > 0.0 {
+            self.units
                 .store(left - units, std::sync::atomic::Ordering::Relaxed);
             true
         } else {
-            self.0.store(0, std::sync::atomic::Ordering::Relaxed);
+            self.units.store(0, std::sync::atomic::Ordering::Relaxed);
             false
         }
     }
@@ -96,7 +122,7 @@ impl Budget {
     /// Pay `units`, or whatever is left.
     pub fn charge_saturating(&self, units: u64) {
         let left = self.left();
-        self.0.store(
+        self.units.store(
             left.saturating_sub(units),
             std::sync::atomic::Ordering::Relaxed,
         );
@@ -814,9 +840,11 @@ impl State {
         }
         // The LP's cost is charged to the budget before it is built (an LP the budget cannot
         // pay for is not solved, and empties the budget).
-        if !budget.charge((tets.len() + vars.len()) as u64) {
+        if !budget.charge((tets.len() + vars.len()) as u64 + LP_COST) {
             return 0;
         }
+        let trace_t = std::time::Instant::now();
+        let trace_rows = tets.len();
         const MARGIN: f64 = 1e-7;
         for &t in &tets {
             let tet = self.mesh.tets[t as usize];
@@ -855,8 +883,23 @@ impl State {
             model.make_quiet();
             // Sequential simplex: the same answer whatever the machine's thread count.
             let _ = model.try_set_option("parallel", "off");
+            let left = budget.seconds_left();
+            if left.is_finite() {
+                let _ = model.try_set_option("time_limit", left.max(0.01));
+            }
             Some(model)
         });
+        if std::env::var_os("STARDEC_PARAM_TRACE").is_some()
+            && trace_t.elapsed().as_secs_f64() > 0.2
+        {
+            eprintln!(
+                "TRACE lp: {} rows, {} vars, penalty {}, {:.2} s",
+                trace_rows,
+                vars.len(),
+                self.lp_penalty,
+                trace_t.elapsed().as_secs_f64()
+            );
+        }
         let Some(solved) = solved else {
             return 0;
         };
@@ -942,7 +985,7 @@ impl State {
             if split == 0 {
                 break;
             }
-            budget.charge_saturating(split as u64 * SPLIT_COST);
+            budget.charge_saturating(split as u64 * SPLIT_COST + ROUND_COST);
             self.radial_repair(&mut bad);
             if !bad.is_empty() {
                 // One ring in the rounds: the bad tets are few and local by then, and four rings
