@@ -164,3 +164,30 @@ fn layered_cone_is_positive_in_both_spaces() {
     assert!(layers > 1, "the fixture is fine enough for layers");
     assert_cone_bijective(&part, &m);
 }
+
+#[test]
+fn same_boundary_detects_a_mesh_that_is_not_the_part() {
+    let (part, g) = ellipsoid();
+    let opts = Options {
+        repair_budget: 0,
+        ..Options::default()
+    };
+    let m = ball_map(&part, g, &opts).unwrap();
+    let mut mesh = TetMesh {
+        positions: m.mesh_positions.clone(),
+        tets: m.tets.clone(),
+        labels: None,
+    };
+    same_boundary(&part, &mesh).unwrap();
+    // One cone tet less: a hole in the solid, new boundary triangles.
+    mesh.tets.pop();
+    assert!(same_boundary(&part, &mesh).is_err());
+    // A boundary vertex moved by one ulp.
+    let mut moved = TetMesh {
+        positions: m.mesh_positions.clone(),
+        tets: m.tets.clone(),
+        labels: None,
+    };
+    moved.positions[1][0] = f64::from_bits(moved.positions[1][0].to_bits() + 1);
+    assert!(same_boundary(&part, &moved).is_err());
+}

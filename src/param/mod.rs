@@ -127,7 +127,7 @@ pub struct Options {
     #[serde(default = "yes")]
     pub fallback: bool,
     /// Work budget of the repairs of one part, shared by the whole portfolio and every moved
-    /// guard, in units of joint-LP constraint rows (see `repair::Budget`); when it is spent
+    /// guard, in units of about one LP constraint row (see `repair::Budget`); when it is spent
     /// the repairs stop (and the cone fallback takes over). Deterministic, unlike a time
     /// limit. 0: no repair at all.
     #[serde(default = "default_repair_budget")]

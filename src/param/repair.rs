@@ -58,11 +58,17 @@ const SPLIT_COST: u64 = 20;
 /// many small LPs cost more than their rows say).
 const LP_COST: u64 = 1000;
 
+/// An LP's simplex iterations are charged `rows / ITER_ROWS` units each (an iteration costs
+/// about as much as its rows; the iteration limit given to HiGHS is what the budget can
+/// still pay, so one LP cannot overrun it).
+const ITER_ROWS: u64 = 100;
+
 /// Work units charged per refinement round on top of its bisections.
 const ROUND_COST: u64 = 1000;
 
 /// The budget of the repairs of one part: deterministic work units (every joint LP is
-/// charged its rows + variables + [`LP_COST`], every refinement round [`ROUND_COST`] +
+/// charged its rows + variables + [`LP_COST`] and its simplex iterations × rows /
+/// [`ITER_ROWS`], every refinement round [`ROUND_COST`] +
 /// [`SPLIT_COST`] per bisection) and, as a safety net, a
 /// wall-clock deadline (also passed to HiGHS as its time limit). Shared by every member of
 /// the portfolio and every moved guard: when it is spent the repairs stop and the caller
@@ -840,11 +846,10 @@ impl State {
         }
         // The LP's cost is charged to the budget before it is built (an LP the budget cannot
         // pay for is not solved, and empties the budget).
-        if !budget.charge((tets.len() + vars.len()) as u64 + LP_COST) {
+        let rows = (tets.len() + vars.len()) as u64;
+        if !budget.charge(rows + LP_COST) {
             return 0;
         }
-        let trace_t = std::time::Instant::now();
-        let trace_rows = tets.len();
         const MARGIN: f64 = 1e-7;
         for &t in &tets {
             let tet = self.mesh.tets[t as usize];
@@ -883,26 +888,20 @@ impl State {
             model.make_quiet();
             // Sequential simplex: the same answer whatever the machine's thread count.
             let _ = model.try_set_option("parallel", "off");
+            // Deterministic cap: the iterations the budget can still pay for.
+            let cap = (budget.left().saturating_mul(ITER_ROWS) / rows.max(1)).min(i32::MAX as u64);
+            let _ = model.try_set_option("simplex_iteration_limit", cap as i32);
             let left = budget.seconds_left();
             if left.is_finite() {
                 let _ = model.try_set_option("time_limit", left.max(0.01));
             }
             Some(model)
         });
-        if std::env::var_os("STARDEC_PARAM_TRACE").is_some()
-            && trace_t.elapsed().as_secs_f64() > 0.2
-        {
-            eprintln!(
-                "TRACE lp: {} rows, {} vars, penalty {}, {:.2} s",
-                trace_rows,
-                vars.len(),
-                self.lp_penalty,
-                trace_t.elapsed().as_secs_f64()
-            );
-        }
         let Some(solved) = solved else {
             return 0;
         };
+        let iterations = solved.simplex_iteration_count().max(0) as u64;
+        budget.charge_saturating(iterations.saturating_mul(rows) / ITER_ROWS);
         if solved.status() != HighsModelStatus::Optimal {
             return 0;
         }
