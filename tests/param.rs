@@ -477,10 +477,15 @@ fn cheburashka_msh_part() -> (TetMesh, u32) {
 #[test]
 fn coarse_thin_part_is_bijective_with_firm_lp() {
     // Part 8 of cheburashka.msh: 2923 vertices, most on the boundary, poor MFS fit (held-out
-    // mean |w - 1| ~ 0.46). The default portfolio members leave tets inverted; a firm-LP
-    // member must leave none, and verify must agree.
+    // mean |w - 1| ~ 0.46). The default portfolio members leave tets inverted; with an
+    // unlimited repair budget a firm-LP member must leave none, and verify must agree. With
+    // the default budget the portfolio stops early and the cone fallback maps the part.
     let (part, g) = cheburashka_msh_part();
-    let m = ball_map(&part, g, &Options::default()).unwrap();
+    let unlimited = Options {
+        repair_budget: u64::MAX,
+        ..Options::default()
+    };
+    let m = ball_map(&part, g, &unlimited).unwrap();
     summary("cheburashka.msh part 8", &m);
     assert!(m.initial_inverted > 0);
     assert!(
@@ -490,5 +495,9 @@ fn coarse_thin_part_is_bijective_with_firm_lp() {
         "expected a firm-LP attempt: {:?}",
         m.fixes
     );
+    assert_eq!(m.construction, stardec::param::Construction::Harmonic);
     assert_bijective(&part, g, &m);
+    let d = ball_map(&part, g, &Options::default()).unwrap();
+    assert!(d.success, "default options: not bijective");
+    assert!(verify(&part, &d).ok);
 }

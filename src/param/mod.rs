@@ -121,9 +121,9 @@ pub struct Options {
     /// When the map stays defective after the fixes, or the guard is not strictly inside
     /// the kernel, retry with the guard vertex moved to the kernel's Chebyshev centre.
     pub move_guard: bool,
-    /// When the harmonic map stays defective, replace it by the cone map from a kernel point
-    /// over the part's boundary (always bijective for a strictly star part; see
-    /// [`Construction::Cone`]).
+    /// When the harmonic map stays defective (and `repair` is on), replace it by the cone
+    /// map from a kernel point over the part's boundary (always bijective for a strictly star
+    /// part; see [`Construction::Cone`]).
     #[serde(default = "yes")]
     pub fallback: bool,
     /// Work budget of the repairs of one part, shared by the whole portfolio and every moved
@@ -634,43 +634,23 @@ pub fn fem_ball_map(part: &TetMesh, guard_vertex: u32, options: &Options) -> Res
 fn run(part: &TetMesh, guard: u32, options: &Options, method: Method) -> Result<BallMap> {
     let start = Instant::now();
     let harmonic = run_harmonic(part, guard, options, method);
-    if !options.fallback {
+    if !options.fallback || !options.repair {
         return harmonic;
-    }
-    if std::env::var_os("STARDEC_PARAM_TRACE").is_some() {
-        if let Ok(m) = &harmonic {
-            eprintln!(
-                "TRACE harmonic: {} tets, success {}, bad0 {}, {:.2} s, fixes {:?}",
-                part.tets.len(),
-                m.success,
-                m.initial_inverted + m.initial_flat,
-                m.seconds,
-                m.fixes
-                    .iter()
-                    .map(|f| format!("{f:?}").chars().take(40).collect::<String>())
-                    .collect::<Vec<_>>()
-            );
-        }
     }
     let harmonic = match harmonic {
         Ok(m) if m.success => return Ok(m),
         other => other,
     };
     let prep = validate_part(part, guard)?;
-    let t_h = start.elapsed().as_secs_f64();
+    // An error stays an error unless the part is star-shaped with respect to its guard (then
+    // only the fit failed, and the cone from the guard is a map).
+    if harmonic.is_err() && star_certificate(&prep).is_err() {
+        return harmonic;
+    }
     let Some(mut m) = cone_fallback(&prep, harmonic.as_ref().ok()) else {
         return harmonic;
     };
     m.seconds = start.elapsed().as_secs_f64();
-    if std::env::var_os("STARDEC_PARAM_TRACE").is_some() {
-        eprintln!(
-            "TRACE cone: {} tets, harmonic {:.2} s, total {:.2} s, {:?}",
-            part.tets.len(),
-            t_h,
-            m.seconds,
-            m.construction
-        );
-    }
     Ok(m)
 }
 
