@@ -1302,7 +1302,7 @@ pub fn symmetric_dirichlet(orig: &[Point], mapped: &[Point], t: &[u32; 4], k: f6
     let inv = |c: &[Point; 3]| -> Option<[Point; 3]> {
         // Rows of the inverse of the matrix with columns c: cross products / det.
         let det = crate::mesh::dot(&c[0], &crate::mesh::cross(&c[1], &c[2]));
-        if !(det > 0.0) || !det.is_finite() {
+        if det.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) || !det.is_finite() {
             return None;
         }
         let r0 = crate::mesh::cross(&c[1], &c[2]);

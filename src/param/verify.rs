@@ -216,7 +216,7 @@ fn verify_cone(part: &TetMesh, map: &BallMap, layers: usize, ratio: f64) -> Veri
             .push("the cone apex is not strictly inside every boundary face of the part".into());
         return rep;
     }
-    if !(1..=1000).contains(&layers) || !(ratio > 0.0 && ratio < 1.0) {
+    if !((1..=1000).contains(&layers) && ratio > 0.0 && ratio < 1.0) {
         rep.problems
             .push(format!("invalid cone layers {layers} / ratio {ratio}"));
         return rep;
