@@ -23,6 +23,9 @@ use rayon::prelude::*;
 use stardec::param::{ball_map, fem_ball_map, grid, Options};
 use std::time::Instant;
 
+/// A map of coordinates (a translation or a scaling of every axis).
+type Frame = Box<dyn Fn(f64) -> f64>;
+
 fn time<T>(f: impl FnOnce() -> T) -> (T, f64) {
     let t = Instant::now();
     let r = f();
@@ -96,7 +99,7 @@ fn frame_invariance(opt: &Options) -> String {
         }
         m
     };
-    let cases: [(&str, Box<dyn Fn(f64) -> f64>); 5] = [
+    let cases: [(&str, Frame); 5] = [
         ("origin", Box::new(|x| x)),
         ("translated by 1e3", Box::new(|x| x + 1e3)),
         ("translated by 1e6", Box::new(|x| x + 1e6)),

@@ -6,6 +6,9 @@ use stardec::geometry::predicates::{orient3d, Sign};
 use stardec::mesh::{Point, TetMesh};
 use stardec::param::{ball_map, grid, same_boundary, verify, Construction, Fix, Options};
 
+/// A map of coordinates (a translation or a scaling of every axis).
+type Frame = Box<dyn Fn(f64) -> f64>;
+
 fn moved(part: &TetMesh, f: impl Fn(f64) -> f64) -> TetMesh {
     let mut m = part.clone();
     for p in &mut m.positions {
@@ -35,7 +38,7 @@ fn translated_and_scaled_parts_repair_the_same_tets() {
         "the fixture must need repairs: {n0}"
     );
     assert_eq!(base.construction, Construction::Harmonic);
-    let cases: [(&str, Box<dyn Fn(f64) -> f64>); 4] = [
+    let cases: [(&str, Frame); 4] = [
         ("+1e3", Box::new(|x| x + 1e3)),
         ("+1e6", Box::new(|x| x + 1e6)),
         ("*1e-3", Box::new(|x| x * 1e-3)),
