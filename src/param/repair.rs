@@ -50,6 +50,91 @@ use crate::mesh::{Point, TetMesh, TET_FACES};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
 
+/// Work units charged per edge bisection of a refinement round (its re-mapping and exact
+/// re-checks; the LPs that follow are charged by their size).
+const SPLIT_COST: u64 = 20;
+
+/// Work units charged per joint LP on top of its rows (HiGHS' set-up and the re-checks make
+/// many small LPs cost more than their rows say).
+const LP_COST: u64 = 1000;
+
+/// An LP's simplex iterations are charged `rows / ITER_ROWS` units each (an iteration costs
+/// about as much as its rows; the iteration limit given to HiGHS is what the budget can
+/// still pay, so one LP cannot overrun it).
+const ITER_ROWS: u64 = 100;
+
+/// Work units charged per refinement round on top of its bisections.
+const ROUND_COST: u64 = 1000;
+
+/// The budget of the repairs of one part: deterministic work units (every joint LP is
+/// charged its rows + variables + [`LP_COST`] and its simplex iterations × rows /
+/// [`ITER_ROWS`], every refinement round [`ROUND_COST`] +
+/// [`SPLIT_COST`] per bisection) and, as a safety net, a
+/// wall-clock deadline (also passed to HiGHS as its time limit). Shared by every member of
+/// the portfolio and every moved guard: when it is spent the repairs stop and the caller
+/// falls back to the cone map. Work units keep results identical across machines and thread
+/// counts; only a part that reaches the deadline (recorded, [`super::Fix::BudgetSpent`]) may
+/// end differently elsewhere.
+#[derive(Debug)]
+pub(crate) struct Budget {
+    units: std::sync::atomic::AtomicU64,
+    deadline: Option<std::time::Instant>,
+}
+
+impl Budget {
+    pub fn new(units: u64, seconds: f64) -> Budget {
+        Budget {
+            units: std::sync::atomic::AtomicU64::new(units),
+            deadline: (seconds > 0.0 && seconds.is_finite())
+                .then(|| std::time::Instant::now() + std::time::Duration::from_secs_f64(seconds)),
+        }
+    }
+
+    #[cfg(test)]
+    pub fn unlimited() -> Budget {
+        Budget::new(u64::MAX, 0.0)
+    }
+
+    /// Seconds left before the deadline (infinite without one).
+    pub fn seconds_left(&self) -> f64 {
+        self.deadline.map_or(f64::INFINITY, |d| {
+            d.saturating_duration_since(std::time::Instant::now())
+                .as_secs_f64()
+        })
+    }
+
+    pub fn exhausted(&self) -> bool {
+        self.left() == 0 || self.seconds_left() <= 0.0
+    }
+
+    pub fn left(&self) -> u64 {
+        self.units.load(std::sync::atomic::Ordering::Relaxed)
+    }
+
+    /// Pay `units` if they are left and the deadline is not passed (true), else empty the
+    /// budget (false).
+    pub fn charge(&self, units: u64) -> bool {
+        let left = self.left();
+        if units <= left && self.seconds_left() > 0.0 {
+            self.units
+                .store(left - units, std::sync::atomic::Ordering::Relaxed);
+            true
+        } else {
+            self.units.store(0, std::sync::atomic::Ordering::Relaxed);
+            false
+        }
+    }
+
+    /// Pay `units`, or whatever is left.
+    pub fn charge_saturating(&self, units: u64) {
+        let left = self.left();
+        self.units.store(
+            left.saturating_sub(units),
+            std::sync::atomic::Ordering::Relaxed,
+        );
+    }
+}
+
 /// A tet mesh under conforming edge bisection (shared by the fixer and the verifier).
 #[derive(Clone)]
 pub(crate) struct Refiner {
@@ -655,7 +740,7 @@ impl State {
     /// positive with a margin (soft constraints with a large penalty, so the LP is always
     /// feasible; tets whose constraint stays violated are left to refinement). Returns the
     /// number of vertices moved.
-    fn lp_repair(&mut self, bad: &mut BTreeSet<u32>, rings: usize) -> usize {
+    fn lp_repair(&mut self, bad: &mut BTreeSet<u32>, rings: usize, budget: &Budget) -> usize {
         // Variable vertices.
         let mut var: BTreeSet<u32> = BTreeSet::new();
         for &t in bad.iter() {
@@ -719,13 +804,13 @@ impl State {
         }
         let mut moved = 0;
         for (_, region) in regions {
-            moved += self.lp_region(region, bad);
+            moved += self.lp_region(region, bad, budget);
         }
         moved
     }
 
     /// The LP of [`Self::lp_repair`] over one region of variable vertices (sorted ids).
-    fn lp_region(&mut self, vars: Vec<u32>, bad: &mut BTreeSet<u32>) -> usize {
+    fn lp_region(&mut self, vars: Vec<u32>, bad: &mut BTreeSet<u32>, budget: &Budget) -> usize {
         use highs::{HighsModelStatus, RowProblem, Sense};
         let mut col_of = std::collections::HashMap::with_capacity(vars.len());
         let mut pb = RowProblem::default();
@@ -758,6 +843,12 @@ impl State {
                     tets.insert(t);
                 }
             }
+        }
+        // The LP's cost is charged to the budget before it is built (an LP the budget cannot
+        // pay for is not solved, and empties the budget).
+        let rows = (tets.len() + vars.len()) as u64;
+        if !budget.charge(rows + LP_COST) {
+            return 0;
         }
         const MARGIN: f64 = 1e-7;
         for &t in &tets {
@@ -797,11 +888,20 @@ impl State {
             model.make_quiet();
             // Sequential simplex: the same answer whatever the machine's thread count.
             let _ = model.try_set_option("parallel", "off");
+            // Deterministic cap: the iterations the budget can still pay for.
+            let cap = (budget.left().saturating_mul(ITER_ROWS) / rows.max(1)).min(i32::MAX as u64);
+            let _ = model.try_set_option("simplex_iteration_limit", cap as i32);
+            let left = budget.seconds_left();
+            if left.is_finite() {
+                let _ = model.try_set_option("time_limit", left.max(0.01));
+            }
             Some(model)
         });
         let Some(solved) = solved else {
             return 0;
         };
+        let iterations = solved.simplex_iteration_count().max(0) as u64;
+        budget.charge_saturating(iterations.saturating_mul(rows) / ITER_ROWS);
         if solved.status() != HighsModelStatus::Optimal {
             return 0;
         }
@@ -842,6 +942,7 @@ impl State {
         rounds: usize,
         max_added: usize,
         fixes: &mut Vec<Fix>,
+        budget: &Budget,
     ) {
         self.mesh.build_vertex_tets();
         let mut bad: BTreeSet<u32> = bad.into_iter().collect();
@@ -856,7 +957,7 @@ impl State {
         }
         if !bad.is_empty() {
             let before = bad.len();
-            let moved = self.lp_repair(&mut bad, 4);
+            let moved = self.lp_repair(&mut bad, 4, budget);
             if moved > 0 {
                 fixes.push(Fix::JointRadialRepair {
                     vertices_moved: moved,
@@ -873,7 +974,8 @@ impl State {
             (!bad.is_empty()).then(|| (0, self.clone(), bad.clone()));
         let mut stalled = 0;
         for round in 1..=rounds {
-            if bad.is_empty() || added >= max_added || stalled >= STALL_ROUNDS {
+            if bad.is_empty() || added >= max_added || stalled >= STALL_ROUNDS || budget.exhausted()
+            {
                 break;
             }
             let before = bad.len();
@@ -882,11 +984,12 @@ impl State {
             if split == 0 {
                 break;
             }
+            budget.charge_saturating(split as u64 * SPLIT_COST + ROUND_COST);
             self.radial_repair(&mut bad);
             if !bad.is_empty() {
                 // One ring in the rounds: the bad tets are few and local by then, and four rings
                 // merge them into LPs that cost seconds each (fandisk: 21 s instead of 583 s).
-                self.lp_repair(&mut bad, 1);
+                self.lp_repair(&mut bad, 1, budget);
             }
             fixes.push(Fix::Refine {
                 round,
@@ -1038,7 +1141,7 @@ mod tests {
             let mut bad: BTreeSet<u32> = bad.into_iter().collect();
             assert!(!bad.is_empty());
             st.radial_repair(&mut bad);
-            st.lp_repair(&mut bad, 4);
+            st.lp_repair(&mut bad, 4, &Budget::unlimited());
             let (inv, flat, list) = crate::param::classify(&st.mapped, &st.mesh.tets);
             assert_eq!(list.len(), bad.len(), "the tracked bad set is exact");
             inv + flat
