@@ -132,6 +132,10 @@ pub struct Options {
     /// limit. 0: no repair at all.
     #[serde(default = "default_repair_budget")]
     pub repair_budget: u64,
+    /// Budget added per tet of the part (units as [`Options::repair_budget`]), so that a
+    /// larger part gets proportionally more repair work before the cone takes over.
+    #[serde(default = "default_repair_budget_per_tet")]
+    pub repair_budget_per_tet: u64,
     /// Wall-clock safety net of the same budget, in seconds (0, the default: none). Results
     /// are deterministic for parts that do not reach it; one that does falls back to the
     /// cone map, recorded as [`Fix::BudgetSpent`]. Off by default: parts are mapped in
@@ -152,6 +156,13 @@ pub const DEFAULT_REPAIR_BUDGET: u64 = 400_000;
 
 fn default_repair_budget() -> u64 {
     DEFAULT_REPAIR_BUDGET
+}
+
+/// Default of [`Options::repair_budget_per_tet`].
+pub const DEFAULT_REPAIR_BUDGET_PER_TET: u64 = 200;
+
+fn default_repair_budget_per_tet() -> u64 {
+    DEFAULT_REPAIR_BUDGET_PER_TET
 }
 
 fn yes() -> bool {
@@ -177,6 +188,7 @@ impl Default for Options {
             move_guard: true,
             fallback: true,
             repair_budget: DEFAULT_REPAIR_BUDGET,
+            repair_budget_per_tet: default_repair_budget_per_tet(),
             repair_seconds: DEFAULT_REPAIR_SECONDS,
         }
     }
@@ -762,12 +774,19 @@ fn cone_ball_map(
 fn run_harmonic(part: &TetMesh, guard: u32, options: &Options, method: Method) -> Result<BallMap> {
     let start = Instant::now();
     check_options(options)?;
-    let budget = repair::Budget::new(options.repair_budget, options.repair_seconds);
+    let units = if options.repair_budget == 0 {
+        0
+    } else {
+        options.repair_budget.saturating_add(
+            options
+                .repair_budget_per_tet
+                .saturating_mul(part.tets.len() as u64),
+        )
+    };
+    let budget = repair::Budget::new(units, options.repair_seconds);
     let mut best = run_poles(part, guard, options, method, &budget)?;
     if budget.exhausted() && !best.success {
-        best.fixes.push(Fix::BudgetSpent {
-            units: options.repair_budget,
-        });
+        best.fixes.push(Fix::BudgetSpent { units });
     }
     best.seconds = start.elapsed().as_secs_f64();
     Ok(best)
