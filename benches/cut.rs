@@ -23,6 +23,8 @@
 
 #[path = "../tests/decompose_common/mod.rs"]
 mod decompose_common;
+#[path = "results/mod.rs"]
+mod results;
 
 use stardec::decompose::cut::Cutter;
 use stardec::decompose::shadow::{cut_shadows, ShadowOptions};
@@ -86,8 +88,10 @@ fn main() {
                 .map_or(true, |o| o.split(',').any(|x| x == *f))
         })
         .collect();
-    println!("| mesh | guard | visible | reach before | reach after | tets before → after | planes | splits | straddling left | cut / adjacency |");
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    let mut table = String::from(
+        "| mesh | guard | visible | reach before | reach after | tets before → after | planes | splits | straddling left | cut / adjacency |\n|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    print!("{table}");
     for f in files {
         let path = Path::new(dir).join(f);
         if !path.exists() {
@@ -129,8 +133,8 @@ fn main() {
             if std::env::var("STARDEC_DIAG").is_ok() {
                 diag(&c.mesh, &c.neighbors, &scene, g, &after, &r.cut_planes);
             }
-            println!(
-                "| {f} | {gi} | {:.1} % | {:.1} % | {:.1} % | {} → {} ({:.2}×) | {} | {} | {} | {:.1}× |",
+            let row = format!(
+                "| {f} | {gi} | {:.1} % | {:.1} % | {:.1} % | {} → {} ({:.2}×) | {} | {} | {} | {:.1}× |\n",
                 100.0 * seen as f64 / pts.len() as f64,
                 100.0 * volume_of(&mesh, &before) / total,
                 100.0 * volume_of(&c.mesh, &after) / total,
@@ -142,7 +146,23 @@ fn main() {
                 r.cut.straddling,
                 secs / base.max(1e-9),
             );
+            print!("{row}");
+            table += &row;
         }
+    }
+    if only.is_none() {
+        let what = if quick {
+            "3 guards per mesh (`STARDEC_BENCH_QUICK=1`)"
+        } else {
+            "up to 8 guards per mesh"
+        };
+        results::write_section(
+            "cut",
+            "cut (`cargo bench --bench cut`)",
+            &format!(
+                "Shadow cuts one guard at a time, {what}; guards: the decompose bench's stand-in (greedy over tet centroids). Visible: share of the volume the guard sees (4000 uniform points, exact segment tests); reach: share of the volume a lone guard takes by the growth's exact face rule, on the input tets and on the cut tets; cut / adjacency: the cut's time over one `TetMesh::adjacency()` of the same mesh in the same run.\n\n{table}"
+            ),
+        );
     }
 }
 

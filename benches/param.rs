@@ -19,6 +19,9 @@
 //! plain evaluation pass of the fitted field at every vertex. Figures are printed as times
 //! and ratios to the baselines (the machine is shared; ratios are the stable figures).
 
+#[path = "results/mod.rs"]
+mod results;
+
 use rayon::prelude::*;
 use stardec::param::{ball_map, fem_ball_map, grid, Options};
 use std::time::Instant;
@@ -146,22 +149,9 @@ fn frame_invariance(opt: &Options) -> String {
     out
 }
 
-/// Replace the param section of `benches/RESULTS.md` (between its markers) with `body`.
+/// Replace the param section of `benches/RESULTS.md` with `body`.
 fn write_results(body: &str) {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/RESULTS.md");
-    let (begin, end) = ("<!-- param:begin -->", "<!-- param:end -->");
-    let old = std::fs::read_to_string(path).unwrap_or_default();
-    let section = format!("{begin}\n## param (`cargo bench --bench param`)\n\n{body}{end}");
-    let new = match (old.find(begin), old.find(end)) {
-        (Some(a), Some(b)) if a < b => format!("{}{section}{}", &old[..a], &old[b + end.len()..]),
-        _ if old.is_empty() => {
-            format!("# Benchmark results (written by the benches)\n\n{section}\n")
-        }
-        _ => format!("{}\n{section}\n", old.trim_end()),
-    };
-    if let Err(e) = std::fs::write(path, new) {
-        eprintln!("could not write {path}: {e}");
-    }
+    results::write_section("param", "param (`cargo bench --bench param`)", body);
 }
 
 fn main() {
