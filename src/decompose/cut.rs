@@ -333,7 +333,7 @@ impl Cutter {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::mesh::tet_volume;
     use crate::param::grid::kuhn_grid;
@@ -360,12 +360,9 @@ mod tests {
         out
     }
 
-    /// Adjacency recomputed from scratch equals the one the cutter kept.
-    fn check(c: &Cutter, input_boundary: &[[u32; 3]], volume: f64) {
-        if c.split_boundary {
-            check_moved_boundary(c, volume);
-            return;
-        }
+    /// Conforming (the kept adjacency equals one recomputed from scratch), every tet
+    /// positive (exact), the volume kept, a parent for every tet.
+    pub(crate) fn check_valid(c: &Cutter, volume: f64) {
         let adj = c.mesh.adjacency().expect("the cut mesh stays conforming");
         assert_eq!(
             adj.neighbors, c.neighbors,
@@ -375,29 +372,29 @@ mod tests {
             let q = c.mesh.corners(t);
             assert_eq!(orient3d(q[0], q[1], q[2], q[3]), Sign::Positive, "tet {t}");
         }
-        assert_eq!(
-            boundary_triangles(&c.mesh),
-            input_boundary,
-            "boundary unchanged"
-        );
         assert!((c.mesh.volume() - volume).abs() <= 1e-12 * volume.abs());
         assert_eq!(c.parent.len(), c.mesh.tets.len());
     }
 
-    /// With boundary edges split: conforming, positive, the same volume and boundary area up
-    /// to rounding, and every boundary vertex made by a cut within rounding of the segment
-    /// between two input boundary vertices.
-    fn check_moved_boundary(c: &Cutter, volume: f64) {
-        let adj = c.mesh.adjacency().expect("the cut mesh stays conforming");
-        assert_eq!(
-            adj.neighbors, c.neighbors,
-            "kept adjacency = recomputed adjacency"
-        );
-        for t in 0..c.mesh.tets.len() {
-            let q = c.mesh.corners(t);
-            assert_eq!(orient3d(q[0], q[1], q[2], q[3]), Sign::Positive, "tet {t}");
+    /// [`check_valid`], and the boundary: the same triangles when boundary edges are kept,
+    /// on the cube's faces when they are split.
+    fn check(c: &Cutter, input_boundary: &[[u32; 3]], volume: f64) {
+        check_valid(c, volume);
+        if c.split_boundary {
+            check_moved_boundary(c);
+        } else {
+            assert_eq!(
+                boundary_triangles(&c.mesh),
+                input_boundary,
+                "boundary unchanged"
+            );
         }
-        assert!((c.mesh.volume() - volume).abs() <= 1e-12 * volume.abs());
+    }
+
+    /// With boundary edges split: the same boundary area up to rounding, and every boundary
+    /// vertex on a face of the unit cube (the grid) up to rounding.
+    fn check_moved_boundary(c: &Cutter) {
+        let adj = c.mesh.adjacency().expect("adjacency");
         let area = |m: &TetMesh| -> f64 {
             let adj = m.adjacency().expect("adjacency");
             adj.boundary_faces
@@ -429,7 +426,6 @@ mod tests {
                 );
             }
         }
-        assert_eq!(c.parent.len(), c.mesh.tets.len());
     }
 
     /// The tets of each input tet fill it: their volumes add up to its volume.

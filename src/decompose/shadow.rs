@@ -348,12 +348,7 @@ mod tests {
         let mut c = Cutter::new(m.clone(), adj.neighbors.clone());
         let r = cut_shadows(&mut c, &scene, &g, &ShadowOptions::default());
         assert!(r.planes >= 1, "{r:?}");
-        let cut_adj = c.mesh.adjacency().expect("the cut mesh is conforming");
-        assert_eq!(cut_adj.neighbors, c.neighbors);
-        for t in 0..c.mesh.tets.len() {
-            let q = c.mesh.corners(t);
-            assert_eq!(orient3d(q[0], q[1], q[2], q[3]), Sign::Positive);
-        }
+        crate::decompose::cut::tests::check_valid(&c, m.volume());
         let reach = crate::decompose::lone_reach(&c.mesh, &c.neighbors, &g);
         let after = volume(&c.mesh, &reach);
         for &t in &reach {
