@@ -1116,7 +1116,7 @@ pub fn decompose(
     let input_vertex_count = mesh.positions.len();
     let cut_mesh;
     let mut cut_parent: Option<Vec<u32>> = None;
-    let (mesh, adj) = if opts.shadow_cut && !guards.is_empty() {
+    let (mesh, neighbors) = if opts.shadow_cut && !guards.is_empty() {
         let t0 = Instant::now();
         let bar = progress.stage("shadow cuts", guards.len() as u64);
         let boundary = mesh.boundary(&adj);
@@ -1156,17 +1156,17 @@ pub fn decompose(
         cut_parent = Some(cutter.parent);
         cut_mesh = cutter.mesh;
         stats.cut_tets = cut_mesh.tets.len();
-        let adj = cut_mesh.adjacency()?;
         timings.shadow_cut = t0.elapsed().as_secs_f64();
-        (&cut_mesh, adj)
+        // The cutter keeps the face adjacency current: no rebuild.
+        (&cut_mesh, cutter.neighbors)
     } else {
-        (mesh, adj)
+        (mesh, adj.neighbors)
     };
 
     // 1. Guard insertion.
     let t0 = Instant::now();
     let bar = progress.stage("insert guards", guards.len() as u64);
-    let mut ed = MeshEditor::new(mesh, adj.neighbors);
+    let mut ed = MeshEditor::new(mesh, neighbors);
     let mut metas: Vec<GuardMeta> = Vec::new();
     let mut input_meta: Vec<Option<u32>> = Vec::with_capacity(guards.len());
     for (i, g) in guards.iter().enumerate() {
