@@ -113,6 +113,7 @@ fn main() {
         let base = t0.elapsed().as_secs_f64();
         let boundary = mesh.boundary(&adj);
         let scene = Scene::new(&boundary.surface);
+        let face_tets: Vec<u32> = boundary.faces.iter().map(|f| f.0).collect();
         let total = mesh.volume();
         let pts = samples(&mesh, 4000);
         let (guards, _) = decompose_common::greedy_guards(&mesh, 300);
@@ -127,7 +128,7 @@ fn main() {
                 ..ShadowOptions::default()
             };
             c.split_boundary = std::env::var("STARDEC_KEEP_BOUNDARY").is_err();
-            let r = cut_shadows(&mut c, &scene, g, &so);
+            let r = cut_shadows(&mut c, &scene, &face_tets, g, &so);
             let secs = t.elapsed().as_secs_f64();
             let after = stardec::decompose::lone_reach(&c.mesh, &c.neighbors, g);
             if std::env::var("STARDEC_DIAG").is_ok() {

@@ -48,7 +48,7 @@ use crate::geometry::bvh::SegmentRay;
 use crate::geometry::locate::{Location, SolidLocator};
 use crate::geometry::predicates::{orient3d, orient3d_from_differences, PlaneFilter, Sign};
 use crate::geometry::segment;
-use crate::math::{Aabb, Csr, Point};
+use crate::math::{cross, dot, sub, Aabb, Csr, Point};
 use crate::mesh::Surface;
 use crate::progress::Progress;
 use rayon::prelude::*;
@@ -281,6 +281,31 @@ impl Scene {
     pub fn segment_is_clear(&self, p: &Point, q: &Point) -> bool {
         let mut hint = u32::MAX;
         self.clear_bvh(p, q, None, &mut hint)
+    }
+
+    /// The triangles the open segment `(p, q)` touches (exact tests), ordered by the floating
+    /// point parameter in `[0, 1]` at which the segment's line meets each one's plane (the
+    /// order only: ties and near-ties may come either way), with that parameter.
+    pub fn hits_along(&self, p: &Point, q: &Point) -> Vec<(u32, f64)> {
+        if !finite(p) || !finite(q) || p == q {
+            return Vec::new();
+        }
+        let ray = SegmentRay::new(p, q);
+        let bvh = self.locator.parts().2;
+        let mut hits = Vec::new();
+        let _ = bvh.for_each_segment_candidate(&ray, |t| {
+            if self.blocks(t, p, q, None, None) {
+                let tri = &self.triangles[t as usize];
+                let [a, b, c] = tri.map(|v| self.positions[v as usize]);
+                let n = cross(&sub(&b, &a), &sub(&c, &a));
+                let (sp, sq) = (dot(&n, &sub(p, &a)), dot(&n, &sub(q, &a)));
+                let s = if sp != sq { sp / (sp - sq) } else { 0.0 };
+                hits.push((t, if s.is_finite() { s.clamp(0.0, 1.0) } else { 0.0 }));
+            }
+            ControlFlow::Continue(())
+        });
+        hits.sort_by(|x, y| x.1.total_cmp(&y.1).then(x.0.cmp(&y.0)));
+        hits
     }
 
     /// Does `p` see surface vertex `v` (the open segment `(p, positions[v])` touches no

@@ -11,9 +11,10 @@
 //! needs at most `k` splits and the loop ends.
 //!
 //! Guarantees: input vertices keep their ids, new vertices are appended; every tet records
-//! its input tet ([`Cutter::parent`]); every tet created is positively oriented, decided by
-//! the exact [`orient3d`] on the rounded coordinates (a split that would make one flat or
-//! inverted is refused, and the tet stays as it was); face adjacency stays mutual. A boundary
+//! its input tet ([`Cutter::parent`]); every tet created is positively oriented and holds a
+//! representable point strictly inside it (a guard can be placed there), decided by the exact
+//! [`orient3d`] on the rounded coordinates (a split that would make one flat, inverted or too
+//! thin for that is refused, and the tet stays as it was); face adjacency stays mutual. A boundary
 //! edge is split at the rounded point on it ([`Cutter::split_boundary`], default), so the
 //! boundary surface moves by at most that rounding and its triangles stay inside the input's;
 //! without it the boundary triangles are kept exactly and the tets that only a boundary
@@ -182,7 +183,9 @@ impl Cutter {
                     .iter()
                     .map(|&x| if x == moved { &p } else { &pos[x as usize] })
                     .collect();
-                if orient3d(c[0], c[1], c[2], c[3]) != Sign::Positive {
+                if orient3d(c[0], c[1], c[2], c[3]) != Sign::Positive
+                    || super::leftovers::interior_point_of([c[0], c[1], c[2], c[3]]).is_none()
+                {
                     return Err(Refused::Degenerate);
                 }
             }

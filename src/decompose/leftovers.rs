@@ -88,7 +88,13 @@ pub(crate) fn spread<T: Copy>(items: &[T], m: usize) -> Vec<T> {
 /// A point strictly inside tet `t` (exact test): the centroid, or failing that (a very flat
 /// tet whose rounded centroid lands on a face) one of a few other barycentric points.
 pub(crate) fn interior_point(mesh: &crate::mesh::TetMesh, t: usize) -> Option<Point> {
-    let c = mesh.corners(t);
+    let v = mesh.tets[t];
+    interior_point_of(v.map(|x| &mesh.positions[x as usize]))
+}
+
+/// [`interior_point`] for the corners of a positively oriented tet: a point `p` is strictly
+/// inside when each corner replaced by `p` leaves the tet positively oriented (exact).
+pub(crate) fn interior_point_of(c: [&Point; 4]) -> Option<Point> {
     let weights = [
         [0.25, 0.25, 0.25, 0.25],
         [0.4, 0.2, 0.2, 0.2],
@@ -97,18 +103,13 @@ pub(crate) fn interior_point(mesh: &crate::mesh::TetMesh, t: usize) -> Option<Po
         [0.2, 0.2, 0.2, 0.4],
     ];
     weights.iter().find_map(|w| {
-        let mut p = [0.0; 3];
-        for k in 0..3 {
-            p[k] = w[0] * c[0][k] + w[1] * c[1][k] + w[2] * c[2][k] + w[3] * c[3][k];
-        }
+        let p: Point = std::array::from_fn(|k| {
+            w[0] * c[0][k] + w[1] * c[1][k] + w[2] * c[2][k] + w[3] * c[3][k]
+        });
         let strictly = (0..4).all(|i| {
-            let f = mesh.face(t, i);
-            orient3d(
-                &mesh.positions[f[0] as usize],
-                &mesh.positions[f[1] as usize],
-                &mesh.positions[f[2] as usize],
-                &p,
-            ) == Sign::Negative
+            let mut q = c;
+            q[i] = &p;
+            orient3d(q[0], q[1], q[2], q[3]) == Sign::Positive
         });
         strictly.then_some(p)
     })

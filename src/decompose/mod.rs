@@ -1121,6 +1121,7 @@ pub fn decompose(
         let bar = progress.stage("shadow cuts", guards.len() as u64);
         let boundary = mesh.boundary(&adj);
         let scene = crate::visibility::Scene::new(&boundary.surface);
+        let face_tets: Vec<u32> = boundary.faces.iter().map(|f| f.0).collect();
         // Each guard cuts only the input tets nearest to it among the guards (centroid
         // distance: it only selects where to cut), within the tet budget.
         let nearest: Vec<u32> = (0..mesh.tets.len())
@@ -1142,6 +1143,7 @@ pub fn decompose(
             let r = shadow::cut_shadows_within(
                 &mut cutter,
                 &scene,
+                &face_tets,
                 g,
                 &shadow::ShadowOptions::default(),
                 &mine,

@@ -121,17 +121,20 @@ fn third(tri: &[u32; 3], a: u32, b: u32) -> u32 {
 pub fn cut_shadows(
     cutter: &mut Cutter,
     scene: &Scene,
+    face_tets: &[u32],
     g: &Point,
     options: &ShadowOptions,
 ) -> ShadowReport {
-    cut_shadows_within(cutter, scene, g, options, &|_| true, usize::MAX)
+    cut_shadows_within(cutter, scene, face_tets, g, options, &|_| true, usize::MAX)
 }
 
 /// [`cut_shadows`] restricted to the tets cut from the input tets `allowed` accepts, stopping
 /// before a cut once the mesh has `max_tets` tets or more ([`ShadowReport::budget_reached`]).
+#[allow(clippy::too_many_arguments)]
 pub fn cut_shadows_within(
     cutter: &mut Cutter,
     scene: &Scene,
+    face_tets: &[u32],
     g: &Point,
     options: &ShadowOptions,
     allowed: &dyn Fn(u32) -> bool,
@@ -200,7 +203,8 @@ pub fn cut_shadows_within(
             report.budget_reached = true;
             break;
         }
-        let region = wedge_region(cutter, e, &plane, allowed);
+        let landings = landing_tets(cutter, scene, face_tets, g, &pa, &pb, reach);
+        let region = wedge_region(cutter, e, &plane, allowed, &landings);
         if region.is_empty() {
             continue;
         }
@@ -216,9 +220,53 @@ pub fn cut_shadows_within(
     report
 }
 
+/// The input tets holding the boundary triangles where rays from `g` through sample points
+/// of the edge `(pa, pb)` first meet the boundary beyond the edge (a floating point choice
+/// of where to start a walk: a poor one only changes which tets are cut).
+fn landing_tets(
+    c: &Cutter,
+    scene: &Scene,
+    face_tets: &[u32],
+    g: &Point,
+    pa: &Point,
+    pb: &Point,
+    reach: f64,
+) -> Vec<u32> {
+    let mut out = Vec::new();
+    for f in [0.25, 0.5, 0.75] {
+        let s: Point = std::array::from_fn(|k| pa[k] + f * (pb[k] - pa[k]));
+        let d = sub(&s, g);
+        let l = dot(&d, &d).sqrt();
+        if l == 0.0 || !l.is_finite() {
+            continue;
+        }
+        // From just beyond the edge to past the solid's far side.
+        let k0 = 1.0 + 1e-9 * reach / l;
+        let k1 = 1.0 + 2.0 * reach / l;
+        let from: Point = std::array::from_fn(|k| g[k] + k0 * d[k]);
+        let to: Point = std::array::from_fn(|k| g[k] + k1 * d[k]);
+        if let Some(&(t, _)) = scene.hits_along(&from, &to).first() {
+            if let Some(&input) = face_tets.get(t as usize) {
+                if (input as usize) < c.parent.len() {
+                    out.push(input);
+                }
+            }
+        }
+    }
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
 /// The tets met by `plane` behind edge `e` within the wedge of rays from the plane's third
 /// point through `e` (over-approximated), found by a walk from the tets around `e`.
-fn wedge_region(c: &Cutter, e: &Edge, plane: &Plane, allowed: &dyn Fn(u32) -> bool) -> Vec<u32> {
+fn wedge_region(
+    c: &Cutter,
+    e: &Edge,
+    plane: &Plane,
+    allowed: &dyn Fn(u32) -> bool,
+    landings: &[u32],
+) -> Vec<u32> {
     let (pa, pb, q) = (plane.a, plane.b, plane.c);
     let n = cross(&sub(&pb, &pa), &sub(&q, &pa));
     let scale =
@@ -287,6 +335,24 @@ fn wedge_region(c: &Cutter, e: &Edge, plane: &Plane, allowed: &dyn Fn(u32) -> bo
         seen.insert(t, true);
         queue.push_back(t);
     }
+    // Where the rays grazing `e` come back into the solid (a convex edge's shadow starts
+    // there, away from `e`): the pieces there and around them that the plane meets.
+    for &input in landings {
+        let near: Vec<u32> = c
+            .pieces(input)
+            .flat_map(|t| std::iter::once(t).chain(c.neighbors[t as usize]))
+            .filter(|&t| t != NONE)
+            .collect();
+        for t in near {
+            if let std::collections::hash_map::Entry::Vacant(v) = seen.entry(t) {
+                let ok = accept(t);
+                v.insert(ok);
+                if ok {
+                    queue.push_back(t);
+                }
+            }
+        }
+    }
     let mut out = Vec::new();
     while let Some(t) = queue.pop_front() {
         out.push(t);
@@ -337,7 +403,9 @@ mod tests {
             !(c[0] > 1.0 && c[1] > 1.0)
         });
         let adj = m.adjacency().expect("adjacency");
-        let scene = Scene::new(&m.boundary(&adj).surface);
+        let boundary = m.boundary(&adj);
+        let scene = Scene::new(&boundary.surface);
+        let face_tets: Vec<u32> = boundary.faces.iter().map(|f| f.0).collect();
         let g = [1.73, 0.31, 0.47];
         // Visible: the lower arm (volume 2) and, of the upper arm, the triangle behind the
         // corner (1, 1) seen from g: from (0, 1) and (1, 1) up to where the ray through the
@@ -346,7 +414,7 @@ mod tests {
         let visible = 2.0 + 0.5 * slope;
         let before = volume(&m, &crate::decompose::lone_reach(&m, &adj.neighbors, &g));
         let mut c = Cutter::new(m.clone(), adj.neighbors.clone());
-        let r = cut_shadows(&mut c, &scene, &g, &ShadowOptions::default());
+        let r = cut_shadows(&mut c, &scene, &face_tets, &g, &ShadowOptions::default());
         assert!(r.planes >= 1, "{r:?}");
         crate::decompose::cut::tests::check_valid(&c, m.volume());
         let reach = crate::decompose::lone_reach(&c.mesh, &c.neighbors, &g);
