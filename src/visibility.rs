@@ -300,7 +300,14 @@ impl Scene {
                 let n = cross(&sub(&b, &a), &sub(&c, &a));
                 let (sp, sq) = (dot(&n, &sub(p, &a)), dot(&n, &sub(q, &a)));
                 let s = if sp != sq { sp / (sp - sq) } else { 0.0 };
-                hits.push((t, if s.is_finite() { s.clamp(0.0, 1.0) } else { 0.0 }));
+                hits.push((
+                    t,
+                    if s.is_finite() {
+                        s.clamp(0.0, 1.0)
+                    } else {
+                        0.0
+                    },
+                ));
             }
             ControlFlow::Continue(())
         });

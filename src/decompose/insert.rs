@@ -65,6 +65,14 @@ pub(crate) struct MeshEditor<'a> {
     origin_extra: Vec<u32>,
 }
 
+/// A saved [`MeshEditor`] state ([`MeshEditor::snapshot`]).
+pub(crate) struct EditorState {
+    mesh: TetMesh,
+    neighbors: Vec<[u32; 4]>,
+    extra: HashMap<u32, Vec<u32>>,
+    origin_extra: Vec<u32>,
+}
+
 /// Result of inserting one point.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Insertion {
@@ -91,6 +99,49 @@ impl<'a> MeshEditor<'a> {
             extra: HashMap::new(),
             origin_extra: Vec::new(),
         }
+    }
+
+    /// Cut the tets `region` by `plane` ([`super::cut::Cutter::cut`]: conforming edge
+    /// splits, every new tet positive with a representable interior point). Returns the
+    /// report and, for every tet appended, the tet (before the cut) it was split from; the
+    /// first half of a split tet keeps its index.
+    pub fn cut(
+        &mut self,
+        plane: &super::cut::Plane,
+        region: &[u32],
+    ) -> (super::cut::CutReport, Vec<u32>) {
+        let before = self.mesh.tets.len();
+        let mesh = std::mem::take(&mut self.mesh);
+        let neighbors = std::mem::take(&mut self.neighbors);
+        let mut cutter = super::cut::Cutter::new(mesh, neighbors);
+        let report = cutter.cut(plane, region);
+        let from: Vec<u32> = cutter.parent[before..].to_vec();
+        for (i, &p) in from.iter().enumerate() {
+            let o = self.origin(p);
+            self.origin_extra.push(o);
+            self.extra.entry(o).or_default().push((before + i) as u32);
+        }
+        self.mesh = cutter.mesh;
+        self.neighbors = cutter.neighbors;
+        (report, from)
+    }
+
+    /// The editable state (mesh, adjacency, split records), to [`MeshEditor::restore`] later.
+    pub fn snapshot(&self) -> EditorState {
+        EditorState {
+            mesh: self.mesh.clone(),
+            neighbors: self.neighbors.clone(),
+            extra: self.extra.clone(),
+            origin_extra: self.origin_extra.clone(),
+        }
+    }
+
+    /// Undo every edit since `state` was taken.
+    pub fn restore(&mut self, state: EditorState) {
+        self.mesh = state.mesh;
+        self.neighbors = state.neighbors;
+        self.extra = state.extra;
+        self.origin_extra = state.origin_extra;
     }
 
     /// Number of vertices of the original mesh.

@@ -200,6 +200,11 @@ pub struct Options {
     /// (default 2).
     #[serde(default = "two")]
     pub max_tet_growth: f64,
+    /// When a small part does not dissolve by relabelling, cut it and the tets around it
+    /// along planes that strictly separate its neighbours' witnesses and try again (module
+    /// `relabel`); the cut is kept only when the part dissolves.
+    #[serde(default)]
+    pub interface_cuts: bool,
 }
 
 fn two() -> f64 {
@@ -250,6 +255,7 @@ impl Default for Options {
             seed_candidates: seed_pool(),
             shadow_cut: false,
             max_tet_growth: two(),
+            interface_cuts: false,
         }
     }
 }
@@ -387,6 +393,14 @@ pub struct Stats {
     pub cut_tets: usize,
     #[serde(default, skip_serializing_if = "is_false")]
     pub shadow_budget_reached: bool,
+    /// Interface cuts (`Options::interface_cuts`): small parts dissolved only after a cut,
+    /// the separating planes cut for them and the edge splits made.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub interface_cut_parts: usize,
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub interface_planes: usize,
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub interface_splits: usize,
 }
 
 /// Wall-clock seconds per stage.
@@ -989,17 +1003,31 @@ fn small_parts(sizes: &[usize], metas: &[GuardMeta], max: usize) -> Vec<u32> {
 /// Dissolve, smallest first, the parts of non-input guards with at most [`RELABEL_MAX_TETS`]
 /// tets by relabelling a window around each (module `relabel`).
 fn relabel_small_parts(
-    ed: &MeshEditor,
-    colour: &mut [u32],
+    ed: &mut MeshEditor,
+    colour: &mut Vec<u32>,
     metas: &[GuardMeta],
     stats: &mut Stats,
+    interface_cuts: bool,
 ) -> Result<()> {
     let sizes = part_sizes(colour, metas.len());
     let witnesses = witnesses_of(metas);
     for k in small_parts(&sizes, metas, RELABEL_MAX_TETS) {
-        if let Some(changed) = relabel::dissolve(ed, colour, &witnesses, k)? {
+        let done = if interface_cuts {
+            relabel::dissolve_with_cuts(ed, colour, &witnesses, k)?
+        } else {
+            relabel::dissolve(ed, colour, &witnesses, k)?.map(|changed| relabel::CutDissolve {
+                changed,
+                ..Default::default()
+            })
+        };
+        if let Some(d) = done {
             stats.relabelled_parts += 1;
-            stats.relabelled_tets += changed;
+            stats.relabelled_tets += d.changed;
+            if d.planes > 0 {
+                stats.interface_cut_parts += 1;
+                stats.interface_planes += d.planes;
+                stats.interface_splits += d.splits;
+            }
         }
     }
     Ok(())
@@ -1508,7 +1536,13 @@ fn finish(
     }
     if opts.relabel {
         let t = Instant::now();
-        relabel_small_parts(&ed, &mut colour, &metas, &mut stats)?;
+        relabel_small_parts(
+            &mut ed,
+            &mut colour,
+            &metas,
+            &mut stats,
+            opts.interface_cuts,
+        )?;
         sizes = part_sizes(&colour, metas.len());
         timings.relabel += t.elapsed().as_secs_f64();
     }
@@ -1535,7 +1569,13 @@ fn finish(
         if opts.relabel && !merges.is_empty() {
             // Merged parts have new witnesses and shapes: a second chance for the rest.
             let t = Instant::now();
-            relabel_small_parts(&ed, &mut colour, &metas, &mut stats)?;
+            relabel_small_parts(
+                &mut ed,
+                &mut colour,
+                &metas,
+                &mut stats,
+                opts.interface_cuts,
+            )?;
             timings.relabel += t.elapsed().as_secs_f64();
         }
     }

@@ -82,8 +82,11 @@
 //! search, and searching all parts up front went stale.)
 
 use super::absorb::face_ok;
+use super::cut::Plane;
 use super::insert::MeshEditor;
 use crate::error::{Error, Result};
+use crate::geometry::predicates::Sign;
+use crate::math::{cross, dot, sub};
 use crate::mesh::{Point, NONE};
 use highs::{HighsModelStatus, RowProblem, Sense};
 use std::collections::{BTreeMap, HashMap, HashSet, VecDeque};
@@ -128,6 +131,143 @@ pub(crate) fn dissolve(
     part: u32,
 ) -> Result<Option<usize>> {
     dissolve_within(ed, colour, witnesses, part, Some(SEARCH_BUDGET))
+}
+
+/// Face rings of movable tets around the part that interface cuts refine.
+pub(crate) const CUT_RINGS: usize = 2;
+
+/// What [`dissolve_with_cuts`] did when it dissolved a part.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct CutDissolve {
+    /// Tets whose label changed.
+    pub changed: usize,
+    /// Separating planes cut, and the edge splits they made.
+    pub planes: usize,
+    pub splits: usize,
+}
+
+/// A plane strictly separating the witnesses `wp` (on its negative side) from `wq` (positive),
+/// exactly checked: the bisector of their means, on rounded points; `None` if it fails.
+fn separating_plane(wp: &[Point], wq: &[Point]) -> Option<Plane> {
+    if wp.is_empty() || wq.is_empty() {
+        return None;
+    }
+    let mean = |w: &[Point]| -> Point {
+        std::array::from_fn(|k| w.iter().map(|p| p[k]).sum::<f64>() / w.len() as f64)
+    };
+    let (cp, cq) = (mean(wp), mean(wq));
+    let n = sub(&cq, &cp);
+    let m: Point = std::array::from_fn(|k| 0.5 * (cp[k] + cq[k]));
+    let k = (0..3).min_by(|&a, &b| n[a].abs().total_cmp(&n[b].abs()))?;
+    let mut e = [0.0; 3];
+    e[k] = 1.0;
+    let u = cross(&n, &e);
+    let v = cross(&n, &u);
+    let norm = |x: &Point| dot(x, x).sqrt();
+    let (lu, lv, ln) = (norm(&u), norm(&v), norm(&n));
+    if !(lu > 0.0 && lv > 0.0 && ln > 0.0 && lu.is_finite() && lv.is_finite()) {
+        return None;
+    }
+    let b: Point = std::array::from_fn(|i| m[i] + u[i] * (ln / lu));
+    let c: Point = std::array::from_fn(|i| m[i] + v[i] * (ln / lv));
+    let mut plane = Plane { a: m, b, c };
+    if plane.side(&cq) == Sign::Negative {
+        plane = Plane { a: m, b: c, c: b };
+    }
+    let all = |w: &[Point], s: Sign| w.iter().all(|x| plane.side(x) == s);
+    (all(wp, Sign::Negative) && all(wq, Sign::Positive)).then_some(plane)
+}
+
+/// [`dissolve`], and when it fails, the same after cutting the part and [`CUT_RINGS`] rings
+/// of tets around it along a plane strictly separating the witnesses of each pair of the
+/// part's neighbours (an interface on such a plane always separates them, where a staircase
+/// of the input's faces may not). The cut is undone when the part still does not dissolve.
+pub(crate) fn dissolve_with_cuts(
+    ed: &mut MeshEditor,
+    colour: &mut Vec<u32>,
+    witnesses: &[Vec<Point>],
+    part: u32,
+) -> Result<Option<CutDissolve>> {
+    if let Some(changed) = dissolve(ed, colour, witnesses, part)? {
+        return Ok(Some(CutDissolve {
+            changed,
+            ..CutDissolve::default()
+        }));
+    }
+    let n = ed.mesh.tets.len();
+    let members: Vec<usize> = (0..n).filter(|&t| colour[t] == part).collect();
+    let has_witness = |p: u32| (p as usize) < witnesses.len() && !witnesses[p as usize].is_empty();
+    // The part's neighbours with witnesses.
+    let mut around: Vec<u32> = members
+        .iter()
+        .flat_map(|&t| ed.neighbors[t])
+        .filter(|&u| u != NONE)
+        .map(|u| colour[u as usize])
+        .filter(|&q| q != part && q != NONE && has_witness(q))
+        .collect();
+    around.sort_unstable();
+    around.dedup();
+    let mut planes = Vec::new();
+    for (i, &p) in around.iter().enumerate() {
+        for &q in &around[i + 1..] {
+            if let Some(h) = separating_plane(&witnesses[p as usize], &witnesses[q as usize]) {
+                planes.push(h);
+            }
+        }
+    }
+    if planes.is_empty() {
+        return Ok(None);
+    }
+    // The region: the part and CUT_RINGS rings of movable tets.
+    let movable = |t: usize| colour[t] == part || (colour[t] != NONE && has_witness(colour[t]));
+    let mut in_region = vec![false; n];
+    let mut region: Vec<u32> = members.iter().map(|&t| t as u32).collect();
+    for &t in &members {
+        in_region[t] = true;
+    }
+    let mut frontier = members.clone();
+    for _ in 0..CUT_RINGS {
+        let mut next = Vec::new();
+        for &t in &frontier {
+            for &u in &ed.neighbors[t] {
+                if u != NONE && !in_region[u as usize] && movable(u as usize) {
+                    in_region[u as usize] = true;
+                    next.push(u as usize);
+                }
+            }
+        }
+        next.sort_unstable();
+        region.extend(next.iter().map(|&t| t as u32));
+        frontier = next;
+    }
+    let saved = ed.snapshot();
+    let saved_colour = colour.clone();
+    let mut done = CutDissolve::default();
+    for h in &planes {
+        let (r, from) = ed.cut(h, &region);
+        if r.splits == 0 {
+            continue;
+        }
+        done.planes += 1;
+        done.splits += r.splits;
+        let first = colour.len();
+        for (i, &f) in from.iter().enumerate() {
+            colour.push(colour[f as usize]);
+            in_region.push(in_region[f as usize]);
+            if in_region[f as usize] {
+                region.push((first + i) as u32);
+            }
+        }
+    }
+    if done.planes > 0 {
+        if let Some(changed) = dissolve(ed, colour, witnesses, part)? {
+            done.changed = changed;
+            return Ok(Some(done));
+        }
+    }
+    ed.restore(saved);
+    *colour = saved_colour;
+    Ok(None)
 }
 
 /// [`dissolve`] with `budget` choices for the labelling search; `None`: no arc consistency
@@ -724,6 +864,47 @@ mod tests {
         for c in &certs {
             assert!(c.certified && c.strict, "{c:?}");
         }
+    }
+
+    /// The separating plane puts every witness of the first list strictly on its negative side
+    /// and every one of the second strictly on its positive side, or is refused.
+    #[test]
+    fn separating_planes_separate_exactly() {
+        let a = vec![[0.1, 0.2, 0.3], [0.2, 0.1, 0.35]];
+        let b = vec![[1.1, 0.9, -0.3], [1.0, 1.2, 0.0]];
+        for (wp, wq) in [(&a, &b), (&b, &a)] {
+            let h = separating_plane(wp, wq).expect("the means are far apart");
+            assert!(wp.iter().all(|x| h.side(x) == Sign::Negative));
+            assert!(wq.iter().all(|x| h.side(x) == Sign::Positive));
+        }
+        // Means that coincide, or lists that no bisector of the means separates.
+        assert!(separating_plane(&a, &a).is_none());
+        let c = vec![[0.0, 0.0, 0.0], [3.0, 0.0, 0.0]];
+        let d = vec![[1.4, 0.0, 0.0], [1.6, 0.1, 0.0]];
+        assert!(separating_plane(&c, &d).is_none());
+        assert!(separating_plane(&[], &d).is_none());
+    }
+
+    /// Cutting the editor's mesh keeps its volume and a valid adjacency, records an input
+    /// tet for every new tet, and a restore gives back exactly the mesh before the cut.
+    #[test]
+    fn editor_cuts_and_restores() {
+        let m = kuhn_grid([4, 4, 4], [0.0; 3], [1.0, 1.0, 1.0], |_| true);
+        let mut ed = MeshEditor::new(&m, m.adjacency().unwrap().neighbors);
+        let saved = ed.snapshot();
+        let h = separating_plane(&[[0.21, 0.33, 0.41]], &[[0.83, 0.62, 0.71]]).unwrap();
+        let region: Vec<u32> = (0..m.tets.len() as u32).collect();
+        let (r, from) = ed.cut(&h, &region);
+        assert!(r.splits > 0 && r.straddling == 0, "{r:?}");
+        assert_eq!(from.len() + m.tets.len(), ed.mesh.tets.len());
+        assert!((ed.mesh.volume() - m.volume()).abs() < 1e-12);
+        assert_eq!(ed.neighbors, ed.mesh.adjacency().unwrap().neighbors);
+        for t in 0..ed.mesh.tets.len() {
+            assert!((ed.origin(t as u32) as usize) < m.tets.len());
+        }
+        ed.restore(saved);
+        assert_eq!(ed.mesh, m);
+        assert_eq!(ed.neighbors, m.adjacency().unwrap().neighbors);
     }
 
     /// The program on its own (no arc consistency, no search: the MIP that takes over when the
