@@ -151,6 +151,16 @@ fn main() {
             table += &row;
         }
     }
+    let modes = decompose_modes(dir, &files, quick);
+    if only.is_none() {
+        results::write_section(
+            "cut-decompose",
+            "cut: decomposition modes (`cargo bench --bench cut`)",
+            &format!(
+                "Paper Table 2 in three modes, same stand-in guards as above: `keep-mesh` (no plane cuts, `Options::interface_cuts = false`), the default (interface cuts of small parts), and shadow cuts of every guard first (`shadow_cut`, within `max_tet_growth` 2). Small: parts under 0.5 % of the solid's volume; target: parts ≤ ⌈1.25 × guards⌉; s / adjacency: the decomposition's time over one `TetMesh::adjacency()` of the same mesh in the same run.\n\n{modes}"
+            ),
+        );
+    }
     if only.is_none() {
         let what = if quick {
             "3 guards per mesh (`STARDEC_BENCH_QUICK=1`)"
@@ -165,6 +175,74 @@ fn main() {
             ),
         );
     }
+}
+
+/// Table 2 rows: every mesh decomposed in each mode (see the section text in `main`).
+fn decompose_modes(dir: &str, files: &[&str], quick: bool) -> String {
+    use stardec::decompose::{decompose, Options};
+    let mut table = String::from(
+        "| mesh | guards | mode | parts | target | small | tets in → out | s | s / adjacency |\n|---|---|---|---|---|---|---|---|---|\n",
+    );
+    print!("{table}");
+    for f in files {
+        let path = Path::new(dir).join(f);
+        let mesh = stardec::io::read_tet_mesh(&path).expect("read the tet mesh");
+        let mesh = stardec::pipeline::prepare(
+            stardec::io::Input::Tets(mesh),
+            &stardec::tetrahedralize::Options::default(),
+        )
+        .expect("valid tet mesh")
+        .mesh;
+        let t0 = Instant::now();
+        std::hint::black_box(mesh.adjacency().expect("adjacency"));
+        let base = t0.elapsed().as_secs_f64();
+        let total = mesh.volume();
+        let (guards, _) = decompose_common::greedy_guards(&mesh, 300);
+        let modes = [
+            (
+                "keep-mesh",
+                Options {
+                    interface_cuts: false,
+                    ..Options::default()
+                },
+            ),
+            ("default", Options::default()),
+            (
+                "shadow cuts",
+                Options {
+                    shadow_cut: true,
+                    ..Options::default()
+                },
+            ),
+        ];
+        for (name, opts) in modes.iter().take(if quick { 2 } else { 3 }) {
+            let t = Instant::now();
+            let d = decompose(&mesh, &guards, opts, &stardec::progress::Progress::hidden());
+            let secs = t.elapsed().as_secs_f64();
+            let row = match d {
+                Ok(d) => {
+                    let small = d.parts.iter().filter(|p| p.volume < 0.005 * total).count();
+                    let target = (1.25 * guards.len() as f64).ceil() as usize;
+                    format!(
+                        "| {f} | {} | {name} | {} | {} | {small} | {} → {} | {secs:.2} | {:.1}× |\n",
+                        guards.len(),
+                        d.parts.len(),
+                        if d.parts.len() <= target { format!("≤ {target} met") } else { format!("≤ {target} not met") },
+                        mesh.tets.len(),
+                        d.mesh.tets.len(),
+                        secs / base.max(1e-9),
+                    )
+                }
+                Err(e) => format!(
+                    "| {f} | {} | {name} | failed: {e} | | | | {secs:.2} | |\n",
+                    guards.len()
+                ),
+            };
+            print!("{row}");
+            table += &row;
+        }
+    }
+    table
 }
 
 fn diag(

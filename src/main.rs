@@ -189,11 +189,12 @@ struct PipelineArgs {
     /// With --shadow-cut: stop cutting once the mesh has this many times the input's tets.
     #[arg(long, default_value_t = 2.0, hide = true)]
     max_tet_growth: f64,
-    /// Decomposition (experimental, hidden): a small part that relabelling cannot dissolve
-    /// is cut, with the tets around it, along planes separating its neighbours' witnesses,
-    /// and relabelled again.
-    #[arg(long, hide = true)]
-    interface_cuts: bool,
+    /// Decomposition: never cut tets along planes (by default a small part that cannot be
+    /// dissolved otherwise is cut, with the tets around it, along planes separating its
+    /// neighbours' witnesses). Guards are still inserted as vertices and leftover tets may
+    /// still be split at a point; parent.txt maps every output tet to its input tet.
+    #[arg(long)]
+    keep_mesh: bool,
     /// Write OUT/visibility.mtx (rows: tet-mesh vertices, columns: candidates).
     #[arg(long)]
     export_visibility: bool,
@@ -557,7 +558,7 @@ fn run_options(pipe: &PipelineArgs, method: Option<&str>) -> Result<(RunOptions,
     o.decompose.seed_candidates = pipe.seed_candidates;
     o.decompose.shadow_cut = pipe.shadow_cut;
     o.decompose.max_tet_growth = pipe.max_tet_growth;
-    o.decompose.interface_cuts = pipe.interface_cuts;
+    o.decompose.interface_cuts = !pipe.keep_mesh;
     o.candidates.source = match pipe.candidates.as_str() {
         "skeleton" => skeleton::CandidateSource::Skeleton,
         "tet-vertices" => skeleton::CandidateSource::TetVertices,

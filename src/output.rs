@@ -6,7 +6,8 @@
 //! | `result.json` | every number and certificate of the run; deterministic (no timings) |
 //! | `timings.json` | seconds per stage (kept apart so `result.json` is byte-identical between runs) |
 //! | `parts.mesh` | Medit: every tet of the decomposition mesh, ref = part id + 1, guards among the vertices |
-//! | `parts.vtu` | the same with cell data `part` (ParaView, meshio) |
+//! | `parts.vtu` | the same with cell data `part` and `parent` (ParaView, meshio) |
+//! | `parent.txt` | per tet of `parts.mesh`, in order, the input tet it was cut or split from (0-based) |
 //! | `param/part-K.mesh`, `param/part-K.ball.mesh` | part K in original and in ball coordinates (same connectivity and vertex order) |
 //! | `skeleton.obj` | the curve skeleton as OBJ polylines |
 //! | `visibility.mtx` | with `--export-visibility`: Matrix Market pattern, rows = tet-mesh vertex ids, columns = candidates |
@@ -190,6 +191,8 @@ pub fn result_json(run: &Run, opts: &OutputOptions) -> Value {
                 "vertices": d.mesh.positions.len(),
                 "tets": d.mesh.tets.len(),
                 "input_vertices": d.input_vertices,
+                "input_tets": p.mesh.tets.len(),
+                "new_vertices": d.mesh.positions.len().saturating_sub(d.input_vertices),
                 "leftover_rounds": d.leftover_rounds,
                 "all_certified": d.parts.iter().all(|p| p.certificate.certified),
                 "stats": to_value(&d.stats),
@@ -551,12 +554,21 @@ fn write_files(dir: &Path, run: &Run, opts: &OutputOptions) -> Result<Vec<PathBu
         add("parts.mesh");
         mesh.labels = None;
         let part: Vec<i32> = d.part_of_tet.iter().map(|&p| p as i32).collect();
+        let parent: Vec<i32> = d.parent.iter().map(|&p| p as i32).collect();
         io::write_vtu(
             &dir.join("parts.vtu"),
             &mesh,
-            &[CellData::i32("part", part)],
+            &[CellData::i32("part", part), CellData::i32("parent", parent)],
         )?;
         add("parts.vtu");
+        let mut text = String::with_capacity(8 * d.parent.len());
+        for p in &d.parent {
+            text.push_str(&p.to_string());
+            text.push('\n');
+        }
+        let path = dir.join("parent.txt");
+        std::fs::write(&path, text).map_err(|e| Error::io(&path, e))?;
+        add("parent.txt");
     } else {
         io::write_tet_mesh(&dir.join("mesh.mesh"), &run.prepared.mesh)?;
         add("mesh.mesh");

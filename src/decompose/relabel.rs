@@ -43,7 +43,18 @@
 //! Windows grow ([`RINGS`]) until one works, the largest fails, or the program would exceed
 //! [`MAX_COLUMNS`] columns.
 //!
-//! Guarantees: the mesh is not touched (no vertex is added, no tet split); each part keeps its
+//! **Interface cuts** ([`dissolve_with_cuts`]; `Options::interface_cuts`, on by default): when
+//! no labelling exists, the pocket and [`CUT_RINGS`] face rings around it are cut
+//! ([`MeshEditor::cut`], conforming edge splits) along a plane strictly separating the
+//! witnesses of each pair of its neighbours, and the search runs again on the pieces: a face
+//! on such a plane separates that pair by construction, where a staircase of the input's faces
+//! may not. The cut is undone unless the pocket then dissolves, so the mesh grows only where a
+//! part goes away. It seldom decides (see `benches/RESULTS.md`): the pockets that stay on
+//! cheburashka.msh have every boundary face seen by some neighbour, so what holds them is the
+//! neighbours' faces inside the solid, and one plane per pair of neighbours does not free them.
+//!
+//! Guarantees: [`dissolve`] does not touch the mesh (no vertex is added, no tet split); an
+//! interface cut changes it only by conforming edge splits, every new tet positive; each part keeps its
 //! witnesses (guard and verified centre) strictly inside every outward face, so a part that
 //! was certified and strict stays so (the final audit re-checks every part). Deterministic:
 //! the window, columns and rows are built in index order, HiGHS is seeded and limited by
