@@ -67,9 +67,10 @@
 //!    64 tets is offered to its neighbours by absorption (module `absorb`); then each one with
 //!    at most 256 tets that is still there is dissolved, if it can be, by *relabelling* a
 //!    window of its neighbours' tets around it (module `relabel`: a 0/1 program over the
-//!    window, every interface face separating the two witnesses, exactly verified). On the 8
-//!    shared models (before unblocking) this takes 359 parts to 269 (with a second pass after
-//!    merging) for +0.02–0.23 s per model (see `relabel`); with unblocking, 324 to 246.
+//!    window, every interface face separating the two witnesses, exactly verified); failing
+//!    that, after cutting the part and the tets around it along planes that separate its
+//!    neighbours' witnesses (*interface cuts*, kept only when the part then dissolves; off
+//!    with [`Options::interface_cuts`] = false, CLI `--keep-mesh`).
 //! 9. **Merge** (beyond the paper, optional): adjacent parts whose union is still star-shaped
 //!    with a kernel that has interior are merged (exact test; the new guard is an old guard or
 //!    the union's Chebyshev centre, inserted).
@@ -202,8 +203,9 @@ pub struct Options {
     pub max_tet_growth: f64,
     /// When a small part does not dissolve by relabelling, cut it and the tets around it
     /// along planes that strictly separate its neighbours' witnesses and try again (module
-    /// `relabel`); the cut is kept only when the part dissolves.
-    #[serde(default)]
+    /// `relabel`); the cut is kept only when the part dissolves. Default true; false (CLI
+    /// `--keep-mesh`) keeps the decomposition of the input tets.
+    #[serde(default = "yes")]
     pub interface_cuts: bool,
 }
 
@@ -255,7 +257,7 @@ impl Default for Options {
             seed_candidates: seed_pool(),
             shadow_cut: false,
             max_tet_growth: two(),
-            interface_cuts: false,
+            interface_cuts: true,
         }
     }
 }
@@ -969,6 +971,11 @@ const DISSOLVE_MAX_TETS: usize = 64;
 /// merging (module `relabel`).
 const RELABEL_MAX_TETS: usize = 256;
 
+/// Parts of leftover guards under this share of the solid's volume are offered to
+/// relabelling too, up to [`RELABEL_MAX_SLIVER_TETS`] tets (slivers of many small tets).
+const RELABEL_SLIVER_VOLUME: f64 = 0.005;
+const RELABEL_MAX_SLIVER_TETS: usize = 2048;
+
 /// The points each part must keep strictly inside its outward faces when it takes tets: its
 /// inserted guard and, when known, its verified centre (none for merged or unplaced guards).
 fn witnesses_of(metas: &[GuardMeta]) -> Vec<Vec<Point>> {
@@ -1011,7 +1018,24 @@ fn relabel_small_parts(
 ) -> Result<()> {
     let sizes = part_sizes(colour, metas.len());
     let witnesses = witnesses_of(metas);
-    for k in small_parts(&sizes, metas, RELABEL_MAX_TETS) {
+    let mut volume = vec![0.0f64; metas.len()];
+    for (t, &c) in colour.iter().enumerate() {
+        if c != NONE {
+            let q = ed.mesh.corners(t);
+            volume[c as usize] += crate::mesh::tet_volume(q[0], q[1], q[2], q[3]);
+        }
+    }
+    let total: f64 = volume.iter().sum();
+    let mut offered = small_parts(&sizes, metas, RELABEL_MAX_TETS);
+    let slivers: Vec<u32> = small_parts(&sizes, metas, RELABEL_MAX_SLIVER_TETS)
+        .into_iter()
+        .filter(|&k| {
+            sizes[k as usize] > RELABEL_MAX_TETS
+                && volume[k as usize] < RELABEL_SLIVER_VOLUME * total
+        })
+        .collect();
+    offered.extend(slivers);
+    for k in offered {
         let done = if interface_cuts {
             relabel::dissolve_with_cuts(ed, colour, &witnesses, k)?
         } else {
