@@ -92,7 +92,7 @@ fn main() {
         "| mesh | guard | visible | reach before | reach after | tets before → after | planes | splits | straddling left | cut / adjacency |\n|---|---|---|---|---|---|---|---|---|---|\n",
     );
     print!("{table}");
-    for f in files {
+    for &f in &files {
         let path = Path::new(dir).join(f);
         if !path.exists() {
             eprintln!(
@@ -151,7 +151,7 @@ fn main() {
             table += &row;
         }
     }
-    let modes = decompose_modes(dir, &files, quick);
+    let modes = decompose_modes(dir, &files);
     if only.is_none() {
         results::write_section(
             "cut-decompose",
@@ -178,7 +178,7 @@ fn main() {
 }
 
 /// Table 2 rows: every mesh decomposed in each mode (see the section text in `main`).
-fn decompose_modes(dir: &str, files: &[&str], quick: bool) -> String {
+fn decompose_modes(dir: &str, files: &[&str]) -> String {
     use stardec::decompose::{decompose, Options};
     let mut table = String::from(
         "| mesh | guards | mode | parts | target | small | tets in → out | s | s / adjacency |\n|---|---|---|---|---|---|---|---|---|\n",
@@ -215,7 +215,7 @@ fn decompose_modes(dir: &str, files: &[&str], quick: bool) -> String {
                 },
             ),
         ];
-        for (name, opts) in modes.iter().take(if quick { 2 } else { 3 }) {
+        for (name, opts) in &modes {
             let t = Instant::now();
             let d = decompose(&mesh, &guards, opts, &stardec::progress::Progress::hidden());
             let secs = t.elapsed().as_secs_f64();

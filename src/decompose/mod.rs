@@ -4,90 +4,62 @@
 //! star-shaped parts (paper Fig. 2). [`decompose`] splits the tets into face-connected parts,
 //! each star-shaped w.r.t. its own guard, and proves it:
 //!
+//! 0. **Shadow cuts** (opt-in, [`Options::shadow_cut`]; modules `shadow`, `cut`): cut the
+//!    tets along the shadow planes of each guard first, within [`Options::max_tet_growth`].
 //! 1. **Insert** every guard as a mesh vertex (exact location; split 1→4, 2→6 or k→2k, or
 //!    reuse a coincident vertex; [`insert`]). Guards must be strictly inside the solid.
 //! 2. **Dependency** (paper §4.1): per guard, in parallel, the DAG of "tet `t` may join only
 //!    after its predecessors" ([`Rule`]: the face-based rule that makes every part star-shaped
 //!    *by construction*, the paper's vertex one-ring rule `T̃`, or both), cycles contracted,
-//!    and the cost `f(g, n)` on a spanning forest.
-//!    **Seeding by cover** (beyond the paper, opt-in: [`Options::seed_candidates`]; module
-//!    `seeds`): the growth can start instead from the fewest candidates (the guards and
-//!    interior points spread over the mesh) whose *reaches*, what each could take alone,
-//!    cover the tets — an exact set cover, whose size is also a lower bound on the parts of
-//!    any decomposition with guards among the candidates. fandisk: 1 seed, 1 part (15 with
-//!    the guards); with 2000 candidates, 319 → 228 parts over the 12 shared inputs, at
-//!    1.1–3.9× the time.
-//! 3. **Grow** (paper §4.2): pre-merge one-rings, then exclusive nodes, then by [`Priority`]
-//!    (default: exclusive stakes, refreshed during the growth; the paper's cost difference is
-//!    available).
-//!    **Recentre** (beyond the paper): a part is star-shaped w.r.t. every point of its
-//!    kernel, and a guard near its kernel's boundary casts long shadows; so every part's guard
-//!    moves to the Chebyshev centre of its kernel (exactly verified) and all parts regrow,
-//!    kept while fewer tets are left over (`recentre_rounds` steps after the first growth,
-//!    `recentre_later_rounds` after each global round's; the later steps are about a third
-//!    of the decomposition time, see [`Options::recentre_later_rounds`]). The effect is
-//!    real but erratic (a moved guard can also lose ground to its neighbours). Measured parts
-//!    for 0 / 1 / 2 / 4 recentring steps per round: fandisk 66 / 32 / 16 / 22, bunny
-//!    49 / 34 / 40 / 46, rocker-arm 38 / 36 / 38 / 41, torus-cone demo 64 / 40 / 35 / 26;
-//!    each step costs about one regrowth (+0.1–0.3 s at 130k tets); default 2. An L-block
-//!    guarded from one arm's tip: 2 → 1 part.
-//!    **Unblocking** (beyond the paper, [`Options::unblock`]): the tets a guard cannot take
-//!    hang from *blockers*, back-facing boundary faces at the start of chains of tets each
-//!    waiting for the one across its entry face (see `blockers`); a guard moved to a kernel
-//!    point on the inner side of such a face may take the whole chain. So the step moves a
-//!    guard to the kernel point (kept at 0.3 Chebyshev radii from every kernel plane) that an
-//!    L1 program finds clearing the most blockers, when that clears more of them (exactly
-//!    counted) than the Chebyshev centre. On rocker-arm.mesh the first step then leaves
-//!    19,618 tets over instead of 22,489 (of 22,983), and the run ends with 14 global guards
-//!    instead of 22 and 20 parts instead of 28. Over the 8 shared models 269 → 246 parts
-//!    (armadillo 101 → 83, bunny 31 → 23, rocker-arm 25 → 19, horse 29 → 26; but homer
-//!    34 → 40, spot 16 → 20, fandisk 13 → 15: like recentring itself, erratic), over the 4
-//!    shared tet meshes 73 → 73.
-//! 4. **Global rounds** (beyond the paper): the tets no guard could take form leftover
-//!    components; new guards are chosen inside them (a greedy cover of the leftover tets by
-//!    what each candidate could take in the whole mesh) and *everything* is regrown from the
-//!    enlarged guard set, a few times. Regrowing lets a new guard's part take its natural
-//!    shape instead of being walled in by the staircase boundary of a leftover. With two or
-//!    more threads, the next round is computed alongside each recentring step, from the
-//!    colours before the step: it is the round that follows when the step is rejected, and
-//!    it is stopped when the step is kept (the results are the same with any thread count;
-//!    rocker-arm 2.77 → 2.45 s; 1.8–2.0 s with relabelling's arc consistency and search, see
-//!    `relabel`).
-//! 5. **Certify** every part exactly ([`certify()`]); a part that fails — or has no point
-//!    strictly inside its kernel — is *repaired*: reduced to its largest subset closed under
-//!    the strict face rule; the removed tets return to the leftovers. Never reported as
-//!    certified unless it is.
-//! 6. **Absorb** (beyond the paper, module `absorb`): before each local round, every leftover tet
-//!    is offered to the parts around it, whole or split 1 → 4 at an LP-chosen point with its
-//!    children shared among those parts, accepted only when every new outward face keeps the
-//!    part's guard and centre strictly inside (exact).
+//!    and the cost `f(g, n)` on a spanning forest. **Seeding by cover** (opt-in,
+//!    [`Options::seed_candidates`]; module `seeds`): start instead from the fewest candidates
+//!    whose *reaches* (what each could take alone) cover the tets, an exact set cover whose
+//!    size bounds the parts from below.
+//! 3. **Grow** (paper §4.2): pre-merge one-rings, then exclusive nodes, then by [`Priority`].
+//!    **Recentre**: a part is star-shaped w.r.t. every point of its kernel and a guard near
+//!    the kernel's boundary casts long shadows, so each guard moves to its kernel's Chebyshev
+//!    centre (exactly verified) and all parts regrow, kept while fewer tets are left over
+//!    ([`Options::recentre_rounds`], [`Options::recentre_later_rounds`]). **Unblock**
+//!    ([`Options::unblock`]): or to the kernel point an L1 program finds on the inner side of
+//!    the most *blockers* (back-facing boundary faces at the head of chains of waiting tets),
+//!    when that clears more of them, exactly counted.
+//! 4. **Global rounds**: the tets no guard could take form leftover components; new guards
+//!    are chosen inside them (a greedy cover by what each candidate could take in the whole
+//!    mesh) and everything regrows from the enlarged guard set. With two or more threads the
+//!    next round is computed alongside each recentring step (same results for any thread
+//!    count).
+//! 5. **Certify** every part exactly ([`certify()`]); a part that fails, or has no point
+//!    strictly inside its kernel, is reduced to its largest subset closed under the strict
+//!    face rule and the removed tets return to the leftovers.
+//! 6. **Absorb** (module `absorb`): every leftover tet is offered to the parts around it,
+//!    whole or split 1 → 4 at an LP-chosen point, accepted only when every new outward face
+//!    keeps the part's witnesses strictly inside (exact).
 //! 7. **Local leftover rounds** (the paper's iteration): each remaining leftover component
 //!    gets its own guard(s), grown inside it only, until every tet has a part.
-//! 8. **Dissolve small parts** (beyond the paper): each part of a non-input guard with at most
-//!    64 tets is offered to its neighbours by absorption (module `absorb`); then each one with
-//!    at most 256 tets that is still there is dissolved, if it can be, by *relabelling* a
-//!    window of its neighbours' tets around it (module `relabel`: a 0/1 program over the
-//!    window, every interface face separating the two witnesses, exactly verified); failing
-//!    that, after cutting the part and the tets around it along planes that separate its
-//!    neighbours' witnesses (*interface cuts*, kept only when the part then dissolves; off
-//!    with [`Options::interface_cuts`] = false, CLI `--keep-mesh`).
-//! 9. **Merge** (beyond the paper, optional): adjacent parts whose union is still star-shaped
-//!    with a kernel that has interior are merged (exact test; the new guard is an old guard or
-//!    the union's Chebyshev centre, inserted).
+//! 8. **Dissolve small parts**: small parts of non-input guards are offered to their
+//!    neighbours by absorption, then by *relabelling* a window of their neighbours' tets
+//!    (module `relabel`: a labelling search, every interface face separating the two
+//!    witnesses, exactly verified); failing that, after *interface cuts* along planes that
+//!    separate the neighbours' witnesses (kept only when the part then dissolves; off with
+//!    [`Options::interface_cuts`] = false, CLI `--keep-mesh`).
+//! 9. **Merge** (optional): adjacent parts whose union is still star-shaped with a kernel
+//!    that has interior are merged (exact test; the new guard is an old guard or the union's
+//!    Chebyshev centre, inserted).
 //! 10. **Centres**: the Chebyshev centre of each part's kernel (LP, HiGHS), accepted only when
 //!     strictly inside every boundary face and inside the part (exact); otherwise the guard when
 //!     it is strict. The ball map needs such a point.
 //!
 //! Guarantees: every tet has exactly one part; every part is face-connected, certified
 //! star-shaped w.r.t. its guard, and has a centre strictly inside its kernel — all checked by
-//! a final exact audit (a failure is an error, never a silently wrong result). Deterministic:
-//! parallel stages combine results in a fixed order; ties break by index.
+//! a final exact audit (a failure is an error, never a silently wrong result). Each output
+//! tet records its input tet ([`Decomposition::parent`]). Deterministic: parallel stages
+//! combine results in a fixed order; ties break by index.
 //!
-//! What limits the part count: a guard can only take tets it sees *entirely*, and only if
-//! every tet on the way from the guard is in its part too; a tet that straddles a shadow
-//! surface near a silhouette therefore costs the guard the whole cone behind it. With guards
-//! chosen to see the boundary vertices (paper §3), typically 5–40 % of the tets are out of
-//! every guard's reach and need new guards (see the benchmark `benches/decompose.rs`).
+//! What limits the part count: a guard can only take a tet if every tet on the way from the
+//! guard (across its entry faces) is in its part too, and that closure fans out wider than
+//! the guard's rays; a tet that straddles a shadow surface costs the guard what lies behind
+//! it. Part counts per input and option are measured by `benches/decompose.rs` and
+//! `benches/cut.rs` (`benches/RESULTS.md`).
 //!
 //! Cost: per guard O(a) exact tests and graph work for its `a` reachable tets (face rule),
 //! O(N log N) for the priority queue over all N (guard, tet) options, one small LP per

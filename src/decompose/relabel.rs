@@ -22,12 +22,6 @@
 //! 3. only when the search gives up, a 0/1 program (below) on the tets with more than one
 //!    label left.
 //!
-//! Measured on the 8 shared models: the search decides every window (on rocker-arm, horse,
-//! armadillo and spot in at most 57 choices; the MIP was never needed there), relabelling
-//! takes 2.05 → 0.58 s in all (rocker-arm 0.22 → 0.04 s, horse 0.48 → 0.07 s) and the parts
-//! go 270 → 269 (spot 17 → 16); the 4 shared tet meshes keep their 73 parts. (Arc
-//! consistency alone, before the search, had taken the MIPs from 7.4 to 2.1 s.)
-//!
 //! The program (HiGHS MIP): a column `x[t, p]` per window tet `t` and label `p` among the parts
 //! in the window (the pocket's own excluded); `Σ_p x[t, p] = 1`; a column is fixed to 0 when a
 //! face of `t` on the solid's boundary, or shared with a tet that keeps its label `q ≠ p`, would
@@ -61,36 +55,15 @@
 //! nodes and by the first feasible labelling, never by time (the horse decomposition is
 //! byte-identical with 1 and 2 threads).
 //!
-//! Measured on the 8 shared models (`stardec batch ../shared/models`, parts with ≤ 256 tets
-//! offered, after absorption and again after merging; every part certified and mapped
-//! bijectively): parts before → after, parts dissolved, relabelling seconds:
-//!
-//! | model | parts | dissolved | s |
-//! |---|---|---|---|
-//! | armadillo | 131 → 101 | 49 | 0.23 |
-//! | bunny | 38 → 31 | 13 | 0.08 |
-//! | cheburashka | 24 → 20 | 7 | 0.02 |
-//! | fandisk | 17 → 13 | 5 | 0.04 |
-//! | homer | 41 → 34 | 15 | 0.06 |
-//! | horse | 49 → 29 | 29 | 0.07 |
-//! | rocker-arm | 34 → 25 | 11 | 0.04 |
-//! | spot | 25 → 16 | 16 | 0.04 |
-//!
-//! (More parts dissolve than the count drops by: the parts around a dissolved one change, and
-//! the merges after it find fewer pairs.) Medium parts (800–8,000 tets, from the global rounds)
-//! almost never dissolve this way: on rocker-arm 1 of 16, for 2 minutes of MIPs; hence the
-//! size limit.
+//! Medium parts (hundreds to thousands of tets, from the global rounds) seldom dissolve this
+//! way, hence the size limits of the callers.
 //!
 //! Cost: per attempt O(w · l) exact tests for a window of `w` tets and `l` labels, arc
 //! consistency in O(w · l²), a search of at most [`SEARCH_BUDGET`] choices (each O(w) to pick
 //! a tet, plus propagation), only if it gives up one MIP with at most [`MAX_COLUMNS`]
 //! columns, and a connectivity check that searches outwards from the window only until the
-//! changed parts' tets near it are joined (it used to label the whole mesh per proposal:
-//! relabelling on horse 1.97 → 1.79 s, armadillo 3.56 → 3.22 s, the same decompositions);
-//! milliseconds per small part. (Searching the small parts speculatively in parallel,
-//! applying the searches in order when nothing they read had changed, gave the same results
-//! but no speed: one or two MIPs of ~0.45 s dominated then, before arc consistency and the
-//! search, and searching all parts up front went stale.)
+//! changed parts' tets near it are joined; milliseconds per small part. An interface cut adds
+//! a copy of the mesh (to undo it) and O(r) splits for the `r` tets of its region per plane.
 
 use super::absorb::face_ok;
 use super::cut::Plane;
