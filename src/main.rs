@@ -145,8 +145,10 @@ struct PipelineArgs {
     /// Time limit for the exact guard solver, in seconds.
     #[arg(long, default_value_t = 60.0)]
     time_limit: f64,
-    /// Guard candidates: skeleton, tet-vertices or both.
-    #[arg(long, default_value = "skeleton")]
+    /// Guard candidates: generated (the skeleton's, then interior points priced in by
+    /// column generation over the LP's duals), or a fixed set: skeleton, tet-vertices or
+    /// both.
+    #[arg(long, default_value = "generated")]
     candidates: String,
     /// Wanted number of skeleton candidates.
     #[arg(long, default_value_t = 1000)]
@@ -552,13 +554,15 @@ fn run_options(pipe: &PipelineArgs, method: Option<&str>) -> Result<(RunOptions,
     o.decompose.seed_candidates = pipe.seed_candidates;
     o.decompose.shadow_cut = pipe.shadow_cut;
     o.decompose.max_tet_growth = pipe.max_tet_growth;
+    o.column_generation =
+        (pipe.candidates == "generated").then(stardec::guard::ColgenOptions::default);
     o.candidates.source = match pipe.candidates.as_str() {
-        "skeleton" => skeleton::CandidateSource::Skeleton,
+        "generated" | "skeleton" => skeleton::CandidateSource::Skeleton,
         "tet-vertices" => skeleton::CandidateSource::TetVertices,
         "both" => skeleton::CandidateSource::Both,
         other => {
             return Err(Error::Option(format!(
-                "--candidates must be skeleton, tet-vertices or both, got {other:?}"
+                "--candidates must be generated, skeleton, tet-vertices or both, got {other:?}"
             )))
         }
     };

@@ -162,6 +162,9 @@ pub fn result_json(run: &Run, opts: &OutputOptions) -> Value {
         if let Some(alt) = &run.guards_alternative {
             r.insert("guarding_alternative".into(), to_value(alt));
         }
+        if let Some(cg) = &run.column_generation {
+            r.insert("column_generation".into(), to_value(cg));
+        }
     }
     if let Some(d) = &run.decomposition {
         let parts: Vec<Value> = d

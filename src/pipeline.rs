@@ -221,6 +221,9 @@ pub struct RunOptions {
     pub guard_method: GuardMethod,
     /// Options of the guard solver; `method` is set from `guard_method`.
     pub guard: guard::Options,
+    /// Column generation before the guard solver (new candidates priced by the LP's duals,
+    /// [`guard::colgen`]); `None`: the fixed candidate set only.
+    pub column_generation: Option<guard::ColgenOptions>,
     pub decompose: decompose::Options,
     pub param: param::Options,
     /// Last stage to run (`None`: all).
@@ -252,6 +255,8 @@ pub struct Run {
     pub visibility: Option<VisibilityMatrix>,
     pub repair: Option<RepairStats>,
     pub guards: Option<GuardSet>,
+    /// What column generation did (when it ran).
+    pub column_generation: Option<guard::ColgenReport>,
     /// For [`GuardMethod::Auto`]: the other cover computed (HILP when ILP was cut short).
     pub guards_alternative: Option<GuardSet>,
     pub decomposition: Option<Decomposition>,
@@ -330,6 +335,7 @@ pub fn run(input: Input, opts: &RunOptions, progress: &Progress) -> Result<Run> 
         visibility: None,
         repair: None,
         guards: None,
+        column_generation: None,
         guards_alternative: None,
         decomposition: None,
         ball_maps: None,
@@ -404,11 +410,42 @@ pub fn run(input: Input, opts: &RunOptions, progress: &Progress) -> Result<Run> 
         record(Stage::Visibility, StageStatus::NotRun, 0.0);
     }
 
-    // Guards.
+    // Guards (column generation first, when asked: it appends priced candidates and their
+    // columns).
+    let t_guard = Instant::now();
+    if let (true, Some(cg), Some(matrix), Some(cands)) = (
+        wants(Stage::Guard),
+        &opts.column_generation,
+        &mut out.visibility,
+        &mut out.candidates,
+    ) {
+        let scene = visibility::Scene::new(&out.boundary.surface);
+        let g = guard::colgen::generate(
+            &out.boundary.surface,
+            &scene,
+            &cands.points,
+            matrix,
+            cg,
+            progress,
+        )?;
+        let n = g.points.len();
+        cands.points.extend(g.points);
+        cands.source.extend(std::iter::repeat(skeleton::Provenance::Priced).take(n));
+        cands
+            .skeleton_node
+            .extend(std::iter::repeat(crate::mesh::NONE).take(n));
+        let mut adj: Vec<Vec<u32>> = (0..cands.adjacency.rows())
+            .map(|r| cands.adjacency.row(r).to_vec())
+            .collect();
+        adj.resize(cands.points.len(), Vec::new());
+        cands.adjacency = crate::math::Csr::from_rows(adj);
+        *matrix = g.matrix;
+        out.column_generation = Some(g.report);
+    }
     if let (true, Some(matrix), Some(cands)) =
         (wants(Stage::Guard), &out.visibility, &out.candidates)
     {
-        let t = Instant::now();
+        let t = t_guard;
         let graph = cands.adjacency.clone();
         let geometry = guard::GuardGeometry {
             surface: &out.boundary.surface,
@@ -450,6 +487,15 @@ pub fn run(input: Input, opts: &RunOptions, progress: &Progress) -> Result<Run> 
                 }
             }
         };
+        if let Some(r) = out.column_generation.as_mut() {
+            r.ilp_status = Some(primary.status);
+            r.priced_guards = primary
+                .guards
+                .iter()
+                .copied()
+                .filter(|&g| cands.source.get(g as usize) == Some(&skeleton::Provenance::Priced))
+                .collect();
+        }
         out.guards = Some(primary);
         out.guards_alternative = alternative;
         record(Stage::Guard, StageStatus::Done, t.elapsed().as_secs_f64());

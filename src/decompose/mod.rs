@@ -98,7 +98,7 @@ pub mod cut;
 mod dependency;
 mod grow;
 pub mod insert;
-mod kernel;
+pub(crate) mod kernel;
 mod leftovers;
 mod merge;
 mod relabel;

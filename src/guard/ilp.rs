@@ -134,6 +134,10 @@ pub struct LpBound {
     /// Rows of the last LP solved (all rows, or those row generation kept) that bind at its
     /// solution (positive dual or coverage exactly 1): the seed rows of the row-generation ILP.
     pub rows: Vec<u32>,
+    /// The rescaled dual of every block row (0 for rows the LP did not keep): `y ≥ 0` with
+    /// `Σ_{r seen by c} y_r ≤ 1` for every column `c`, summing to `certified` (the prices of
+    /// column generation, [`super::colgen`]).
+    pub duals: Vec<f64>,
 }
 
 fn highs_error(what: &str, status: impl std::fmt::Debug) -> Error {
@@ -357,6 +361,7 @@ pub fn lp_bound(block: &Block, time_limit: Option<f64>) -> Result<LpBound> {
             integer: 0,
             support: Vec::new(),
             rows: Vec::new(),
+            duals: Vec::new(),
         });
     }
     if block.n_rows() <= ROW_GENERATION_ABOVE {
@@ -488,6 +493,7 @@ fn certify(
         })
         .fold(1.0f64, f64::max);
     let certified = y.iter().sum::<f64>() / worst;
+    let duals: Vec<f64> = y.iter().map(|&v| v / worst).collect();
     // Every non-empty block needs at least one guard.
     let integer = ((certified - SLACK).ceil().max(0.0) as usize).max(1);
     let support = (0..block.n_cols() as u32)
@@ -516,6 +522,7 @@ fn certify(
         integer,
         support,
         rows,
+        duals,
     }
 }
 

@@ -29,6 +29,7 @@
 //! practice on reduced visibility blocks.
 
 pub mod block;
+pub mod colgen;
 pub mod greedy;
 pub mod hilp;
 pub mod ilp;
@@ -36,6 +37,7 @@ pub mod local;
 pub mod reduce;
 
 pub use block::Block;
+pub use colgen::{ColgenOptions, ColgenReport, ColgenRound};
 pub use hilp::{HilpOptions, LevelStats};
 pub use reduce::{ReduceOptions, ReductionStats, Rule, Size};
 

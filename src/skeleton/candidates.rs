@@ -50,6 +50,8 @@ pub enum Provenance {
     EdgeSample,
     TetVertex,
     Repair,
+    /// Priced in by column generation ([`crate::guard::colgen`]).
+    Priced,
 }
 
 /// Options of [`candidates`].
