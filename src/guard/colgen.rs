@@ -8,10 +8,13 @@
 //! `1 − Σ_{v seen} y_v` is negative (it would improve the LP). The generators search the
 //! continuous interior, guided by the duals:
 //! - *local moves* of the LP's support columns toward the dual-weighted vertices they miss
-//!   (toward their weighted centroid, toward the heaviest ones, and small axis steps) — as
-//!   priced points enter the next LP's support, rounds compound into a hill climb;
-//! - *merges* of two support columns: points on the segment between them (one point for two
-//!   guards);
+//!   (toward their weighted centroid, toward the heaviest ones), away from the heaviest
+//!   vertices they see (along the ray from the vertex through the point, which keeps the
+//!   vertex in view while the view widens), and small axis steps — as priced points enter
+//!   the next LP's support, rounds compound into a hill climb;
+//! - *merges* of two support columns (one point for two guards): the midpoint of the two and
+//!   the other corners of the box they span (each coordinate from one of them), where two
+//!   arms meeting at a junction are both seen;
 //! - *patch kernels*: the Chebyshev centre of the inner half-spaces of the boundary faces
 //!   around the most weighted vertices (rings of several sizes), by the decomposition's kernel
 //!   LP ([`crate::decompose::kernel::chebyshev_centre`]); pulled toward a column that sees
@@ -77,10 +80,10 @@ impl Default for ColgenOptions {
             rounds: 8,
             budget_per_candidate: 1.5,
             min_budget: 600,
-            per_round: 400,
+            per_round: 450,
             add_per_round: 64,
-            move_starts: 24,
-            merge_columns: 12,
+            move_starts: 16,
+            merge_columns: 8,
             patch_seeds: 16,
             lp_time_limit: Some(10.0),
         }
@@ -409,10 +412,22 @@ fn propose(inp: &ProposalInput, opts: &ColgenOptions, cap: usize) -> Vec<(Point,
                     push(towards(&p, &g, t), Gen::Move, &mut out);
                 }
             }
-            for &v in missed.iter().take(3) {
+            for &v in missed.iter().take(2) {
                 for t in [0.25, 0.5] {
                     push(towards(&p, &pos[v as usize], t), Gen::Move, &mut out);
                 }
+            }
+        }
+        // Away from the heaviest vertices it sees, along the ray from the vertex through the
+        // point: the segment back to the vertex passes through the point, so it tends to
+        // keep seeing it while widening the view elsewhere.
+        for &v in heavy
+            .iter()
+            .filter(|v| row.binary_search(v).is_ok())
+            .take(2)
+        {
+            for t in [1.5, 2.0, 3.0] {
+                push(towards(&pos[v as usize], &p, t), Gen::Move, &mut out);
             }
         }
         for k in 0..3 {
@@ -429,6 +444,13 @@ fn propose(inp: &ProposalInput, opts: &ColgenOptions, cap: usize) -> Vec<(Point,
         for j in i + 1..m {
             let (a, b) = (inp.pts[inp.support[i].1 as usize], inp.pts[inp.support[j].1 as usize]);
             push(towards(&a, &b, 0.5), Gen::Merge, &mut out);
+            // The other corners of the box spanned by the two points (each coordinate from
+            // one of them): where two arms meet, one corner lies in the junction that sees
+            // both.
+            for mask in 1..7u32 {
+                let q = [0, 1, 2].map(|k| if mask >> k & 1 == 1 { b[k] } else { a[k] });
+                push(q, Gen::Merge, &mut out);
+            }
         }
     }
     // Patch kernels around the heaviest vertices.
