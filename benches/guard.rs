@@ -10,7 +10,15 @@
 //! nearest candidates). Tet vertices are spread through the volume rather than on the medial
 //! axis, so their visibility is less nested and the set-cover instances are much harder.
 //! `both` is their union (~2000 candidates, 7–13M visible pairs: the regime of the brief's
-//! 20k × 2k, 10^7-nonzero target). `STARDEC_BENCH_SOURCES=skeleton` runs one.
+//! 20k × 2k, 10^7-nonzero target). `generated`: the skeleton's candidates, then column
+//! generation ([`stardec::guard::colgen`], default options) before the solvers; its
+//! visibility time includes the pricing. `STARDEC_BENCH_SOURCES=skeleton` runs one.
+//!
+//! A summary (Table 1 by candidate set: ILP guards per source, the guarding time —
+//! visibility, pricing and ILP — of `generated` over `skeleton`'s, every ILP cover re-verified
+//! by single exact queries from the guards to every boundary vertex) is written to
+//! `benches/RESULTS.md`, with the same figures for built-in solids of known guard counts and a
+//! square frame as a CSG kernel writes it.
 //!
 //! Times are also printed as ratios to a baseline measured in the same run on the same data:
 //! one O(nnz) pass that builds the visibility matrix from its rows (`from_candidate_rows`,
@@ -22,8 +30,15 @@
 //! Run: `cargo bench --bench guard`, or `STARDEC_BENCH_MODELS=spot,bunny cargo bench --bench
 //! guard`. Fails with a clear message if ../shared/models is missing.
 
+#[path = "../tests/guard_common/mod.rs"]
+mod guard_common;
+#[path = "results/mod.rs"]
+mod results;
+
 use serde::Serialize;
-use stardec::guard::{self, GuardGeometry, GuardSet, Method, Options, Status};
+use stardec::guard::{
+    self, ColgenOptions, ColgenReport, GuardGeometry, GuardSet, Method, Options, Status,
+};
 use stardec::mesh::{Csr, Point, Surface, TetMesh};
 use stardec::progress::Progress;
 use stardec::skeleton::{self, CandidateOptions, CandidateSource, RepairOptions, TetInput};
@@ -106,6 +121,7 @@ struct Row {
     paper_greedy: Option<usize>,
     paper_hilp: Option<usize>,
     targets_met: bool,
+    column_generation: Option<ColgenReport>,
 }
 
 /// Every k-th interior tet vertex (about `target`), then a point inside an incident tet for
@@ -196,13 +212,13 @@ fn main() {
         })
         .collect();
     let sources: Vec<(String, CandidateSource)> = std::env::var("STARDEC_BENCH_SOURCES")
-        .unwrap_or_else(|_| "skeleton,tet,both".into())
+        .unwrap_or_else(|_| "skeleton,tet,both,generated".into())
         .split(',')
         .map(|s| match s {
             "skeleton" => (s.to_string(), CandidateSource::Skeleton),
             "tet" => (s.to_string(), CandidateSource::TetVertices),
-            "both" => (s.to_string(), CandidateSource::Both),
-            other => panic!("unknown candidate source {other:?} (skeleton, tet, both)"),
+            "both" | "generated" => (s.to_string(), CandidateSource::Both),
+            other => panic!("unknown candidate source {other:?} (skeleton, tet, both, generated)"),
         })
         .collect();
     let mut tables: Vec<Vec<String>> = vec![Vec::new(); sources.len()];
@@ -229,7 +245,7 @@ fn main() {
         let mut from_tets: Option<Source> = None;
         for (k, (source_name, _)) in sources.iter().enumerate() {
             let want_skel = source_name != "tet";
-            let want_tet = source_name != "skeleton";
+            let want_tet = source_name == "tet" || source_name == "both";
             if want_skel && from_skeleton.is_none() {
                 let t = Instant::now();
                 let skel = skeleton::skeletonize(&surface, &skeleton::Options::default(), &p)
@@ -264,8 +280,27 @@ fn main() {
                 let (pts, m, n) = tet_candidates(&surface, &mesh, 1000);
                 from_tets = Some((pts, None, m, n, t.elapsed().as_secs_f64()));
             }
+            let mut colgen = None;
             let (points, graph, m, repaired, t_vis) = match source_name.as_str() {
                 "skeleton" => from_skeleton.clone().expect("computed above"),
+                "generated" => {
+                    let (mut pts, _, m0, rep, t_vis) =
+                        from_skeleton.clone().expect("computed above");
+                    let t = Instant::now();
+                    let scene = visibility::Scene::new(&surface);
+                    let g = guard::colgen::generate(
+                        &surface,
+                        &scene,
+                        &pts,
+                        &m0,
+                        &ColgenOptions::default(),
+                        &p,
+                    )
+                    .unwrap_or_else(|e| panic!("{name}: column generation failed: {e}"));
+                    pts.extend(g.points.iter().copied());
+                    colgen = Some(g.report);
+                    (pts, None, g.matrix, rep, t_vis + t.elapsed().as_secs_f64())
+                }
                 "tet" => from_tets.clone().expect("computed above"),
                 _ => {
                     // The union: both candidate sets, rows concatenated (same vertices).
@@ -294,6 +329,17 @@ fn main() {
                 candidate_graph: graph.as_ref(),
             };
             let (ilp_set, ilp) = run(&m, &geometry, Method::Ilp, baseline);
+            verify_exactly(name, &surface, &ilp_set, &points);
+            if let Some(r) = colgen.as_mut() {
+                r.ilp_status = Some(ilp_set.status);
+                let n0 = r.initial_columns as u32;
+                r.priced_guards = ilp_set
+                    .guards
+                    .iter()
+                    .copied()
+                    .filter(|&g| g >= n0)
+                    .collect();
+            }
             let (_, greedy) = run(&m, &geometry, Method::Greedy, baseline);
             let (_, hilp) = run(&m, &geometry, Method::Hilp, baseline);
             let red = ilp_set.reduction.clone().unwrap_or_default();
@@ -354,6 +400,7 @@ fn main() {
                 paper_greedy: pg,
                 paper_hilp: ph,
                 targets_met,
+                column_generation: colgen,
             });
         }
     }
@@ -367,6 +414,17 @@ fn main() {
             println!("{line}");
         }
     }
+    let summary = summary(&rows, &sources);
+    println!("{summary}");
+    let shapes_table = shapes_table();
+    println!("{shapes_table}");
+    if filter.is_none() {
+        results::write_section(
+            "guard",
+            "guard: Table 1 by candidate set (`cargo bench --bench guard`)",
+            &format!("{summary}\n{shapes_table}"),
+        );
+    }
     let out = Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/target/bench-guard.json"
@@ -375,4 +433,152 @@ fn main() {
     stardec::io::atomic::write_bytes(out, &json)
         .unwrap_or_else(|e| panic!("cannot write {}: {e}", out.display()));
     println!("\nJSON: {}", out.display());
+}
+
+/// Every boundary vertex seen by one of the chosen guards, by single exact queries (the BVH
+/// path, independent of the matrix the solver used).
+fn verify_exactly(name: &str, surface: &Surface, g: &GuardSet, points: &[Point]) {
+    let scene = visibility::Scene::new(surface);
+    let guards: Vec<Point> = g.guards.iter().map(|&c| points[c as usize]).collect();
+    for v in 0..surface.positions.len() as u32 {
+        assert!(
+            guards.iter().any(|q| scene.sees_vertex(q, v)),
+            "{name}: boundary vertex {v} is seen by none of the {} guards",
+            guards.len()
+        );
+    }
+}
+
+/// Table 1 by candidate set: ILP guards per source, and the guarding time (visibility with
+/// pricing, plus ILP) of `generated` against `skeleton`'s in the same run.
+fn summary(rows: &[Row], sources: &[(String, CandidateSource)]) -> String {
+    let names: Vec<&str> = sources.iter().map(|s| s.0.as_str()).collect();
+    let mut out = String::from("Guards by the ILP (proven optimal for its candidates unless marked), per candidate set; `generated` = skeleton + column generation (priced columns, rounds, LP bound over the generated columns); guarding time = visibility (+ pricing) + ILP. Every ILP cover re-verified by exact single queries from the guards to every boundary vertex.\n\n| model |");
+    for n in &names {
+        out += &format!(" G {n} |");
+    }
+    out += " priced / rounds | LP bound (generated) | priced guards | t skeleton s | t generated s | ratio |\n|---|";
+    for _ in &names {
+        out += "---|";
+    }
+    out += "---|---|---|---|---|---|\n";
+    let mut models: Vec<&str> = rows.iter().map(|r| r.model.as_str()).collect();
+    models.dedup();
+    for m in models {
+        let get = |src: &str| rows.iter().find(|r| r.model == m && r.source == src);
+        out += &format!("| {m} |");
+        for n in &names {
+            out += &match get(n) {
+                Some(r) => format!(
+                    " {}{} |",
+                    r.ilp.guards,
+                    if r.ilp.status == Status::Optimal {
+                        ""
+                    } else {
+                        " (unproven)"
+                    }
+                ),
+                None => " — |".into(),
+            };
+        }
+        let t = |r: &Row| r.visibility_seconds + r.ilp.seconds;
+        match (get("generated"), get("skeleton")) {
+            (Some(g), sk) => {
+                let c = g
+                    .column_generation
+                    .as_ref()
+                    .expect("generated has a report");
+                out += &format!(
+                    " {} / {} | {:.2} | {} |",
+                    c.generated_columns,
+                    c.rounds.len(),
+                    c.lp_bound,
+                    c.priced_guards.len()
+                );
+                match sk {
+                    Some(s) => {
+                        out += &format!(" {:.1} | {:.1} | {:.2}× |\n", t(s), t(g), t(g) / t(s))
+                    }
+                    None => out += &format!(" — | {:.1} | — |\n", t(g)),
+                }
+            }
+            _ => out += " — | — | — | — | — | — |\n",
+        }
+    }
+    out
+}
+
+/// Built-in solids with known guard counts and the CSG square frame: ILP guards from the
+/// skeleton's and the tet vertices' candidates and from the generated ones.
+fn shapes_table() -> String {
+    let cases: Vec<(&str, Surface, usize)> = vec![
+        ("cube", stardec::shapes::cube(2), 1),
+        ("l-block", stardec::shapes::l_block(2), 1),
+        (
+            "square-frame (built-in)",
+            stardec::shapes::square_frame(2),
+            2,
+        ),
+        ("square-frame (CSG)", guard_common::csg_square_frame(), 2),
+        ("comb-3", stardec::shapes::comb(3, 2), 3),
+        ("comb-5", stardec::shapes::comb(5, 1), 5),
+    ];
+    let p = Progress::hidden();
+    let mut out = String::from("\nBuilt-in solids (known minimum) and a square frame as a CSG kernel writes it (16 vertices; `tests/guard_common`): ILP guards per candidate set, each cover re-verified exactly.\n\n| solid | known | skeleton | tet | generated | priced columns | LP bound (generated) |\n|---|---|---|---|---|---|---|\n");
+    for (name, surface, known) in cases {
+        let mesh = tetrahedralize::tetrahedralize(&surface, &tetrahedralize::Options::default())
+            .unwrap_or_else(|e| panic!("{name}: tetrahedralization failed: {e}"));
+        let nb = surface.positions.len();
+        let identity: Vec<u32> = (0..nb as u32).collect();
+        let tets = TetInput {
+            mesh: &mesh,
+            surface_to_mesh: &identity,
+        };
+        let skel = skeleton::skeletonize(&surface, &skeleton::Options::default(), &p)
+            .unwrap_or_else(|e| panic!("{name}: skeleton failed: {e}"));
+        let mut cands = skeleton::candidates(
+            &surface,
+            Some(&skel),
+            Some(&tets),
+            &CandidateOptions::default(),
+            &p,
+        )
+        .unwrap_or_else(|e| panic!("{name}: candidates failed: {e}"));
+        let (m, _) = skeleton::ensure_coverage(
+            &surface,
+            &mut cands,
+            Some(&tets),
+            &RepairOptions::default(),
+            &p,
+        )
+        .unwrap_or_else(|e| panic!("{name}: coverage failed: {e}"));
+        let (tpts, tm, _) = tet_candidates(&surface, &mesh, 1000);
+        let scene = visibility::Scene::new(&surface);
+        let g = guard::colgen::generate(
+            &surface,
+            &scene,
+            &cands.points,
+            &m,
+            &ColgenOptions::default(),
+            &p,
+        )
+        .unwrap_or_else(|e| panic!("{name}: column generation failed: {e}"));
+        let mut gpts = cands.points.clone();
+        gpts.extend(g.points.iter().copied());
+        let opts = Options {
+            time_limit: Some(60.0),
+            ..Default::default()
+        };
+        let mut counts = Vec::new();
+        for (pts, mat) in [(&cands.points, &m), (&tpts, &tm), (&gpts, &g.matrix)] {
+            let set = guard::guard(mat, &opts, &p).unwrap_or_else(|e| panic!("{name}: {e}"));
+            verify_exactly(name, &surface, &set, pts);
+            counts.push(set.objective);
+        }
+        out += &format!(
+            "| {name} | {known} | {} | {} | {} | {} | {:.2} |\n",
+            counts[0], counts[1], counts[2], g.report.generated_columns, g.report.lp_bound
+        );
+    }
+    out
 }

@@ -222,7 +222,8 @@ pub struct RunOptions {
     /// Options of the guard solver; `method` is set from `guard_method`.
     pub guard: guard::Options,
     /// Column generation before the guard solver (new candidates priced by the LP's duals,
-    /// [`guard::colgen`]); `None`: the fixed candidate set only.
+    /// [`guard::colgen`]); `None` (the library default): the fixed candidate set only. The
+    /// CLI's default, `--candidates generated`, sets [`guard::ColgenOptions::default`].
     pub column_generation: Option<guard::ColgenOptions>,
     pub decompose: decompose::Options,
     pub param: param::Options,
@@ -430,7 +431,9 @@ pub fn run(input: Input, opts: &RunOptions, progress: &Progress) -> Result<Run> 
         )?;
         let n = g.points.len();
         cands.points.extend(g.points);
-        cands.source.extend(std::iter::repeat(skeleton::Provenance::Priced).take(n));
+        cands
+            .source
+            .extend(std::iter::repeat(skeleton::Provenance::Priced).take(n));
         cands
             .skeleton_node
             .extend(std::iter::repeat(crate::mesh::NONE).take(n));

@@ -54,7 +54,11 @@ fn generated_candidates_reach_the_known_minimum() {
         assert_eq!(g.status, Status::Optimal, "{name}");
         let cg = run.column_generation.as_ref().unwrap();
         assert_eq!(cg.ilp_status, Some(Status::Optimal), "{name}");
-        assert!(cg.lp_bound <= known as f64 + 1e-9, "{name}: LP bound {}", cg.lp_bound);
+        assert!(
+            cg.lp_bound <= known as f64 + 1e-9,
+            "{name}: LP bound {}",
+            cg.lp_bound
+        );
         let cands = run.candidates.as_ref().unwrap();
         assert_eq!(
             cands.points.len(),

@@ -77,9 +77,9 @@ pub struct ColgenOptions {
 impl Default for ColgenOptions {
     fn default() -> Self {
         ColgenOptions {
-            rounds: 8,
-            budget_per_candidate: 1.5,
-            min_budget: 600,
+            rounds: 6,
+            budget_per_candidate: 1.0,
+            min_budget: 400,
             per_round: 450,
             add_per_round: 64,
             move_starts: 16,
@@ -442,7 +442,10 @@ fn propose(inp: &ProposalInput, opts: &ColgenOptions, cap: usize) -> Vec<(Point,
     let m = inp.support.len().min(opts.merge_columns);
     for i in 0..m {
         for j in i + 1..m {
-            let (a, b) = (inp.pts[inp.support[i].1 as usize], inp.pts[inp.support[j].1 as usize]);
+            let (a, b) = (
+                inp.pts[inp.support[i].1 as usize],
+                inp.pts[inp.support[j].1 as usize],
+            );
             push(towards(&a, &b, 0.5), Gen::Merge, &mut out);
             // The other corners of the box spanned by the two points (each coordinate from
             // one of them): where two arms meet, one corner lies in the junction that sees
