@@ -430,6 +430,10 @@ fn main() {
         "/target/bench-guard.json"
     ));
     let json = serde_json::to_vec_pretty(&rows).expect("rows serialize");
+    if let Some(dir) = out.parent() {
+        std::fs::create_dir_all(dir)
+            .unwrap_or_else(|e| panic!("cannot create {}: {e}", dir.display()));
+    }
     stardec::io::atomic::write_bytes(out, &json)
         .unwrap_or_else(|e| panic!("cannot write {}: {e}", out.display()));
     println!("\nJSON: {}", out.display());

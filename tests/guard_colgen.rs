@@ -141,3 +141,31 @@ fn generation_is_the_same_with_one_and_two_threads() {
     };
     assert_eq!(run_with(1), run_with(2));
 }
+
+#[test]
+fn mismatched_inputs_are_an_error_not_a_panic() {
+    let surface = shapes::cube(1);
+    let pts = vec![[0.5, 0.5, 0.5]];
+    let m = visibility::compute(
+        &surface,
+        &pts,
+        &visibility::Options::default(),
+        &Progress::hidden(),
+    );
+    let scene = Scene::new(&surface);
+    let opts = ColgenOptions::default();
+    // One point too many for the matrix, and a scene of another surface.
+    let two = vec![pts[0], pts[0]];
+    assert!(
+        guard::colgen::generate(&surface, &scene, &two, &m, &opts, &Progress::hidden()).is_err()
+    );
+    let other = Scene::new(&shapes::l_block(1));
+    assert!(
+        guard::colgen::generate(&surface, &other, &pts, &m, &opts, &Progress::hidden()).is_err()
+    );
+    // A matching input works, and the convex cube needs nothing priced.
+    let g =
+        guard::colgen::generate(&surface, &scene, &pts, &m, &opts, &Progress::hidden()).unwrap();
+    assert_eq!(g.report.generated_columns, 0);
+    assert_eq!(g.report.stopped, "no column prices out");
+}

@@ -38,7 +38,7 @@
 //! initial column count.
 
 use crate::decompose::kernel::chebyshev_centre;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::geometry::locate::Location;
 use crate::guard::{ilp, Block};
 use crate::math::{sub, Aabb, Point};
@@ -161,6 +161,17 @@ pub fn generate(
     let t0 = Instant::now();
     let nv = matrix.n_vertices;
     let n0 = matrix.n_candidates;
+    if surface.positions.len() != nv || scene.n_vertices() != nv || points.len() != n0 {
+        return Err(Error::invalid(
+            "column generation",
+            format!(
+                "a {nv} x {n0} visibility matrix for {} surface vertices, a scene of {} and {} points",
+                surface.positions.len(),
+                scene.n_vertices(),
+                points.len()
+            ),
+        ));
+    }
     let budget = ((opts.budget_per_candidate.max(0.0) * n0 as f64) as usize).max(opts.min_budget);
     let mut pts: Vec<Point> = points.to_vec();
     let mut rows: Vec<Vec<u32>> = (0..n0).map(|c| matrix.seen_by(c).to_vec()).collect();
