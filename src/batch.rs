@@ -218,10 +218,6 @@ where
         .filter(|(i, _)| i % opts.shard.count == opts.shard.index)
         .map(|(_, m)| m)
         .collect();
-    let jsonl = dir.join(format!(
-        "batch-{}-of-{}.jsonl",
-        opts.shard.index, opts.shard.count
-    ));
     let results: Mutex<Vec<Option<Record>>> = Mutex::new(vec![None; mine.len()]);
     let next = AtomicUsize::new(0);
     let worker = || loop {
@@ -229,24 +225,7 @@ where
         if i >= mine.len() {
             break;
         }
-        let model = mine[i];
-        let rpath = records_dir.join(format!("{}.json", model_name(model)));
-        let rec = match std::fs::read(&rpath)
-            .ok()
-            .and_then(|b| serde_json::from_slice::<Record>(&b).ok())
-        {
-            Some(mut r) => {
-                r.resumed = true;
-                r
-            }
-            None => {
-                let r = run_one(model, dir, opts);
-                if let Ok(bytes) = serde_json::to_vec(&r) {
-                    let _ = io::atomic::write_bytes(&rpath, &bytes);
-                }
-                r
-            }
-        };
+        let rec = process_model(mine[i], dir, opts);
         on_record(&rec);
         if let Ok(mut r) = results.lock() {
             r[i] = Some(rec);
@@ -263,14 +242,53 @@ where
         .into_iter()
         .flatten()
         .collect();
-    // The shard's JSON lines, in model order (rewritten whole, atomically).
+    write_jsonl(dir, opts.shard, &records)?;
+    Ok(records)
+}
+
+/// Run one model of a batch into `dir/NAME/`, or take its record from an earlier batch:
+/// when `dir/.records/NAME.json` exists the record is read back (`resumed`), otherwise the
+/// model is run (errors and panics become the record's `error`) and its record is written
+/// atomically after its result directory. Never fails: this is what one batch worker (a
+/// thread here, a Dask task in the Python package) does per model.
+pub fn process_model(model: &Path, dir: &Path, opts: &BatchOptions) -> Record {
+    let records_dir = dir.join(".records");
+    let _ = std::fs::create_dir_all(&records_dir);
+    let rpath = records_dir.join(format!("{}.json", model_name(model)));
+    match std::fs::read(&rpath)
+        .ok()
+        .and_then(|b| serde_json::from_slice::<Record>(&b).ok())
+    {
+        Some(mut r) => {
+            r.resumed = true;
+            r
+        }
+        None => {
+            let r = run_one(model, dir, opts);
+            if let Ok(bytes) = serde_json::to_vec(&r) {
+                let _ = io::atomic::write_bytes(&rpath, &bytes);
+            }
+            r
+        }
+    }
+}
+
+/// Path of a shard's JSON-lines file, `dir/batch-I-of-N.jsonl`.
+pub fn jsonl_path(dir: &Path, shard: Shard) -> PathBuf {
+    dir.join(format!("batch-{}-of-{}.jsonl", shard.index, shard.count))
+}
+
+/// Write the shard's JSON lines, one record per line in the given (model) order, rewritten
+/// whole, atomically. Returns the file's path.
+pub fn write_jsonl(dir: &Path, shard: Shard, records: &[Record]) -> Result<PathBuf> {
     let mut text = String::new();
-    for r in &records {
+    for r in records {
         if let Ok(line) = serde_json::to_string(r) {
             text.push_str(&line);
             text.push('\n');
         }
     }
-    io::atomic::write_bytes(&jsonl, text.as_bytes())?;
-    Ok(records)
+    let path = jsonl_path(dir, shard);
+    io::atomic::write_bytes(&path, text.as_bytes())?;
+    Ok(path)
 }

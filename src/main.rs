@@ -495,40 +495,6 @@ fn parse_stage(s: &str) -> Result<Stage> {
         })
 }
 
-/// A mesh file, or `builtin:NAME[@RESOLUTION]`. Returns the input and its display name.
-fn load_input(spec: &str) -> Result<(Input, String)> {
-    if let Some(rest) = spec.strip_prefix("builtin:") {
-        let (name, res) = match rest.split_once('@') {
-            Some((n, r)) => (
-                n,
-                r.parse::<u32>()
-                    .map_err(|_| Error::Option(format!("bad resolution in {spec:?}")))?,
-            ),
-            None => (rest, default_resolution(rest)),
-        };
-        let shape = shapes::by_name(name, res)?;
-        return Ok((
-            Input::Surface(shape.surface),
-            format!("builtin:{name}@{res}"),
-        ));
-    }
-    let path = Path::new(spec);
-    let input = io::read(path)?;
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| spec.to_string());
-    Ok((input, name))
-}
-
-fn default_resolution(name: &str) -> u32 {
-    if name == "torus-cone" {
-        40
-    } else {
-        4
-    }
-}
-
 fn run_options(pipe: &PipelineArgs, method: Option<&str>) -> Result<(RunOptions, OutputOptions)> {
     let mut o = RunOptions {
         tetrahedralize: pipe.tet.options(),
@@ -588,7 +554,7 @@ fn run_cmd(
 ) -> Result<ExitCode> {
     let (mut opts, mut out_opts) = run_options(pipe, method)?;
     opts.until = until;
-    let (data, name) = load_input(input)?;
+    let (data, name) = pipeline::load_input(input)?;
     out_opts.input_name = name;
     let run = pipeline::run(data, &opts, progress).map_err(|e| e.with_path(input))?;
     warn_all(&run.prepared.warnings);
@@ -945,7 +911,7 @@ fn skeleton_cmd(
     candidates: Option<&Path>,
     progress: &Progress,
 ) -> Result<ExitCode> {
-    let (data, _) = load_input(input)?;
+    let (data, _) = pipeline::load_input(input)?;
     let surface = match data {
         Input::Surface(mut s) => {
             let r = validate::surface(&mut s).map_err(|e| e.with_path(input))?;

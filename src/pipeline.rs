@@ -564,3 +564,32 @@ pub fn ball_maps(
     bar.finish();
     maps.into_iter().collect()
 }
+
+/// The input named by `spec`: a mesh file path, or `builtin:NAME[@RESOLUTION]` (a solid of
+/// [`crate::shapes::by_name`]; resolution 40 for `torus-cone`, 4 otherwise). Returns the
+/// input and its display name (the file name, or `builtin:NAME@RES`), as `result.json`
+/// records it. Used by the CLI and the Python binding alike.
+pub fn load_input(spec: &str) -> Result<(Input, String)> {
+    if let Some(rest) = spec.strip_prefix("builtin:") {
+        let (name, res) = match rest.split_once('@') {
+            Some((n, r)) => (
+                n,
+                r.parse::<u32>()
+                    .map_err(|_| crate::Error::Option(format!("bad resolution in {spec:?}")))?,
+            ),
+            None => (rest, if rest == "torus-cone" { 40 } else { 4 }),
+        };
+        let shape = crate::shapes::by_name(name, res)?;
+        return Ok((
+            Input::Surface(shape.surface),
+            format!("builtin:{name}@{res}"),
+        ));
+    }
+    let path = std::path::Path::new(spec);
+    let input = crate::io::read(path)?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| spec.to_string());
+    Ok((input, name))
+}
