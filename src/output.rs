@@ -164,26 +164,7 @@ pub fn result_json(run: &Run, opts: &OutputOptions) -> Value {
         }
     }
     if let Some(d) = &run.decomposition {
-        let parts: Vec<Value> = d
-            .parts
-            .iter()
-            .map(|part| {
-                json!({
-                    "id": part.id,
-                    "guard": part.guard_vertex,
-                    "guard_position": part.guard_position,
-                    "guard_origin": part.origin,
-                    "centre": part.centre,
-                    "centre_source": part.centre_source,
-                    "kernel_radius": part.kernel_radius,
-                    "tets": part.tets,
-                    "volume": part.volume,
-                    "certified": part.certificate.certified,
-                    "strict": part.certificate.strict,
-                    "certificate": to_value(&part.certificate),
-                })
-            })
-            .collect();
+        let parts = parts_json(d);
         r.insert(
             "decomposition".into(),
             json!({
@@ -195,13 +176,39 @@ pub fn result_json(run: &Run, opts: &OutputOptions) -> Value {
                 "stats": to_value(&d.stats),
             }),
         );
-        r.insert("parts".into(), Value::Array(parts));
+        r.insert("parts".into(), parts);
         r.insert("part_graph".into(), to_value(&d.part_graph));
     }
     if let Some(maps) = &run.ball_maps {
         r.insert("param".into(), param_json(maps));
     }
     Value::Object(r)
+}
+
+/// The `parts` entries of `result.json`: one per part with its guard, centre, size and
+/// exact certificate.
+pub fn parts_json(d: &crate::decompose::Decomposition) -> Value {
+    let parts: Vec<Value> = d
+        .parts
+        .iter()
+        .map(|part| {
+            json!({
+                "id": part.id,
+                "guard": part.guard_vertex,
+                "guard_position": part.guard_position,
+                "guard_origin": part.origin,
+                "centre": part.centre,
+                "centre_source": part.centre_source,
+                "kernel_radius": part.kernel_radius,
+                "tets": part.tets,
+                "volume": part.volume,
+                "certified": part.certificate.certified,
+                "strict": part.certificate.strict,
+                "certificate": to_value(&part.certificate),
+            })
+        })
+        .collect();
+    Value::Array(parts)
 }
 
 /// The `param` entries of `result.json` (one per part, no timings).
