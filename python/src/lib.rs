@@ -22,34 +22,44 @@ use stardec::{decompose, skeleton, tetrahedralize, Error, Point, Surface, TetMes
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-create_exception!(_native, StardecError, PyException, "Base class of every stardec error.");
 create_exception!(
-    _native,
+    stardec,
+    StardecError,
+    PyException,
+    "Base class of every stardec error."
+);
+create_exception!(
+    stardec,
     InvalidInput,
     StardecError,
     "The data parsed but is not a valid solid (open, non-manifold, self-intersecting, ...)."
 );
-create_exception!(_native, ParseError, StardecError, "A file could not be parsed.");
 create_exception!(
-    _native,
+    stardec,
+    ParseError,
+    StardecError,
+    "A file could not be parsed."
+);
+create_exception!(
+    stardec,
     FormatError,
     StardecError,
     "The file extension or content names no format stardec reads or writes."
 );
 create_exception!(
-    _native,
+    stardec,
     StageError,
     StardecError,
     "A stage could not produce its result (solver or tetrahedralization failure, ...)."
 );
 create_exception!(
-    _native,
+    stardec,
     OptionError,
     StardecError,
     "An option or argument is out of range."
 );
 create_exception!(
-    _native,
+    stardec,
     IoError,
     StardecError,
     "The operating system refused a read or write."
@@ -765,7 +775,10 @@ fn ball_map<'py>(
     for (m, rec) in maps.iter().zip(records.as_array().into_iter().flatten()) {
         let d = json_to_py(py, rec)?.into_bound(py);
         let d = d.downcast::<PyDict>()?;
-        d.set_item("mesh_vertices", points_to(py, &output::refined_positions(m)))?;
+        d.set_item(
+            "mesh_vertices",
+            points_to(py, &output::refined_positions(m)),
+        )?;
         d.set_item("ball_vertices", points_to(py, &m.map.positions))?;
         d.set_item("tets", cells_to(py, &m.map.tets))?;
         list.append(d)?;
@@ -832,7 +845,9 @@ fn batch_write_jsonl(
     let mut recs = Vec::with_capacity(records.len());
     for (i, r) in records.iter().enumerate() {
         recs.push(serde_json::from_str::<Record>(r).map_err(|e| {
-            raise(Error::Option(format!("record {i} is not a batch record: {e}")))
+            raise(Error::Option(format!(
+                "record {i} is not a batch record: {e}"
+            )))
         })?);
     }
     let shard = Shard {

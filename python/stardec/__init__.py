@@ -22,12 +22,9 @@ and many solids, one task each, on a Dask cluster or local processes: :func:`bat
 
 from __future__ import annotations
 
-import json
 import os
-import warnings as _warnings
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any, Callable, Dict, List, NamedTuple, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, List, NamedTuple, Optional, Tuple, Union
 
 import numpy as np
 
@@ -238,9 +235,6 @@ class GuardResult:
         return self.objective
 
 
-_GUARD_OPTS = ("time_limit", "candidates", "candidate_count")
-
-
 def guard(
     V: Any,
     T_or_F: Any,
@@ -304,10 +298,6 @@ class Decomposition:
 
     def __len__(self) -> int:
         return len(self.parts)
-
-
-_DECOMPOSE_OPTS = ("recentre_rounds", "recentre_later_rounds", "unblock", "absorb", "relabel",
-                   "seed_candidates", "shadow_cut", "max_tet_growth")
 
 
 def decompose(

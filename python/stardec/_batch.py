@@ -101,8 +101,17 @@ def batch(
         from distributed import as_completed
 
         # A worker lost while running a task makes the scheduler reschedule it up to its
-        # `allowed_failures` times: make that `retries`, for this batch only.
-        old = client.run_on_scheduler(_set_allowed_failures, retries)
+        # `allowed_failures` times: make that `retries`, for this batch only. (A closure, so
+        # that it travels by value: the scheduler need not have stardec installed.)
+        def set_allowed_failures(n: int, dask_scheduler: Any = None) -> int:
+            previous = dask_scheduler.allowed_failures
+            dask_scheduler.allowed_failures = n
+            return previous
+
+        try:
+            old = client.run_on_scheduler(set_allowed_failures, retries)
+        except Exception:  # a scheduler that refuses: keep its own setting
+            old = None
         try:
             futures = {}
             stamp = time.time_ns()
@@ -117,7 +126,8 @@ def batch(
                 except Exception as e:  # the task, not the model, failed: record it
                     done(i, _lost(models[i], e))
         finally:
-            client.run_on_scheduler(_set_allowed_failures, old)
+            if old is not None:
+                client.run_on_scheduler(set_allowed_failures, old)
     else:
         n = jobs or os.cpu_count() or 1
         # spawn, not fork: a forked child would inherit this process's thread pool state.
@@ -134,9 +144,3 @@ def batch(
     final = [t for t in texts if t is not None]
     _native.batch_write_jsonl(out, final)
     return [json.loads(t) for t in final]
-
-
-def _set_allowed_failures(n: int, dask_scheduler: Any = None) -> int:
-    old = dask_scheduler.allowed_failures
-    dask_scheduler.allowed_failures = n
-    return old

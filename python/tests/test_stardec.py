@@ -1,5 +1,6 @@
 """The Python package against the library's known answers and the CLI's own files."""
 
+import importlib
 import json
 import subprocess
 import warnings
@@ -11,6 +12,14 @@ import pytest
 import stardec
 
 FAST = dict(html=False, png=False)
+
+
+def need(module: str, pip: str):
+    """Import a test tool, or FAIL (never skip) saying how to install it."""
+    try:
+        return importlib.import_module(module)
+    except ImportError as e:
+        pytest.fail(f"{module} is missing ({e}): python3 -m pip install {pip!r}")
 
 
 def write_obj(path: Path, V: np.ndarray, F: np.ndarray) -> None:
@@ -48,6 +57,7 @@ def test_cube_has_1_guard_and_1_part(tmp_path):
         last[s] = (d, t)
     assert all(d == t for d, t in last.values()), last
     # meshio view of the same decomposition.
+    need("meshio", "meshio")
     m = r.to_meshio()
     assert m.points.shape == r.vertices.shape
     assert np.array_equal(m.cell_data["part"][0], r.part)
@@ -76,8 +86,7 @@ def test_stages_one_by_one_on_the_cube():
 
 
 def test_arrays_round_trip_matches_the_cli(shared, cli, tmp_path):
-    import meshio
-
+    meshio = need("meshio", "meshio")
     model = shared / "models" / "spot.obj"
     cli_out = tmp_path / "cli"
     subprocess.run([cli, "--quiet", "run", str(model), "-o", str(cli_out), "--no-html", "--no-png"],
@@ -133,7 +142,7 @@ def test_inside_out_solid_is_flipped_with_a_warning(shared):
     assert (vol > 0).all()
 
 
-def test_bad_arrays_and_options_raise():
+def test_bad_arrays_and_options_raise(tmp_path):
     V, F = stardec.read("builtin:cube")
     with pytest.raises(stardec.InvalidInput, match="vertex id"):
         stardec.tetrahedralize(V, F + len(V))
@@ -145,10 +154,14 @@ def test_bad_arrays_and_options_raise():
         stardec.guard(V, F, method="magic")
     with pytest.raises(TypeError, match="unknown option"):
         stardec.run("builtin:cube", colour="red")
-    with pytest.raises(stardec.ParseError):
+    with pytest.raises(stardec.FormatError, match="unknown extension"):
         stardec.read(Path(__file__))  # .py: not a mesh
-    with pytest.raises(stardec.Error):
-        stardec.read("/nonexistent/x.obj")
+    broken = tmp_path / "broken.obj"
+    broken.write_text("v 0 0 0\nv 1 0 0\nf 1 2 3\n")
+    with pytest.raises(stardec.ParseError, match="broken.obj"):
+        stardec.read(broken)
+    with pytest.raises(stardec.IoError):
+        stardec.read(tmp_path / "missing.obj")
 
 
 # --- batch on a 2-worker LocalCluster --------------------------------------------------------
@@ -164,7 +177,8 @@ def _strip(rec):
 
 
 def test_dask_batch_two_workers(shared, cli, tmp_path):
-    from distributed import Client, LocalCluster
+    distributed = need("distributed", "dask[distributed]")
+    Client, LocalCluster = distributed.Client, distributed.LocalCluster
 
     data = tmp_path / "models"
     data.mkdir()
