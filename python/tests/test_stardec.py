@@ -226,3 +226,67 @@ def test_batch_without_client_uses_local_processes(shared, tmp_path):
     assert [(r["name"], r["status"]) for r in recs] == [("cube_obj", "ok"),
                                                         ("open-bunny_obj", "error")]
     assert sorted(r["name"] for r in seen) == ["cube_obj", "open-bunny_obj"]
+
+
+def _kill_worker_running_a_task(client, killed, timeout=180.0):
+    """SIGKILL a worker process (not one in `killed`, the pids killed before) that has a task
+    processing; waits for one. Adds its pid to `killed`."""
+    import os
+    import signal
+    import time
+
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        busy = [w for w, tasks in client.processing().items() if tasks]
+        if busy:
+            try:
+                pids = client.run(os.getpid, workers=busy)
+            except Exception:  # a worker that died meanwhile
+                pids = {}
+            live = [p for p in pids.values() if p not in killed]
+            if live:
+                time.sleep(1.0)  # let the task start its work
+                for pid in live:
+                    os.kill(pid, signal.SIGKILL)
+                    killed.add(pid)
+                return
+        time.sleep(0.2)
+    pytest.fail("no task started on the cluster")
+
+
+def test_dask_batch_retries_once_on_a_lost_worker(shared, tmp_path):
+    import threading
+
+    distributed = need("distributed", "dask[distributed]")
+    model = shared / "models" / "spot.obj"
+    out = tmp_path / "out"
+    record = out / ".records" / "spot_obj.json"
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        def batch_in_background():
+            got = {}
+            th = threading.Thread(target=lambda: got.setdefault(
+                "recs", stardec.batch([model], out, client=client, **FAST)))
+            th.start()
+            return th, got
+
+        # One loss: the task runs again on the restarted worker and the model finishes.
+        killed = set()
+        th, got = batch_in_background()
+        _kill_worker_running_a_task(client, killed)
+        th.join(timeout=900)
+        assert got["recs"][0]["status"] == "ok", got
+        assert record.is_file()
+        # Two losses: recorded as a failure (the batch itself does not fail), with no record
+        # file, so that the next batch runs the model again.
+        record.unlink()
+        th, got = batch_in_background()
+        _kill_worker_running_a_task(client, killed)
+        _kill_worker_running_a_task(client, killed)
+        th.join(timeout=900)
+        rec = got["recs"][0]
+        assert rec["status"] == "error" and "task failed" in rec["error"], rec
+        assert not record.exists()
+        lines = (out / "batch-0-of-1.jsonl").read_text().splitlines()
+        assert [json.loads(x)["status"] for x in lines] == ["error"]
