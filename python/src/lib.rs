@@ -493,6 +493,9 @@ fn read<'py>(py: Python<'py>, path: &str) -> PyResult<Bound<'py, PyAny>> {
     Ok(t.into_pyobject(py)?.into_any())
 }
 
+/// A tet mesh as numpy arrays: `(V, T)`.
+type MeshArrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>);
+
 /// Validate a surface and tetrahedralize it (boundary preserved): `(V, T)`.
 #[pyfunction]
 #[pyo3(name = "tetrahedralize", signature = (v, f, opts=None, progress=None))]
@@ -502,7 +505,7 @@ fn tetrahedralize_surface<'py>(
     f: PyReadonlyArray2<'py, i64>,
     opts: Option<&Bound<'py, PyDict>>,
     progress: Option<&Bound<'py, PyAny>>,
-) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>)> {
+) -> PyResult<MeshArrays<'py>> {
     let (o, _) = parse_options(opts)?;
     let input = match input_from(&v, &f)? {
         s @ Input::Surface(_) => s,
