@@ -210,8 +210,26 @@ impl std::str::FromStr for GuardMethod {
     }
 }
 
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions {
+            tetrahedralize: Default::default(),
+            skeleton: Default::default(),
+            candidates: Default::default(),
+            repair: Default::default(),
+            visibility: Default::default(),
+            guard_method: Default::default(),
+            guard: Default::default(),
+            column_generation: Some(guard::ColgenOptions::default()),
+            decompose: Default::default(),
+            param: Default::default(),
+            until: None,
+        }
+    }
+}
+
 /// Options of every stage of [`run`].
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct RunOptions {
     pub tetrahedralize: tetrahedralize::Options,
     pub skeleton: skeleton::Options,
@@ -222,8 +240,8 @@ pub struct RunOptions {
     /// Options of the guard solver; `method` is set from `guard_method`.
     pub guard: guard::Options,
     /// Column generation before the guard solver (new candidates priced by the LP's duals,
-    /// [`guard::colgen`]); `None` (the library default): the fixed candidate set only. The
-    /// CLI's default, `--candidates generated`, sets [`guard::ColgenOptions::default`].
+    /// [`guard::colgen`]); default [`guard::ColgenOptions::default`] (the CLI's
+    /// `--candidates generated`); `None`: the fixed candidate set only.
     pub column_generation: Option<guard::ColgenOptions>,
     pub decompose: decompose::Options,
     pub param: param::Options,

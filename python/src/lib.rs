@@ -242,7 +242,14 @@ fn default_options(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
         },
     )?;
     d.set_item("time_limit", o.guard.time_limit)?;
-    d.set_item("candidates", candidate_source_name(o.candidates.source))?;
+    d.set_item(
+        "candidates",
+        if o.column_generation.is_some() {
+            "generated"
+        } else {
+            candidate_source_name(o.candidates.source)
+        },
+    )?;
     d.set_item("candidate_count", o.candidates.target_count)?;
     d.set_item("recentre_rounds", o.decompose.recentre_rounds)?;
     d.set_item("recentre_later_rounds", o.decompose.recentre_later_rounds)?;
@@ -340,13 +347,14 @@ fn parse_options(d: Option<&Bound<'_, PyDict>>) -> PyResult<(RunOptions, OutputO
         o.guard.time_limit = Some(tl);
     }
     if let Some(c) = opt::<String>(d, "candidates")? {
+        o.column_generation = (c == "generated").then(stardec::guard::ColgenOptions::default);
         o.candidates.source = match c.as_str() {
-            "skeleton" => skeleton::CandidateSource::Skeleton,
+            "generated" | "skeleton" => skeleton::CandidateSource::Skeleton,
             "tet-vertices" | "tet_vertices" => skeleton::CandidateSource::TetVertices,
             "both" => skeleton::CandidateSource::Both,
             other => {
                 return Err(raise(Error::Option(format!(
-                    "candidates must be skeleton, tet-vertices or both, got {other:?}"
+                    "candidates must be generated, skeleton, tet-vertices or both, got {other:?}"
                 ))))
             }
         };
