@@ -447,9 +447,11 @@ fn cheburashka_msh_part() -> (TetMesh, u32) {
     let mesh = stardec::io::read_tet_mesh(path).unwrap();
     let mut opts = RunOptions {
         until: Some(Stage::Decompose),
+        column_generation: None,
         ..Default::default()
     };
-    // The fixture is the part that this decomposition (guards as seeds, no unblocking) has.
+    // The fixture is the part that this decomposition (the skeleton candidates' guards as
+    // seeds, no unblocking) has.
     opts.decompose.unblock = false;
     opts.decompose.seed_candidates = 0;
     let run = pipeline::run(

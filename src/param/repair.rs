@@ -1089,8 +1089,11 @@ mod tests {
             path.display()
         );
         let mesh = crate::io::read_tet_mesh(path).unwrap();
+        // The part is found by its guard: pin the fixed skeleton candidates (the guards they
+        // give), so that guarding changes elsewhere do not move it.
         let opts = crate::pipeline::RunOptions {
             until: Some(crate::pipeline::Stage::Decompose),
+            column_generation: None,
             ..Default::default()
         };
         let run = crate::pipeline::run(
