@@ -145,10 +145,10 @@ struct PipelineArgs {
     /// Time limit for the exact guard solver, in seconds.
     #[arg(long, default_value_t = 60.0)]
     time_limit: f64,
-    /// Guard candidates: generated (the skeleton's, then interior points priced in by
-    /// column generation over the LP's duals), or a fixed set: skeleton, tet-vertices or
-    /// both.
-    #[arg(long, default_value = "generated")]
+    /// Guard candidates: a fixed set, skeleton (default), tet-vertices or both; or generated
+    /// (the skeleton's, then interior points priced in by column generation over the LP's
+    /// duals: fewer guards, but not yet fewer parts everywhere, at 2-10x the guarding time).
+    #[arg(long, default_value = "skeleton")]
     candidates: String,
     /// Wanted number of skeleton candidates.
     #[arg(long, default_value_t = 1000)]

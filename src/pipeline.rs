@@ -220,7 +220,7 @@ impl Default for RunOptions {
             visibility: Default::default(),
             guard_method: Default::default(),
             guard: Default::default(),
-            column_generation: Some(guard::ColgenOptions::default()),
+            column_generation: None,
             decompose: Default::default(),
             param: Default::default(),
             until: None,
@@ -240,8 +240,9 @@ pub struct RunOptions {
     /// Options of the guard solver; `method` is set from `guard_method`.
     pub guard: guard::Options,
     /// Column generation before the guard solver (new candidates priced by the LP's duals,
-    /// [`guard::colgen`]); default [`guard::ColgenOptions::default`] (the CLI's
-    /// `--candidates generated`); `None`: the fixed candidate set only.
+    /// [`guard::colgen`]; the CLI's `--candidates generated`); default `None`: the fixed
+    /// candidate set only (fewer guards do not yet grow into fewer parts everywhere: the
+    /// torus-cone demo goes from 6 guards and 26 parts to 5 and 62).
     pub column_generation: Option<guard::ColgenOptions>,
     pub decompose: decompose::Options,
     pub param: param::Options,
