@@ -152,16 +152,17 @@ pub struct Options {
     /// Seed the first growth with the fewest candidates whose reaches cover the tets
     /// (module `seeds`): the input guards and interior points of this many tets spread over
     /// the mesh are the candidates (default 0: the input guards seed it, as in the paper).
-    /// Measured on the 12 shared inputs (8 models, 4 tet meshes; input → cover seeds): with
-    /// 2000, 319 → 228 parts (models 246 → 180: rocker-arm 19 → 15, bunny 23 → 15, spot
-    /// 20 → 10, armadillo 83 → 68, homer 40 → 27, fandisk 15 → 1; only cheburashka 20 → 21
-    /// worse), the decomposition taking 1.1–3.9× as long (choosing the seeds 2–21 s); with
-    /// 400, 319 → 294 parts, erratic (horse 26 → 31, rocker-arm.mesh 20 → 27), seeds 0.7–12 s.
-    /// Off by default for its cost: on the demo's torus-cone (188k tets), 2000 candidates
-    /// took the decomposition from 6.9 s and 257 MiB to 23.5 s and 1.3 GiB (26 → 17 parts).
-    /// The cover's size is recorded as a lower bound (`Stats::seed_lower_bound`).
+    /// Fewer parts on some inputs, more on others, at several times the decomposition's time
+    /// (measured per input by `benches/decompose.rs`); the cover's size is recorded as a lower
+    /// bound (`Stats::seed_lower_bound`).
     #[serde(default = "seed_pool")]
     pub seed_candidates: usize,
+    /// Work budget of seeding by cover: the candidates' reaches are computed (in an order
+    /// whose every prefix is spread over the mesh) until their tets add up to this many
+    /// times the mesh's tets (default 300), so the cost stays a bounded multiple of one
+    /// growth where every candidate reaches most of the solid.
+    #[serde(default = "seed_work")]
+    pub seed_work: f64,
     /// Before anything else, cut the tets along the shadow planes of every input guard, each
     /// guard within the input tets nearest to it among the guards (module `shadow`;
     /// experimental, default false: so far it gives more parts, not fewer, and a leftover
@@ -201,6 +202,10 @@ fn seed_pool() -> usize {
     0
 }
 
+fn seed_work() -> f64 {
+    300.0
+}
+
 fn yes() -> bool {
     true
 }
@@ -227,6 +232,7 @@ impl Default for Options {
             absorb: true,
             relabel: true,
             seed_candidates: seed_pool(),
+            seed_work: seed_work(),
             shadow_cut: false,
             max_tet_growth: two(),
             interface_cuts: true,
@@ -1055,6 +1061,7 @@ fn seed_by_cover(
         region,
         &input_reaches,
         opts.seed_candidates,
+        opts.seed_work,
         opts.rule,
         opts.strict,
     )?

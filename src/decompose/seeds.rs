@@ -24,25 +24,12 @@
 //! Delaunay meshes have no such cycles, refined ones can), and a part may contain such a
 //! cycle, so on those meshes the bound is only indicative.
 //!
-//! Measured with 2000 candidates on the 8 shared models and the 4 shared tet meshes (input
-//! seeds → cover seeds): 319 → 228 parts, every input but cheburashka (20 → 21) better or
-//! equal (rocker-arm 19 → 15, bunny 23 → 15, spot 20 → 10, armadillo 83 → 68, homer 40 → 27,
-//! cheburashka.msh 31 → 17, fandisk 15 → 1); every cover proven minimum (armadillo 44 seeds
-//! for 34 guards, bunny 9 for 6, horse 21 for 17, rocker-arm 7 for 6); the decomposition takes
-//! 1.1–3.9× as long, choosing the seeds 2–21 s (recentring gets cheaper from better seeds).
-//!
-//! Measured with 400 candidates on the 8 shared models and the 4 shared tet meshes (input
-//! seeds → cover seeds; `Options::seed_candidates`): the tets the first growth leaves go
-//! down on all but spot.node (horse 33,479 → 1,365, cheburashka.msh 28,214 → 361, fandisk
-//! 16,653 → 0; spot.node 3,618 → 3,656), fandisk and fandisk.vtk decompose into a single part (15 → 1,
-//! 8 → 1), homer 40 → 30, cheburashka.msh 31 → 22, spot 20 → 16. But after recentring and
-//! the global rounds the part count is as erratic as elsewhere: cheburashka 20 → 26, horse
-//! 26 → 31, rocker-arm.mesh 20 → 27; 319 → 294 parts over the 12 inputs. The covers (all
-//! proven minimum): armadillo 50 seeds for 34 input guards, bunny 10 for 6, horse 24 for 17,
-//! rocker-arm 9 for 6, fandisk 1 for 2; the 400 reaches took 0.7–11.9 s (fandisk, where each
-//! candidate reaches most of the mesh, is the slowest). It is off by default for its cost in
-//! time and memory (the cover's matrix): on the demo's torus-cone (188k tets) 2000
-//! candidates took the decomposition from 6.9 s and 257 MiB to 23.5 s and 1.3 GiB.
+//! The candidates' reaches are computed in an order whose every prefix is spread over the
+//! mesh, until their tets add up to a work budget (`Options::seed_work` × the mesh's tets): where
+//! every candidate reaches most of the solid, fewer candidates are evaluated, so the cost stays
+//! a bounded multiple of one growth. Whether the cover's seeds give fewer parts than the input
+//! guards depends on the input (the decompose bench measures both, `benches/RESULTS.md`), hence
+//! off by default.
 //!
 //! Guarantees: the seeds are points strictly inside the solid (input guards, or strictly
 //! inside a tet), and every coverable tet is in the reach of a seed. The cover is minimum
@@ -50,12 +37,11 @@
 //! rows and columns are built in index order; HiGHS is deterministic unless its time limit
 //! stops it (then the status says so).
 //!
-//! Cost: one reach per candidate (the growth's flood without building its graph,
-//! `dependency::reach`: O(reach) exact tests each, in parallel; they dominate), a transpose
-//! and a sort of the rows (O(nnz log)), and the cover solve, usually well under a second after
-//! the row merging. Without the graph the reaches cost about a quarter less (fandisk.vtk
-//! 1.49 → 1.20 s for the seeds, homer 4.36 → 3.62 s, on a noisy machine); on fandisk.obj,
-//! where every candidate reaches most of its 113k tets, the 400 reaches still take 10.6 s.
+//! Cost: one reach per evaluated candidate (the growth's flood without building its graph,
+//! `dependency::reach`: O(reach) exact tests each, in parallel; they dominate, bounded by the
+//! work budget), a partition refinement of the tets by the candidates reaching them (memory
+//! O(tets + distinct rows' entries)), and the cover solve, usually well under a second after
+//! the row merging.
 
 use super::dependency::{self, Context, Region, Rule};
 use crate::error::Result;
@@ -98,12 +84,15 @@ pub(crate) fn cover(
     region: &Region,
     input_reaches: &[Vec<u32>],
     pool: usize,
+    work: f64,
     rule: Rule,
     strict: bool,
 ) -> Result<Option<SeedCover>> {
-    let pool_points: Vec<Candidate> = super::leftovers::spread(region.tets, pool)
+    let spread = super::leftovers::spread(region.tets, pool);
+    let mut pool_points: Vec<Candidate> = prefix_spread_order(spread.len())
         .into_iter()
-        .filter_map(|t| {
+        .filter_map(|i| {
+            let t = spread[i];
             super::leftovers::interior_point(ctx.mesh, t as usize).map(|p| Candidate {
                 point: p,
                 roots: vec![t],
@@ -118,16 +107,27 @@ pub(crate) fn cover(
         classes.refine(c as u32, r);
     }
     let first_pool = input_reaches.len();
-    let n_candidates = first_pool + pool_points.len();
+    // The reaches stop once their tets add up to `work` × the region's tets (checked after
+    // each chunk, so the candidates evaluated do not depend on the thread count).
+    let budget = work * region.tets.len() as f64;
+    let mut spent = 0.0f64;
+    let mut evaluated = 0usize;
     for (i, chunk) in pool_points.chunks(CHUNK).enumerate() {
+        if spent >= budget {
+            break;
+        }
         let rs: Vec<Vec<u32>> = chunk
             .par_iter()
             .map(|c| dependency::reach(ctx, region, &c.point, &c.roots, rule, strict))
             .collect();
         for (j, r) in rs.iter().enumerate() {
             classes.refine((first_pool + i * CHUNK + j) as u32, r);
+            spent += r.len() as f64;
         }
+        evaluated += chunk.len();
     }
+    pool_points.truncate(evaluated);
+    let n_candidates = first_pool + pool_points.len();
     let uncoverable = region
         .tets
         .iter()
@@ -171,6 +171,31 @@ pub(crate) fn cover(
         status: gs.status,
         uncoverable,
     }))
+}
+
+/// An order of `0..n` whose every prefix is spread over the range: bit-reversed positions
+/// (0, n/2, n/4, 3n/4, …), each index once.
+fn prefix_spread_order(n: usize) -> Vec<usize> {
+    if n == 0 {
+        return Vec::new();
+    }
+    let bits = usize::BITS - (n - 1).leading_zeros();
+    let mut seen = vec![false; n];
+    let mut order = Vec::with_capacity(n);
+    for k in 0..(1usize << bits) {
+        let r = if bits == 0 {
+            0
+        } else {
+            k.reverse_bits() >> (usize::BITS - bits)
+        };
+        let i = r * n >> bits;
+        if !seen[i] {
+            seen[i] = true;
+            order.push(i);
+        }
+    }
+    order.extend((0..n).filter(|&i| !seen[i]));
+    order
 }
 
 /// Seconds the cover's 0/1 program may take (then the best cover so far is used).
@@ -252,6 +277,30 @@ mod tests {
     /// The refinement's classes are exactly the distinct non-empty candidate lists of the
     /// tets (what a per-tet list would give), each tet in the class of its own list, on
     /// pseudo-random reaches (some covering everything, some nothing, some one tet).
+    /// Every index once, and every prefix of 2^k spread: the prefix is `⌊m n / 2^k⌋` for
+    /// `m < 2^k`, so `⌈i 2^k / n⌉` takes each value below 2^k once.
+    #[test]
+    fn prefix_spread_order_is_a_spread_permutation() {
+        for n in [0usize, 1, 2, 3, 7, 64, 100, 2000] {
+            let o = prefix_spread_order(n);
+            let mut sorted = o.clone();
+            sorted.sort_unstable();
+            assert_eq!(sorted, (0..n).collect::<Vec<_>>(), "n = {n}");
+            let mut k = 1;
+            while 2 * k <= n {
+                let mut bins = vec![0usize; k];
+                for &i in &o[..k] {
+                    bins[(i * k).div_ceil(n)] += 1;
+                }
+                assert!(
+                    bins.iter().all(|&b| b == 1),
+                    "n = {n}, prefix {k}: {bins:?}"
+                );
+                k *= 2;
+            }
+        }
+    }
+
     #[test]
     fn refinement_classes_are_the_distinct_candidate_lists() {
         let n = 60usize;
