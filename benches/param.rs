@@ -219,7 +219,7 @@ fn main() {
                 if k & 4 == 0 { -1.0 } else { 0.0 },
             ];
             let hi = [lo[0] + 1.0, lo[1] + 1.0, lo[2] + 1.0];
-            let mesh = grid::kuhn_grid([14; 3], lo, hi, |_| true);
+            let mesh = stardec::shapes::kuhn_grid([14; 3], lo, hi, |_| true);
             let c = [lo[0] + 0.5, lo[1] + 0.5, lo[2] + 0.5];
             let g = grid::vertex_at(&mesh, &c).expect("octant centre vertex");
             (mesh, g)

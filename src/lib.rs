@@ -18,6 +18,8 @@ pub mod error;
 pub mod geometry;
 pub mod guard;
 pub mod io;
+pub mod kernel;
+pub mod lp;
 pub mod math;
 pub mod memory;
 pub mod mesh;

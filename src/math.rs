@@ -122,11 +122,23 @@ pub fn tri_normal(a: &Point, b: &Point, c: &Point) -> Point {
     cross(&sub(b, a), &sub(c, a))
 }
 
+/// The Euclidean length `|a|`.
+#[inline]
+pub fn norm(a: &Point) -> f64 {
+    dot(a, a).sqrt()
+}
+
 /// `a / |a|`, or `None` when `|a|` is zero or not finite.
 #[inline]
 pub fn normalize(a: &Point) -> Option<Point> {
     let l = dot(a, a).sqrt();
     (l > 0.0 && l.is_finite()).then(|| [a[0] / l, a[1] / l, a[2] / l])
+}
+
+/// `a / |a|`, or `fallback` when `a` has no direction ([`normalize`] is `None`).
+#[inline]
+pub fn normalize_or(a: &Point, fallback: Point) -> Point {
+    normalize(a).unwrap_or(fallback)
 }
 
 /// `a + t (b − a)`.
@@ -139,10 +151,18 @@ pub fn lerp(a: &Point, b: &Point, t: f64) -> Point {
     ]
 }
 
+/// `(b − a) · ((c − a) × (d − a))`: six times the floating-point signed volume of the tet
+/// `(a, b, c, d)`, the value whose sign `orient3d` decides exactly (for measurement and
+/// proposals, never decisions).
+#[inline]
+pub fn tet_det(a: &Point, b: &Point, c: &Point, d: &Point) -> f64 {
+    dot(&sub(b, a), &tri_normal(a, c, d))
+}
+
 /// Floating-point signed volume of the tet `(a, b, c, d)` (for measurement, never decisions).
 #[inline]
 pub fn tet_volume(a: &Point, b: &Point, c: &Point, d: &Point) -> f64 {
-    dot(&sub(b, a), &tri_normal(a, c, d)) / 6.0
+    tet_det(a, b, c, d) / 6.0
 }
 
 /// Area of a triangle given by its corners. Measurement only.

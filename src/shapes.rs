@@ -28,10 +28,10 @@
 
 use crate::error::{Error, Result};
 use crate::math::{Point, TET_FACES};
-use crate::mesh::Surface;
+use crate::mesh::{Surface, TetMesh};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 
 /// Known answers for a built-in shape.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -284,36 +284,91 @@ pub fn scale_family() -> Vec<ScaleCase> {
     .collect()
 }
 
-/// Kuhn tets of the unit cube, as corner ids (bit 0 = x, bit 1 = y, bit 2 = z), each
-/// positively oriented.
-fn kuhn_tets() -> [[usize; 4]; 6] {
-    let perms = [
-        [0, 1, 2],
-        [0, 2, 1],
-        [1, 0, 2],
-        [1, 2, 0],
-        [2, 0, 1],
-        [2, 1, 0],
-    ];
-    let corner =
-        |c: usize| -> [i64; 3] { [(c & 1) as i64, ((c >> 1) & 1) as i64, (c >> 2) as i64] };
-    let mut out = [[0usize; 4]; 6];
-    for (k, p) in perms.iter().enumerate() {
-        let a = 1usize << p[0];
-        let b = a | (1 << p[1]);
-        let mut t = [0, a, b, 7];
-        // Integer determinant decides the orientation exactly.
-        let (o, x, y, z) = (corner(t[0]), corner(t[1]), corner(t[2]), corner(t[3]));
-        let d = |u: [i64; 3]| [u[0] - o[0], u[1] - o[1], u[2] - o[2]];
-        let (x, y, z) = (d(x), d(y), d(z));
-        let det = x[0] * (y[1] * z[2] - y[2] * z[1]) - x[1] * (y[0] * z[2] - y[2] * z[0])
-            + x[2] * (y[0] * z[1] - y[1] * z[0]);
-        if det < 0 {
-            t.swap(2, 3);
+/// The six Kuhn (Freudenthal) tets of the unit cube around its main diagonal `0–7`, as corner
+/// ids (bit 0 = x, bit 1 = y, bit 2 = z), each positively oriented: for the axis order
+/// `(p0, p1, p2)` (lexicographic), the tet `0, e_p0, e_p0 + e_p1, 7`, its last two corners
+/// swapped for an odd order. Identical in every cube, so a grid of them is conforming.
+pub const KUHN_TETS: [[usize; 4]; 6] = [
+    [0, 1, 3, 7],
+    [0, 1, 7, 5],
+    [0, 2, 7, 3],
+    [0, 2, 6, 7],
+    [0, 4, 5, 7],
+    [0, 4, 7, 6],
+];
+
+/// Tet mesh of the unit cubes `cells` (integer min corners, in the order given, each once),
+/// each split into the six [`KUHN_TETS`]: conforming, positively oriented for a `coord` that
+/// preserves orientation. Vertices are the cube corners used, at `coord(corner)`, numbered in
+/// grid order: x fastest when `x_fastest`, else x slowest (lexicographic).
+///
+/// Cost: O(cells · log cells).
+pub fn kuhn_mesh(
+    cells: &[[i64; 3]],
+    x_fastest: bool,
+    coord: impl Fn([i64; 3]) -> Point,
+) -> TetMesh {
+    let key = |c: [i64; 3]| if x_fastest { [c[2], c[1], c[0]] } else { c };
+    let corner = |c: &[i64; 3], b: usize| {
+        [
+            c[0] + (b & 1) as i64,
+            c[1] + ((b >> 1) & 1) as i64,
+            c[2] + (b >> 2) as i64,
+        ]
+    };
+    let mut ids: BTreeMap<[i64; 3], u32> = BTreeMap::new();
+    for c in cells {
+        for b in 0..8 {
+            ids.insert(key(corner(c, b)), 0);
         }
-        out[k] = t;
     }
-    out
+    let mut positions = Vec::with_capacity(ids.len());
+    for (k, id) in ids.iter_mut() {
+        *id = positions.len() as u32;
+        positions.push(coord(key(*k)));
+    }
+    let tets = cells
+        .iter()
+        .flat_map(|c| KUHN_TETS.map(|t| t.map(|b| ids[&key(corner(c, b))])))
+        .collect();
+    TetMesh {
+        positions,
+        tets,
+        labels: None,
+    }
+}
+
+/// Kuhn grid of `n[0]×n[1]×n[2]` cells over the box `[lo, hi]` ([`kuhn_mesh`]), keeping cells
+/// whose centre satisfies `keep`. Cells in grid order and vertices numbered in grid order
+/// (x fastest), unused ones dropped.
+pub fn kuhn_grid(n: [usize; 3], lo: Point, hi: Point, keep: impl Fn(&Point) -> bool) -> TetMesh {
+    let h = [
+        (hi[0] - lo[0]) / n[0] as f64,
+        (hi[1] - lo[1]) / n[1] as f64,
+        (hi[2] - lo[2]) / n[2] as f64,
+    ];
+    let mut cells = Vec::new();
+    for k in 0..n[2] {
+        for j in 0..n[1] {
+            for i in 0..n[0] {
+                let c = [
+                    lo[0] + h[0] * (i as f64 + 0.5),
+                    lo[1] + h[1] * (j as f64 + 0.5),
+                    lo[2] + h[2] * (k as f64 + 0.5),
+                ];
+                if keep(&c) {
+                    cells.push([i as i64, j as i64, k as i64]);
+                }
+            }
+        }
+    }
+    kuhn_mesh(&cells, true, |v| {
+        [
+            lo[0] + h[0] * v[0] as f64,
+            lo[1] + h[1] * v[1] as f64,
+            lo[2] + h[2] * v[2] as f64,
+        ]
+    })
 }
 
 /// Parity of a permutation of `0..4` (true = even).
@@ -356,7 +411,6 @@ where
         .map(|g| f(&pos(g)))
         .collect();
     let inside = |g: usize| values[g] < 0.0;
-    let kuhn = kuhn_tets();
 
     let mut surface = Surface::default();
     let mut vertex_of: HashMap<(usize, usize), u32> = HashMap::new();
@@ -381,7 +435,7 @@ where
                 if n_in == 0 || n_in == 8 {
                     continue;
                 }
-                for kt in &kuhn {
+                for kt in &KUHN_TETS {
                     let g: [usize; 4] = kt.map(|c| cube[c]);
                     let ins: Vec<usize> = (0..4).filter(|&l| inside(g[l])).collect();
                     let outs: Vec<usize> = (0..4).filter(|&l| !inside(g[l])).collect();
@@ -436,7 +490,7 @@ mod tests {
 
     #[test]
     fn kuhn_tets_tile_the_cube_positively() {
-        let t = kuhn_tets();
+        let t = KUHN_TETS;
         // Six tets of volume 1/6 each, all containing the main diagonal 0–7.
         for tet in &t {
             assert!(tet.contains(&0) && tet.contains(&7));
@@ -445,6 +499,27 @@ mod tests {
         all.sort();
         all.dedup();
         assert_eq!(all.len(), 6);
+        // Positively oriented, as the axis-order construction of the doc gives them.
+        let corner = |c: usize| [(c & 1) as f64, ((c >> 1) & 1) as f64, (c >> 2) as f64];
+        let perms = [
+            [0, 1, 2],
+            [0, 2, 1],
+            [1, 0, 2],
+            [1, 2, 0],
+            [2, 0, 1],
+            [2, 1, 0],
+        ];
+        for (tet, p) in t.iter().zip(perms) {
+            let c = tet.map(corner);
+            let s = crate::geometry::predicates::orient3d(&c[0], &c[1], &c[2], &c[3]);
+            assert_eq!(s, crate::geometry::predicates::Sign::Positive, "{tet:?}");
+            let (a, b) = (1 << p[0], (1 << p[0]) | (1 << p[1]));
+            let mut want = [0, a, b, 7];
+            if !is_even([0, p[0] + 1, p[1] + 1, p[2] + 1]) {
+                want.swap(2, 3);
+            }
+            assert_eq!(*tet, want);
+        }
     }
 
     #[test]

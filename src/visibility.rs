@@ -48,7 +48,7 @@ use crate::geometry::bvh::SegmentRay;
 use crate::geometry::locate::{Location, SolidLocator};
 use crate::geometry::predicates::{orient3d, orient3d_from_differences, PlaneFilter, Sign};
 use crate::geometry::segment;
-use crate::math::{cross, dot, sub, Aabb, Csr, Point};
+use crate::math::{dot, sub, tri_normal, Aabb, Csr, Point};
 use crate::mesh::Surface;
 use crate::progress::Progress;
 use rayon::prelude::*;
@@ -297,7 +297,7 @@ impl Scene {
             if self.blocks(t, p, q, None, None) {
                 let tri = &self.triangles[t as usize];
                 let [a, b, c] = tri.map(|v| self.positions[v as usize]);
-                let n = cross(&sub(&b, &a), &sub(&c, &a));
+                let n = tri_normal(&a, &b, &c);
                 let (sp, sq) = (dot(&n, &sub(p, &a)), dot(&n, &sub(q, &a)));
                 let s = if sp != sq { sp / (sp - sq) } else { 0.0 };
                 hits.push((

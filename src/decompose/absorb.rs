@@ -36,10 +36,11 @@
 
 use super::certify::face_sign;
 use super::insert::MeshEditor;
-use super::kernel;
 use crate::error::Result;
 use crate::geometry::predicates::{orient3d, Sign};
-use crate::mesh::{cross, dot, sub, Point, NONE, TET_FACES};
+use crate::kernel;
+use crate::math::tet_det;
+use crate::mesh::{Point, NONE, TET_FACES};
 
 /// LPs tried per leftover tet and pass (labellings beyond the first few rarely succeed).
 pub(crate) const MAX_LPS: usize = 24;
@@ -100,7 +101,7 @@ impl Requirement {
             };
             // orient3d(a, b, c, d) = (b − a) · ((c − a) × (d − a)).
             let a = &f[0];
-            dot(&sub(&f[1], a), &cross(&sub(&f[2], a), &sub(&d, a)))
+            tet_det(a, &f[1], &f[2], &d)
         };
         let d0 = det(&[0.0, 0.0, 0.0]);
         let n = [

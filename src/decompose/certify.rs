@@ -11,7 +11,7 @@
 //!
 //! For every part the certificate records: the number of tets; the face-connected components
 //! (union-find over the interior faces of the part); every outward boundary face checked with
-//! exact [`orient3d`] (how many have the guard on their plane, how many strictly outside —
+//! exact [`orient3d`](crate::geometry::predicates::orient3d) (how many have the guard on their plane, how many strictly outside —
 //! a violation — and the first violating `(tet, face)`); whether the guard lies in a closed
 //! tet of the part (exact location); optionally the same test for a centre point (strictly
 //! inside every boundary face and inside the part).
@@ -20,9 +20,9 @@
 //! exact tests over the n tets, parallel over tets and deterministic (counts are sums, the
 //! first violation is the smallest).
 
-use super::insert::closed_tet_mask;
 use crate::error::{Error, Result};
-use crate::geometry::predicates::{orient3d, Sign};
+use crate::geometry::predicates::Sign;
+use crate::kernel::{self, point_in_tets};
 use crate::mesh::{validate, Point, TetMesh, NONE};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -135,33 +135,7 @@ impl Counts {
 
 #[inline]
 pub(crate) fn face_sign(mesh: &TetMesh, t: usize, i: usize, p: &Point) -> Sign {
-    let f = mesh.face(t, i);
-    orient3d(
-        &mesh.positions[f[0] as usize],
-        &mesh.positions[f[1] as usize],
-        &mesh.positions[f[2] as usize],
-        p,
-    )
-}
-
-#[inline]
-fn in_box(mesh: &TetMesh, t: usize, p: &Point) -> bool {
-    let c = mesh.corners(t);
-    (0..3).all(|k| {
-        let lo = c[0][k].min(c[1][k]).min(c[2][k]).min(c[3][k]);
-        let hi = c[0][k].max(c[1][k]).max(c[2][k]).max(c[3][k]);
-        lo <= p[k] && p[k] <= hi
-    })
-}
-
-/// Whether `p` lies in a closed tet among `tets`.
-pub(crate) fn point_in_tets(
-    mesh: &TetMesh,
-    tets: impl IntoIterator<Item = u32>,
-    p: &Point,
-) -> bool {
-    tets.into_iter()
-        .any(|t| in_box(mesh, t as usize, p) && closed_tet_mask(mesh, t as usize, p).is_some())
+    kernel::side(&mesh.positions, &mesh.face(t, i), p)
 }
 
 /// Certificates of all parts `0..guards.len()` given the face adjacency. Tets with part
@@ -322,18 +296,6 @@ pub(crate) fn boundary_faces(
         }
     }
     out
-}
-
-/// `p` strictly on the inner side of every face of `faces`.
-pub(crate) fn strictly_inside_faces(mesh: &TetMesh, faces: &[[u32; 3]], p: &Point) -> bool {
-    faces.par_iter().all(|f| {
-        orient3d(
-            &mesh.positions[f[0] as usize],
-            &mesh.positions[f[1] as usize],
-            &mesh.positions[f[2] as usize],
-            p,
-        ) == Sign::Negative
-    })
 }
 
 /// Repair part `part` (tets `tets`, ascending) for guard `g`: remove tets until the rest is

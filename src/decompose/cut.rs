@@ -25,7 +25,8 @@
 //! tests; per plane, one exact side test per vertex of the region's tets. No global rebuild.
 
 use crate::geometry::predicates::{orient3d, Sign};
-use crate::mesh::{cross, dot, sub, Point, TetMesh, NONE};
+use crate::math::{dot, sub, tri_normal};
+use crate::mesh::{Point, TetMesh, NONE};
 use std::collections::HashSet;
 
 /// An oriented plane through three points; the side of `x` is `orient3d(a, b, c, x)` (exact).
@@ -46,7 +47,7 @@ impl Plane {
     /// Where the plane meets the segment `u → w` (floating point, rounded), for `u` and `w`
     /// strictly on opposite sides.
     fn crossing(&self, u: &Point, w: &Point) -> Point {
-        let n = cross(&sub(&self.b, &self.a), &sub(&self.c, &self.a));
+        let n = tri_normal(&self.a, &self.b, &self.c);
         let su = dot(&n, &sub(u, &self.a));
         let sw = dot(&n, &sub(w, &self.a));
         let denom = su - sw;
@@ -339,7 +340,7 @@ impl Cutter {
 pub(crate) mod tests {
     use super::*;
     use crate::mesh::tet_volume;
-    use crate::param::grid::kuhn_grid;
+    use crate::shapes::kuhn_grid;
     use proptest::prelude::*;
 
     fn cutter(n: usize) -> Cutter {

@@ -765,7 +765,7 @@ mod tests {
     #[test]
     fn reach_is_the_alive_set_of_the_dag() {
         use crate::decompose::insert::MeshEditor;
-        let m = crate::param::grid::kuhn_grid([6, 6, 1], [0.0; 3], [6.0, 6.0, 1.0], |c| {
+        let m = crate::shapes::kuhn_grid([6, 6, 1], [0.0; 3], [6.0, 6.0, 1.0], |c| {
             c[0] < 2.0 || c[1] < 2.0
         });
         let ed = MeshEditor::new(&m, m.adjacency().unwrap().neighbors);

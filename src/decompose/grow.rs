@@ -579,7 +579,7 @@ mod tests {
     use super::*;
     use crate::decompose::dependency::{self, Context, Rule};
     use crate::decompose::insert::MeshEditor;
-    use crate::param::grid::kuhn_grid;
+    use crate::shapes::kuhn_grid;
 
     /// An L-shaped block guarded from the tip of one arm: the far end of the other arm is out
     /// of reach. `grow_below` gives up exactly when the growth would leave `bound` or more

@@ -13,10 +13,10 @@
 //! Cost: per tried pair O(size of the union) exact tests plus one LP (as many pairs at once
 //! as there are threads); O(n) to rebuild the part adjacency after each merge.
 
-use super::certify::{boundary_faces, strictly_inside_faces};
+use super::certify::boundary_faces;
 use super::insert::MeshEditor;
-use super::kernel::verified_centre;
 use crate::error::Result;
+use crate::kernel::{strictly_inside, verified_centre};
 use crate::mesh::{Point, NONE};
 use rayon::prelude::*;
 use std::collections::{BTreeMap, HashSet};
@@ -116,9 +116,9 @@ pub(crate) fn merge_parts(
             let faces = boundary_faces(&ed.mesh, &ed.neighbors, &union, |t| {
                 col[t as usize] == a || col[t as usize] == b
             });
-            if strictly_inside_faces(&ed.mesh, &faces, &guards[big as usize]) {
+            if strictly_inside(&ed.mesh.positions, &faces, &guards[big as usize]) {
                 Some(NewGuard::Keep(big))
-            } else if strictly_inside_faces(&ed.mesh, &faces, &guards[small as usize]) {
+            } else if strictly_inside(&ed.mesh.positions, &faces, &guards[small as usize]) {
                 Some(NewGuard::Keep(small))
             } else if use_lp {
                 verified_centre(&ed.mesh, &faces, &union).map(|(c, r)| NewGuard::Insert(c, r))

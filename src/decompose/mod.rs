@@ -71,7 +71,6 @@ pub mod cut;
 mod dependency;
 mod grow;
 pub mod insert;
-pub(crate) mod kernel;
 mod leftovers;
 mod merge;
 mod relabel;
@@ -84,6 +83,7 @@ pub use grow::Priority;
 
 use crate::error::{Error, Result};
 use crate::geometry::predicates::{orient3d, Sign};
+use crate::kernel;
 use crate::mesh::{pairwise_sum, tet_volume, triangle_area, validate, Csr, Point, TetMesh, NONE};
 use crate::progress::Progress;
 use dependency::{Context, Region};

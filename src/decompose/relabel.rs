@@ -478,9 +478,7 @@ fn solve(
             exclusion_rows(&mut pb, &col[m], &col[k], |b, a| separated(a, b));
         }
     }
-    let solved = crate::guard::ilp::solve_with_threads(|| {
-        let mut model = pb.clone().try_optimise(Sense::Minimise).ok()?;
-        model.make_quiet();
+    let solved = crate::lp::solve_rows(&pb, Sense::Minimise, |model| {
         model.try_set_option("random_seed", 0).ok()?;
         model.try_set_option("mip_max_nodes", MAX_NODES).ok()?;
         // Any labelling will do (the objective only prefers fewer changes): stop at the first.
@@ -490,7 +488,7 @@ fn solve(
         // the MIPs of rocker-arm, horse, armadillo and bunny 1.20 → 0.93 s). Before arc
         // consistency presolve paid off, without its probing rule.
         model.try_set_option("presolve", "off").ok()?;
-        Some(model)
+        Some(())
     })
     .ok_or_else(|| Error::stage("decompose", "HiGHS relabelling MIP failed"))?;
     match solved.status() {
@@ -793,7 +791,7 @@ mod tests {
     use super::*;
     use crate::decompose::{absorb, certify};
     use crate::mesh::{Point, TetMesh};
-    use crate::param::grid::kuhn_grid;
+    use crate::shapes::kuhn_grid;
 
     fn centroid(m: &TetMesh, t: usize) -> Point {
         let c = m.corners(t);

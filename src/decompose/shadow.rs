@@ -30,7 +30,8 @@
 
 use super::cut::{CutReport, Cutter, Plane};
 use crate::geometry::predicates::{orient3d, Sign};
-use crate::mesh::{cross, dot, sub, Point, NONE};
+use crate::math::{dot, sub, tri_normal};
+use crate::mesh::{Point, NONE};
 use crate::visibility::Scene;
 use std::collections::{BTreeMap, HashMap, VecDeque};
 
@@ -185,7 +186,7 @@ pub fn cut_shadows_within(
         }
         // q = g moved towards the shadow side, normal to the plane (a, b, g), by the same
         // distance for every edge of this guard: edges on one line then give one plane.
-        let n = cross(&sub(&pb, &pa), &sub(g, &pa));
+        let n = tri_normal(&pa, &pb, g);
         let nl = dot(&n, &n).sqrt();
         if nl == 0.0 || !nl.is_finite() {
             report.skipped_planes += 1;
@@ -268,7 +269,7 @@ fn wedge_region(
     landings: &[u32],
 ) -> Vec<u32> {
     let (pa, pb, q) = (plane.a, plane.b, plane.c);
-    let n = cross(&sub(&pb, &pa), &sub(&q, &pa));
+    let n = tri_normal(&pa, &pb, &q);
     let scale =
         dot(&sub(&pb, &pa), &sub(&pb, &pa)).sqrt() / dot(&n, &n).sqrt().max(f64::MIN_POSITIVE);
     let off = |p: &Point| {
@@ -382,7 +383,7 @@ fn wedge_region(
 mod tests {
     use super::*;
     use crate::mesh::tet_volume;
-    use crate::param::grid::kuhn_grid;
+    use crate::shapes::kuhn_grid;
 
     fn volume(m: &crate::mesh::TetMesh, tets: &[u32]) -> f64 {
         tets.iter()

@@ -17,7 +17,7 @@
 //!   arms meeting at a junction are both seen;
 //! - *patch kernels*: the Chebyshev centre of the inner half-spaces of the boundary faces
 //!   around the most weighted vertices (rings of several sizes), by the decomposition's kernel
-//!   LP ([`crate::decompose::kernel::chebyshev_centre`]); pulled toward a column that sees
+//!   LP ([`crate::kernel::chebyshev_centre`]); pulled toward a column that sees
 //!   the vertex when it falls outside.
 //!
 //! Rounds stop when nothing prices out, at `rounds`, or when the evaluation budget (a count
@@ -37,10 +37,10 @@
 //! kernels, one small LP; the budget caps the evaluations at `budget_per_candidate` × the
 //! initial column count.
 
-use crate::decompose::kernel::chebyshev_centre;
 use crate::error::{Error, Result};
 use crate::geometry::locate::Location;
 use crate::guard::{ilp, Block};
+use crate::kernel::chebyshev_centre;
 use crate::math::{sub, Aabb, Point};
 use crate::mesh::{Surface, TetMesh};
 use crate::progress::Progress;

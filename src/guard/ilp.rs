@@ -2,9 +2,8 @@
 //! relaxation as a lower bound for any method.
 //!
 //! Model for a [`Block`]: minimise Σ x_c subject to Σ_{c sees r} x_c ≥ 1 for every row r,
-//! x_c ∈ {0, 1}. HiGHS runs quietly (no console or file output) with a process-wide thread
-//! count ([`solver_threads`]; HiGHS keeps one scheduler per OS thread and refuses a different
-//! count later, so the count is fixed once per process), a relative gap of 0, its presolve
+//! x_c ∈ {0, 1}. HiGHS runs quietly (no console or file output) with the process-wide thread
+//! count and scheduler retry of [`crate::lp`], a relative gap of 0, its presolve
 //! off (the set-cover reductions of [`super::reduce`] already ran and HiGHS's presolve finds
 //! nothing more on reduced blocks, at a cost of seconds on dense ones), an optional time
 //! limit, and a MIP start passed through `Highs_setSolution`.
@@ -25,12 +24,9 @@
 
 use super::block::Block;
 use crate::error::{Error, Result};
+use crate::lp;
 use highs::{ColProblem, HighsModelStatus, HighsSolutionStatus, Model, Sense};
 use serde::{Deserialize, Serialize};
-use std::num::NonZeroU32;
-use std::sync::OnceLock;
-
-static THREADS: OnceLock<u32> = OnceLock::new();
 
 /// Slack when rounding the certified LP bound up to an integer: `ceil(bound - SLACK)` (its
 /// floating-point error is that of a sum of a few thousand doubles, ~1e-12).
@@ -39,65 +35,6 @@ const SLACK: f64 = 1e-6;
 /// Slack for HiGHS's MIP dual bound, which is not certified (node LPs are solved to
 /// tolerances of ~1e-7 per row): `ceil(bound - MIP_SLACK)`.
 const MIP_SLACK: f64 = 1e-3;
-
-/// Fix the number of threads HiGHS uses in this process (default 1 — the MIP search is
-/// sequential and one thread keeps runs reproducible). Must be called before the first solve;
-/// fails if a different count is already in force.
-pub fn set_solver_threads(threads: NonZeroU32) -> Result<()> {
-    let got = *THREADS.get_or_init(|| threads.get());
-    if got == threads.get() {
-        Ok(())
-    } else {
-        Err(Error::Option(format!(
-            "HiGHS already runs with {got} thread(s) in this process; it cannot switch to {}",
-            threads.get()
-        )))
-    }
-}
-
-/// The number of threads HiGHS uses in this process (fixed at the first call). Any other code
-/// in the process that runs HiGHS must use this same count.
-pub fn solver_threads() -> u32 {
-    *THREADS.get_or_init(|| 1)
-}
-
-thread_local! {
-    /// HiGHS refused our thread count on this OS thread: its per-thread scheduler was started
-    /// by other code with another count. From then on this thread's models leave `threads`
-    /// at HiGHS's default (0, "use the running scheduler").
-    static SCHEDULER_TAKEN: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
-}
-
-/// Run `solve` (which builds and solves a model); if HiGHS fails and this thread's scheduler
-/// may have been started by other code with another thread count, retry once without
-/// setting `threads`.
-fn with_scheduler_retry<T>(mut solve: impl FnMut() -> Result<T>) -> Result<T> {
-    match solve() {
-        Err(e) if !SCHEDULER_TAKEN.with(|t| t.get()) => {
-            SCHEDULER_TAKEN.with(|t| t.set(true));
-            solve().map_err(|_| e)
-        }
-        other => other,
-    }
-}
-
-/// Solve the model `build` makes with this process's HiGHS thread count ([`solver_threads`]),
-/// through the same [`with_scheduler_retry`] as the guard programs. Every HiGHS model of the
-/// crate goes through here or through that retry, so every OS thread's HiGHS scheduler starts
-/// with the same count and no answer depends on which thread solved it or on the machine's
-/// core count. `None` when `build` fails or HiGHS reports an error (twice).
-pub(crate) fn solve_with_threads(
-    mut build: impl FnMut() -> Option<Model>,
-) -> Option<highs::SolvedModel> {
-    with_scheduler_retry(|| {
-        let mut model = build().ok_or_else(|| highs_error("model setup", "rejected"))?;
-        if !SCHEDULER_TAKEN.with(|t| t.get()) {
-            set(&mut model, "threads", solver_threads() as i32)?;
-        }
-        model.try_solve().map_err(|e| highs_error("solve", e))
-    })
-    .ok()
-}
 
 /// Outcome of [`solve_ilp`] on one block.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -141,13 +78,11 @@ pub struct LpBound {
 }
 
 fn highs_error(what: &str, status: impl std::fmt::Debug) -> Error {
-    Error::stage("guard", format!("HiGHS {what} failed: {status:?}"))
+    lp::highs_error("guard", what, status)
 }
 
 fn set(model: &mut Model, name: &str, value: impl highs::HighsOptionValue) -> Result<()> {
-    model
-        .try_set_option(name, value)
-        .map_err(|_| Error::stage("guard", format!("HiGHS rejected option {name}")))
+    lp::set_option(model, "guard", name, value)
 }
 
 /// Model over the block with quiet, reproducible settings.
@@ -166,9 +101,7 @@ fn build_model(block: &Block, integer: bool, time_limit: Option<f64>) -> Result<
     model.set_sense(Sense::Minimise);
     set(&mut model, "output_flag", false)?;
     set(&mut model, "log_to_console", false)?;
-    if !SCHEDULER_TAKEN.with(|t| t.get()) {
-        set(&mut model, "threads", solver_threads() as i32)?;
-    }
+    lp::set_threads(&mut model, "guard")?;
     set(&mut model, "random_seed", 0)?;
     if integer {
         set(&mut model, "mip_rel_gap", 0.0)?;
@@ -194,7 +127,7 @@ struct MipRun {
 }
 
 fn run_mip(block: &Block, start: Option<&[u32]>, time_limit: Option<f64>) -> Result<MipRun> {
-    with_scheduler_retry(|| run_mip_once(block, start, time_limit))
+    lp::with_scheduler_retry(|| run_mip_once(block, start, time_limit))
 }
 
 fn run_mip_once(block: &Block, start: Option<&[u32]>, time_limit: Option<f64>) -> Result<MipRun> {
@@ -452,7 +385,7 @@ pub fn lp_bound(block: &Block, time_limit: Option<f64>) -> Result<LpBound> {
 /// Solve the LP relaxation of `block`: column values, row duals, objective (NaN unless
 /// optimal).
 fn solve_lp(block: &Block, time_limit: Option<f64>) -> Result<(Vec<f64>, Vec<f64>, f64)> {
-    with_scheduler_retry(|| solve_lp_once(block, time_limit))
+    lp::with_scheduler_retry(|| solve_lp_once(block, time_limit))
 }
 
 fn solve_lp_once(block: &Block, time_limit: Option<f64>) -> Result<(Vec<f64>, Vec<f64>, f64)> {
@@ -876,12 +809,5 @@ mod tests {
         })
         .join()
         .unwrap();
-    }
-
-    #[test]
-    fn threads_are_fixed_once() {
-        let n = solver_threads();
-        assert!(set_solver_threads(NonZeroU32::new(n).unwrap()).is_ok());
-        assert!(set_solver_threads(NonZeroU32::new(n + 1).unwrap()).is_err());
     }
 }

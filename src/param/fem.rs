@@ -14,7 +14,8 @@
 //! under AMD: roughly O(V^1.3..1.5) entries).
 
 use crate::error::{Error, Result};
-use crate::mesh::{cross, dot, sub, TetMesh, TET_FACES};
+use crate::math::{dot, tet_det, tri_normal};
+use crate::mesh::{TetMesh, TET_FACES};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef};
 use faer::sparse::{SparseColMat, Triplet};
@@ -23,11 +24,11 @@ use faer::{Conj, Mat, Par, Side};
 /// Stiffness contributions of one tet: `K[i][j] = N_i·N_j/(36 V)` with `N_i` the outward
 /// area-vector (twice the area) of the face opposite vertex `i`.
 pub fn tet_stiffness(p: [&[f64; 3]; 4]) -> [[f64; 4]; 4] {
-    let vol6 = dot(&sub(p[1], p[0]), &cross(&sub(p[2], p[0]), &sub(p[3], p[0])));
+    let vol6 = tet_det(p[0], p[1], p[2], p[3]);
     let mut n = [[0.0; 3]; 4];
     for i in 0..4 {
         let f = TET_FACES[i];
-        n[i] = cross(&sub(p[f[1]], p[f[0]]), &sub(p[f[2]], p[f[0]]));
+        n[i] = tri_normal(p[f[0]], p[f[1]], p[f[2]]);
     }
     let mut k = [[0.0; 4]; 4];
     // V = vol6/6 ⇒ 36 V = 6 vol6.
@@ -168,11 +169,11 @@ mod tests {
         }
         // Off-diagonal = −(1/6) l_kl cot θ_kl for the opposite edge kl.
         let (i, j, kk, l) = (0, 1, 2, 3);
-        let e = sub(&p[l], &p[kk]);
+        let e = crate::math::sub(&p[l], &p[kk]);
         let len = dot(&e, &e).sqrt();
         // dihedral angle at edge (kk,l) between faces (kk,l,i) and (kk,l,j)
-        let ni = cross(&sub(&p[kk], &p[l]), &sub(&p[i], &p[l]));
-        let nj = cross(&sub(&p[kk], &p[l]), &sub(&p[j], &p[l]));
+        let ni = tri_normal(&p[l], &p[kk], &p[i]);
+        let nj = tri_normal(&p[l], &p[kk], &p[j]);
         let cos = dot(&ni, &nj) / (dot(&ni, &ni) * dot(&nj, &nj)).sqrt();
         let theta = cos.acos();
         let expected = -len / (6.0 * theta.tan());

@@ -1,7 +1,7 @@
 //! Structured tet meshes for tests and benchmarks of the ball map.
 //!
-//! What it builds: a grid of cubes, each split into the six Kuhn (Freudenthal) tets around its
-//! main diagonal — a conforming, positively oriented mesh — restricted to the cells a
+//! What it builds: a Kuhn grid ([`kuhn_grid`]: cubes split into the six tets around their
+//! main diagonal — a conforming, positively oriented mesh) restricted to the cells a
 //! predicate keeps, optionally deformed by a point map (orientation re-checked exactly).
 //! Shapes: [`cube`], [`ball`], [`l_block`], [`plus_block`], [`star_blob`]; each returns the mesh
 //! and the id of a guard vertex strictly inside its kernel.
@@ -11,88 +11,7 @@
 use crate::error::{Error, Result};
 use crate::geometry::predicates::{orient3d, Sign};
 use crate::mesh::{Point, TetMesh};
-
-/// Kuhn grid of `n[0]×n[1]×n[2]` cells over the box `[lo, hi]`, keeping cells whose centre
-/// satisfies `keep`. Vertices are numbered in grid order (x fastest), unused ones dropped.
-pub fn kuhn_grid(n: [usize; 3], lo: Point, hi: Point, keep: impl Fn(&Point) -> bool) -> TetMesh {
-    let h = [
-        (hi[0] - lo[0]) / n[0] as f64,
-        (hi[1] - lo[1]) / n[1] as f64,
-        (hi[2] - lo[2]) / n[2] as f64,
-    ];
-    let vid = |i: usize, j: usize, k: usize| (i + (n[0] + 1) * (j + (n[1] + 1) * k)) as u32;
-    let coord = |i: usize, j: usize, k: usize| {
-        [
-            lo[0] + h[0] * i as f64,
-            lo[1] + h[1] * j as f64,
-            lo[2] + h[2] * k as f64,
-        ]
-    };
-    const PERMS: [([usize; 3], bool); 6] = [
-        ([0, 1, 2], true),
-        ([1, 2, 0], true),
-        ([2, 0, 1], true),
-        ([0, 2, 1], false),
-        ([2, 1, 0], false),
-        ([1, 0, 2], false),
-    ];
-    let mut tets = Vec::new();
-    for k in 0..n[2] {
-        for j in 0..n[1] {
-            for i in 0..n[0] {
-                let c = [
-                    lo[0] + h[0] * (i as f64 + 0.5),
-                    lo[1] + h[1] * (j as f64 + 0.5),
-                    lo[2] + h[2] * (k as f64 + 0.5),
-                ];
-                if !keep(&c) {
-                    continue;
-                }
-                for (p, even) in PERMS {
-                    let mut cur = [i, j, k];
-                    let mut vs = [vid(i, j, k); 4];
-                    for (s, &axis) in p.iter().enumerate() {
-                        cur[axis] += 1;
-                        vs[s + 1] = vid(cur[0], cur[1], cur[2]);
-                    }
-                    if !even {
-                        vs.swap(2, 3);
-                    }
-                    tets.push(vs);
-                }
-            }
-        }
-    }
-    let total = (n[0] + 1) * (n[1] + 1) * (n[2] + 1);
-    let mut new_id = vec![u32::MAX; total];
-    for t in &tets {
-        for &v in t {
-            new_id[v as usize] = 0;
-        }
-    }
-    let mut positions = Vec::new();
-    for k in 0..=n[2] {
-        for j in 0..=n[1] {
-            for i in 0..=n[0] {
-                let v = vid(i, j, k) as usize;
-                if new_id[v] == 0 {
-                    new_id[v] = positions.len() as u32;
-                    positions.push(coord(i, j, k));
-                }
-            }
-        }
-    }
-    for t in &mut tets {
-        for v in t.iter_mut() {
-            *v = new_id[*v as usize];
-        }
-    }
-    TetMesh {
-        positions,
-        tets,
-        labels: None,
-    }
-}
+use crate::shapes::kuhn_grid;
 
 /// Apply `f` to every vertex; fails (naming the tet) if a tet is no longer positive.
 pub fn deform(mesh: &TetMesh, f: impl Fn(&Point) -> Point) -> Result<TetMesh> {

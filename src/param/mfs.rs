@@ -35,7 +35,7 @@
 //! evaluation of `w`; the boundary sampling is O(F log F) for `F` boundary faces.
 
 use crate::error::{Error, Result};
-use crate::mesh::{cross, dot, sub, Point};
+use crate::math::{self, dot, sub, tri_normal, Point};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::qr::no_pivoting::{factor as qr_factor, solve as qr_solve};
 use faer::{Conj, Mat, Par};
@@ -213,10 +213,10 @@ pub(crate) fn fit(
     let mut rho_acc = 0.0;
     for t in triangles {
         let p = tri_pts(t);
-        let a = 0.5 * norm3(&cross(&sub(&p[1], &p[0]), &sub(&p[2], &p[0])));
+        let a = 0.5 * math::norm(&tri_normal(&p[0], &p[1], &p[2]));
         let c = centroid(&p);
         area += a;
-        rho_acc += a * norm3(&c);
+        rho_acc += a * math::norm(&c);
     }
     if area.is_nan() || area <= 0.0 {
         return Err(Error::stage("param", "the part boundary has zero area"));
@@ -391,11 +391,6 @@ pub(crate) fn fit(
 }
 
 #[inline]
-fn norm3(a: &Point) -> f64 {
-    dot(a, a).sqrt()
-}
-
-#[inline]
 fn centroid(p: &[Point; 3]) -> Point {
     [
         (p[0][0] + p[1][0] + p[2][0]) / 3.0,
@@ -407,7 +402,7 @@ fn centroid(p: &[Point; 3]) -> Point {
 /// Push a normalized boundary point radially outward (away from the pole at the origin).
 #[inline]
 fn push_out(x: &Point, d: f64) -> Point {
-    let r = norm3(x);
+    let r = math::norm(x);
     let f = 1.0 + d / r;
     [x[0] * f, x[1] * f, x[2] * f]
 }
@@ -428,7 +423,7 @@ fn sample_boundary(
             norm(&positions[t[1] as usize]),
             norm(&positions[t[2] as usize]),
         ];
-        let n = cross(&sub(&p[1], &p[0]), &sub(&p[2], &p[0]));
+        let n = tri_normal(&p[0], &p[1], &p[2]);
         face_normals.push(n);
         for (c, &v) in t.iter().enumerate() {
             let i = *slot.entry(v).or_insert_with(|| {
@@ -466,7 +461,7 @@ fn sample_boundary(
         }
     }
     for n in &mut normals {
-        let l = norm3(n);
+        let l = math::norm(n);
         if l > 0.0 {
             *n = [n[0] / l, n[1] / l, n[2] / l];
         }
@@ -500,7 +495,7 @@ impl StarBoundary {
             .map(|t| {
                 let mut b = crate::mesh::Aabb::EMPTY;
                 for p in t {
-                    let r = norm3(p);
+                    let r = math::norm(p);
                     b.grow(&[p[0] / r, p[1] / r, p[2] / r]);
                 }
                 b
@@ -513,7 +508,7 @@ impl StarBoundary {
     fn outside(&self, q: &Point) -> bool {
         use crate::geometry::predicates::{orient3d, Sign};
         let o = [0.0; 3];
-        let r = norm3(q);
+        let r = math::norm(q);
         if r.is_nan() || r <= 0.0 {
             return false;
         }
@@ -548,7 +543,7 @@ impl StarBoundary {
 /// when that point is exactly outside the part, else radially (always outside).
 fn place_source(star: &StarBoundary, x: &Point, n: &Point, d: f64) -> Point {
     let q = [x[0] + d * n[0], x[1] + d * n[1], x[2] + d * n[2]];
-    if norm3(n) > 0.5 && star.outside(&q) {
+    if math::norm(n) > 0.5 && star.outside(&q) {
         q
     } else {
         push_out(x, d)
@@ -696,7 +691,7 @@ fn solve(
         a[(m + j, j)] = 1e-10;
     }
     for (i, x) in fit.iter().enumerate() {
-        b[(i, 0)] = 1.0 / norm3(x);
+        b[(i, 0)] = 1.0 / math::norm(x);
     }
     let par = Par::Seq;
     let bs = qr_factor::recommended_block_size::<f64>(rows, n);
@@ -792,7 +787,7 @@ mod tests {
             [9, 8, 1],
         ];
         for p in &mut v {
-            let r = norm3(p);
+            let r = math::norm(p);
             *p = [p[0] / r, p[1] / r, p[2] / r];
         }
         for _ in 0..level {
@@ -811,7 +806,7 @@ mod tests {
                             (pa[1] + pb[1]) / 2.0,
                             (pa[2] + pb[2]) / 2.0,
                         ];
-                        let r = norm3(&c);
+                        let r = math::norm(&c);
                         v.push([c[0] / r, c[1] / r, c[2] / r]);
                         (v.len() - 1) as u32
                     });
@@ -860,7 +855,7 @@ mod tests {
         let (v, f) = icosphere(4);
         let a = [0.3, -0.2, 0.1];
         let fit = fit(&v, &f, &a, &settings()).unwrap();
-        let na = norm3(&a);
+        let na = math::norm(&a);
         let astar = [a[0] / (na * na), a[1] / (na * na), a[2] / (na * na)];
         let field = &fit.field;
         for p in [
@@ -869,7 +864,8 @@ mod tests {
             [0.0, -0.7, -0.2],
             [0.1, 0.1, 0.6],
         ] {
-            let g_exact = 1.0 / norm3(&sub(&p, &a)) - 1.0 / (na * norm3(&sub(&p, &astar)));
+            let g_exact =
+                1.0 / math::norm(&sub(&p, &a)) - 1.0 / (na * math::norm(&sub(&p, &astar)));
             // Φ = 4πG in normalized units (scale = 1/rmax ≈ 1/(1+|a|)): Φ_norm = g_exact / scale
             let w_exact = 1.0 / (1.0 + field.rho * g_exact / field.scale);
             let w = field.w(&p);
@@ -927,7 +923,7 @@ mod tests {
         let f = solve(&pts, sources.clone(), 1.0, 1.0, &[0.0; 3]).unwrap();
         let mut worst: f64 = 0.0;
         for x in &pts {
-            worst = worst.max((f.h_normalized(x) - 1.0 / norm3(x)).abs());
+            worst = worst.max((f.h_normalized(x) - 1.0 / math::norm(x)).abs());
         }
         // 1/|x| = 1 on the unit sphere: the constant alone fits it.
         assert!(worst < 1e-8);

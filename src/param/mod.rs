@@ -71,7 +71,6 @@
 mod cone;
 pub mod fem;
 pub mod grid;
-mod kernel;
 pub mod mfs;
 mod repair;
 pub mod verify;
@@ -82,6 +81,7 @@ pub use verify::{same_boundary, verify, verify_meshes, VerifyReport};
 
 use crate::error::{Error, Result};
 use crate::geometry::predicates::{orient3d, Sign};
+use crate::kernel;
 use crate::mesh::{sub, tet_volume, Point, TetMesh, NONE};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -544,19 +544,11 @@ pub(crate) fn star_certificate(prep: &Prepared<'_>) -> Result<()> {
     let pole = prep.pole;
     let guard_vertex = prep.guard;
     let boundary_triangles = &prep.boundary_triangles;
-    let violations: Vec<usize> = (0..boundary_triangles.len())
-        .into_par_iter()
-        .filter(|&k| {
-            let f = boundary_triangles[k];
-            let p = |i: usize| &part.positions[f[i] as usize];
-            orient3d(p(0), p(1), p(2), &pole) != Sign::Negative
-        })
-        .collect();
+    let violations = kernel::not_strictly_inside(&part.positions, boundary_triangles, &pole);
     if let Some(&k) = violations.first() {
         let f = boundary_triangles[k];
         let (t, i) = prep.boundary_faces[k];
-        let p = |i: usize| &part.positions[f[i] as usize];
-        let s = orient3d(p(0), p(1), p(2), &pole);
+        let s = kernel::side(&part.positions, &f, &pole);
         return Err(Error::stage(
             "param",
             format!(
@@ -569,14 +561,6 @@ pub(crate) fn star_certificate(prep: &Prepared<'_>) -> Result<()> {
         ));
     }
     Ok(())
-}
-
-/// Whether `p` is strictly on the inner side of every triangle (exact).
-pub(crate) fn strictly_inside(positions: &[Point], triangles: &[[u32; 3]], p: &Point) -> bool {
-    triangles.par_iter().all(|f| {
-        let q = |i: usize| &positions[f[i] as usize];
-        orient3d(q(0), q(1), q(2), p) == Sign::Negative
-    })
 }
 
 /// Unit direction from `pole` to `p` (`[0; 3]` at the pole).
@@ -671,7 +655,9 @@ fn run(part: &TetMesh, guard: u32, options: &Options, method: Method) -> Result<
 /// map it replaces (its fit and fixes are kept for the record).
 pub(crate) fn cone_fallback(prep: &Prepared<'_>, harmonic: Option<&BallMap>) -> Option<BallMap> {
     let mut apexes = Vec::new();
-    if let Some((c, _)) = kernel::kernel_center(prep.part, prep.guard, &prep.boundary_triangles) {
+    if let Some((c, _)) =
+        kernel::guard_region_centre(prep.part, prep.guard, &prep.boundary_triangles)
+    {
         apexes.push(c);
     }
     if !apexes.contains(&prep.pole) {
@@ -680,7 +666,7 @@ pub(crate) fn cone_fallback(prep: &Prepared<'_>, harmonic: Option<&BallMap>) -> 
     let (layers, ratio) = cone::default_layers(prep.part.tets.len(), prep.boundary_triangles.len());
     for apex in apexes {
         // The apex must be strictly on the inner side of every boundary face (exact).
-        if !strictly_inside(&prep.part.positions, &prep.boundary_triangles, &apex) {
+        if !kernel::strictly_inside(&prep.part.positions, &prep.boundary_triangles, &apex) {
             continue;
         }
         let mut tried = vec![(layers, ratio)];
@@ -965,7 +951,7 @@ fn plane_margin(prep: &Prepared<'_>) -> f64 {
         .iter()
         .map(|f| {
             let a = &pos[f[0] as usize];
-            let n = crate::mesh::cross(&sub(&pos[f[1] as usize], a), &sub(&pos[f[2] as usize], a));
+            let n = crate::math::tri_normal(a, &pos[f[1] as usize], &pos[f[2] as usize]);
             let len = crate::mesh::dot(&n, &n).sqrt();
             (crate::mesh::dot(&n, &sub(&prep.pole, a)) / len).abs()
         })
@@ -975,7 +961,7 @@ fn plane_margin(prep: &Prepared<'_>) -> f64 {
 /// The part with its guard moved to the Chebyshev centre of its feasible region, and the
 /// radius of the ball around it, when that region has an interior.
 fn moved_guard(prep: &Prepared<'_>) -> Option<(TetMesh, f64)> {
-    let (c, radius) = kernel::kernel_center(prep.part, prep.guard, &prep.boundary_triangles)?;
+    let (c, radius) = kernel::guard_region_centre(prep.part, prep.guard, &prep.boundary_triangles)?;
     if c == prep.pole {
         return None;
     }

@@ -883,9 +883,7 @@ impl State {
             pb.add_row((MARGIN - fixed).., row);
         }
         // HiGHS errors (never expected) mean no proposal, not a panic.
-        let solved = crate::guard::ilp::solve_with_threads(|| {
-            let mut model = pb.clone().try_optimise(Sense::Minimise).ok()?;
-            model.make_quiet();
+        let solved = crate::lp::solve_rows(&pb, Sense::Minimise, |model| {
             // Sequential simplex: the same answer whatever the machine's thread count.
             let _ = model.try_set_option("parallel", "off");
             // Deterministic cap: the iterations the budget can still pay for.
@@ -895,7 +893,7 @@ impl State {
             if left.is_finite() {
                 let _ = model.try_set_option("time_limit", left.max(0.01));
             }
-            Some(model)
+            Some(())
         });
         let Some(solved) = solved else {
             return 0;

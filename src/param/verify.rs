@@ -211,7 +211,7 @@ fn verify_cone(part: &TetMesh, map: &BallMap, layers: usize, ratio: f64) -> Veri
     };
     let apex = map.guard_position;
     rep.guard_moved = apex != part.positions[map.guard_vertex as usize];
-    if !super::strictly_inside(&part.positions, &prep.boundary_triangles, &apex) {
+    if !crate::kernel::strictly_inside(&part.positions, &prep.boundary_triangles, &apex) {
         rep.problems
             .push("the cone apex is not strictly inside every boundary face of the part".into());
         return rep;

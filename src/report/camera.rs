@@ -7,7 +7,7 @@
 //! camera decides what is drawn where, never a geometric predicate.
 
 use super::scene::{UpAxis, ViewHints};
-use crate::math::{cross, dot, normalize, Aabb, Point};
+use crate::math::{cross, dot, normalize_or, Aabb, Point};
 
 /// Vertical field of view, degrees.
 pub const FOV_Y_DEG: f64 = 30.0;
@@ -26,11 +26,6 @@ pub struct Camera {
     /// tan(fov/2) horizontally and vertically.
     pub tan_x: f64,
     pub tan_y: f64,
-}
-
-/// `a / |a|`, or `a` itself when it has no direction.
-fn unit(a: Point) -> Point {
-    normalize(&a).unwrap_or(a)
 }
 
 /// Unit vector from the target towards the eye, and the model's up vector.
@@ -65,7 +60,8 @@ impl Camera {
         let bbox = Aabb::of_points(points);
         let (d, up_model) = eye_direction(view);
         let forward = [-d[0], -d[1], -d[2]];
-        let right = unit(cross(&forward, &up_model));
+        let right = cross(&forward, &up_model);
+        let right = normalize_or(&right, right);
         let up = cross(&right, &forward);
         let tan_y = (FOV_Y_DEG.to_radians() * 0.5).tan();
         let aspect = if aspect.is_finite() && aspect > 0.0 {

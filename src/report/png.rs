@@ -25,7 +25,7 @@ use super::camera::Camera;
 use super::colors::{self, Rgb};
 use super::scene::{Scene, ViewHints};
 use crate::error::{Error, Result};
-use crate::math::{dot, normalize, tri_normal, Aabb, Point};
+use crate::math::{dot, normalize_or, tri_normal, Aabb, Point};
 use crate::mesh::NONE;
 use rayon::prelude::*;
 
@@ -123,11 +123,6 @@ struct ScreenTri {
     area: f64,
 }
 
-/// `a / |a|`, or 0 when `a` has no direction.
-fn normalized(a: Point) -> Point {
-    normalize(&a).unwrap_or([0.0; 3])
-}
-
 fn check_options(o: &PreviewOptions) -> Result<()> {
     if !(16..=8192).contains(&o.width) || !(16..=8192).contains(&o.height) {
         return Err(Error::Option(format!(
@@ -192,7 +187,7 @@ fn collect_triangles(scene: &Scene, explode: f64) -> Result<Vec<DrawTri>> {
             tri_normal(a, b, c)
         })
         .collect();
-    let unit: Vec<Point> = raw.iter().map(|n| normalized(*n)).collect();
+    let unit: Vec<Point> = raw.iter().map(|n| normalize_or(n, [0.0; 3])).collect();
     // Vertex -> faces (CSR).
     let n = pos.len();
     let mut start = vec![0usize; n + 1];
@@ -233,7 +228,7 @@ fn collect_triangles(scene: &Scene, explode: f64) -> Result<Vec<DrawTri>> {
                         s[a] += raw[g][a];
                     }
                 }
-                let s = normalized(s);
+                let s = normalize_or(&s, [0.0; 3]);
                 nn[k] = if s == [0.0; 3] { unit[f] } else { s };
             }
             let color = if scene.parts.is_some() {
@@ -376,7 +371,7 @@ pub fn preview_image(scene: &Scene, options: &PreviewOptions) -> Result<Image> {
 
     // Shade (with outline at silhouettes and depth jumps).
     let jump = 0.02 * diag.max(f64::MIN_POSITIVE);
-    let (key, fill) = (normalized(KEY), normalized(FILL));
+    let (key, fill) = (normalize_or(&KEY, [0.0; 3]), normalize_or(&FILL, [0.0; 3]));
     let mut ssrgb = vec![0u8; w * h * 3];
     ssrgb
         .par_chunks_mut(w * 3)
@@ -402,9 +397,10 @@ pub fn preview_image(scene: &Scene, options: &PreviewOptions) -> Result<Image> {
                 let pw = [b[0] * s.iw[0], b[1] * s.iw[1], b[2] * s.iw[2]];
                 let sum = pw[0] + pw[1] + pw[2];
                 let vn = &view_normals[f as usize];
-                let n = normalized(
-                    [0, 1, 2]
+                let n = normalize_or(
+                    &[0, 1, 2]
                         .map(|a| (pw[0] * vn[0][a] + pw[1] * vn[1][a] + pw[2] * vn[2][a]) / sum),
+                    [0.0; 3],
                 );
                 let mut light = lighting(&n, &key, &fill);
                 // Outline.
@@ -524,7 +520,7 @@ fn draw_guards(
     // Far to near; ties by index.
     order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     let outline = 1.6 * ss as f64;
-    let key = normalized(KEY);
+    let key = normalize_or(&KEY, [0.0; 3]);
     for (z, _, cx, cy, r) in order {
         let world_r = r / cam.pixels_per_unit(z, h as f64);
         let ro = r + outline;

@@ -5,67 +5,22 @@
 use stardec::decompose::Decomposition;
 use stardec::geometry::predicates::{orient3d, Sign};
 use stardec::mesh::{Point, TetMesh, TET_FACES};
-use std::collections::{BTreeMap, HashMap};
+use std::collections::HashMap;
 
 /// Tet mesh of a union of unit cubes (integer min corners), 6 Kuhn tets per cube (conforming
-/// across cubes), positively oriented. Coordinates are multiplied by `scale`.
+/// across cubes), positively oriented ([`stardec::shapes::kuhn_mesh`], vertices in
+/// lexicographic order). Coordinates are multiplied by `scale` (> 0).
 pub fn voxel_mesh(cells: &[[i32; 3]], scale: f64) -> TetMesh {
-    let mut ids: BTreeMap<[i32; 3], u32> = BTreeMap::new();
-    let mut cells = cells.to_vec();
+    let mut cells: Vec<[i64; 3]> = cells.iter().map(|c| c.map(i64::from)).collect();
     cells.sort_unstable();
     cells.dedup();
-    for c in &cells {
-        for d in 0..8 {
-            let p = [c[0] + (d & 1), c[1] + ((d >> 1) & 1), c[2] + ((d >> 2) & 1)];
-            let n = ids.len() as u32;
-            ids.entry(p).or_insert(n);
-        }
-    }
-    // Renumber in lexicographic order for a deterministic layout.
-    let keys: Vec<[i32; 3]> = ids.keys().copied().collect();
-    for (i, k) in keys.iter().enumerate() {
-        ids.insert(*k, i as u32);
-    }
-    let positions: Vec<Point> = keys
-        .iter()
-        .map(|k| {
-            [
-                k[0] as f64 * scale,
-                k[1] as f64 * scale,
-                k[2] as f64 * scale,
-            ]
-        })
-        .collect();
-    let perms = [
-        [0, 1, 2],
-        [0, 2, 1],
-        [1, 0, 2],
-        [1, 2, 0],
-        [2, 0, 1],
-        [2, 1, 0],
-    ];
-    let mut tets = Vec::with_capacity(cells.len() * 6);
-    for c in &cells {
-        for p in &perms {
-            let mut v = *c;
-            let mut t = [0u32; 4];
-            t[0] = ids[&v];
-            for (k, &axis) in p.iter().enumerate() {
-                v[axis] += 1;
-                t[k + 1] = ids[&v];
-            }
-            let q = |i: usize| &positions[t[i] as usize];
-            if orient3d(q(0), q(1), q(2), q(3)) == Sign::Negative {
-                t.swap(2, 3);
-            }
-            tets.push(t);
-        }
-    }
-    TetMesh {
-        positions,
-        tets,
-        labels: None,
-    }
+    stardec::shapes::kuhn_mesh(&cells, false, |k| {
+        [
+            k[0] as f64 * scale,
+            k[1] as f64 * scale,
+            k[2] as f64 * scale,
+        ]
+    })
 }
 
 /// Cells of an `nx × ny × nz` box at the origin.

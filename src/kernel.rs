@@ -1,30 +1,78 @@
-//! Chebyshev centre of a part's kernel: the centre of the largest ball inside the
-//! intersection of the inner half-spaces of the part's outward boundary faces (that
-//! intersection *is* the kernel, and lies inside the part; see [`super::certify`]).
+//! The kernel of a part — the intersection of the inner half-spaces of its outward boundary
+//! faces, the set of points it is star-shaped from — and the star certificate, for
+//! [`crate::decompose`], [`crate::param`] and [`crate::guard`] (column generation).
 //!
-//! A small linear program solved by HiGHS (the `highs` crate): maximise `r` subject to
-//! `n̂_f · x + r ≤ n̂_f · a_f` for every boundary face `f` (unit outward normal `n̂_f`, vertex
-//! `a_f`), in coordinates centred on the faces' bounding box and scaled to unit size so that
-//! HiGHS's absolute tolerances are relative to the part. The LP is floating point; its answer
-//! is only a *proposal*: the caller accepts the centre only after the exact test (strictly
-//! inside every boundary face, and inside a tet of the part).
+//! What: the exact tests ([`strictly_inside`], [`not_strictly_inside`], [`point_in_tets`],
+//! [`verified`]): a point strictly on the inner side of every boundary face lies in the
+//! interior of the part and of its kernel (the argument is in [`crate::decompose::certify`]).
+//! And proposals by linear programs ([`crate::lp`]): the Chebyshev centre
+//! ([`chebyshev_centre`]: maximise `r` subject to `n̂_f · x + r ≤ n̂_f · a_f` for every face
+//! `f`, unit outward normal `n̂_f`), the centre of the region where a guard can move inside
+//! its own vertex star ([`guard_region_centre`]), and a deep kernel point that clears
+//! *blocker* faces ([`unblocking_point`], an L1 program with one slack column per blocker).
 //!
-//! Rows are generated lazily: the LP is solved on a small working set of faces, the faces
-//! its solution violates most are added, and so on until none is violated — then the
-//! relaxation's optimum is the full LP's optimum. Typically a few small solves instead of one
-//! with thousands of rows.
+//! Guarantee: the tests are exact ([`crate::geometry::predicates`]); the LPs are floating
+//! point, in coordinates centred on the part and scaled to unit size so that HiGHS's absolute
+//! tolerances are relative to the part, and their answers are only proposals that callers
+//! accept after the exact tests. Rows are generated lazily: the LP is solved on a small
+//! working set of faces, the faces its solution violates most are added, until none is —
+//! then the relaxation's optimum is the full LP's.
 //!
-//! Also here, for recentring with unblocking ([`unblocking_point`]): a kernel point, kept a
-//! fraction of the Chebyshev radius away from every kernel plane, that puts as many given
-//! *blocker* faces as an L1 program can on their inner side; same frame, same lazy rows, one
-//! slack column per blocker. Also only a proposal, verified and counted exactly by the
-//! caller.
-//!
-//! Cost: O(k · f) float checks for f boundary faces and k iterations, plus k LPs with 4
-//! columns (3 + b for b blockers) and a few hundred rows (plus b).
+//! Cost: the exact tests O(f) predicates for f faces (parallel); an LP proposal O(k · f)
+//! float checks for k iterations plus k LPs with 4 columns (3 + b for b blockers) and a few
+//! hundred rows (plus b).
 
-use crate::mesh::{cross, dot, sub, Aabb, Point, TetMesh};
-use highs::{HighsModelStatus, RowProblem, Sense};
+use crate::geometry::locate::point_in_tet;
+use crate::geometry::predicates::{orient3d, Sign};
+use crate::math::{dot, normalize, tri_normal};
+use crate::mesh::{sub, Aabb, Point, TetMesh, TET_FACES};
+use highs::{RowProblem, Sense};
+use rayon::prelude::*;
+
+/// Exact side of `p` with respect to the oriented triangle `f` (`Negative`: inner side of an
+/// outward face).
+#[inline]
+pub fn side(positions: &[Point], f: &[u32; 3], p: &Point) -> Sign {
+    orient3d(
+        &positions[f[0] as usize],
+        &positions[f[1] as usize],
+        &positions[f[2] as usize],
+        p,
+    )
+}
+
+/// `p` strictly on the inner side of every outward face of `faces` (exact): for the boundary
+/// of a part, `p` is then in the interior of the part's kernel.
+pub fn strictly_inside(positions: &[Point], faces: &[[u32; 3]], p: &Point) -> bool {
+    faces
+        .par_iter()
+        .all(|f| side(positions, f, p) == Sign::Negative)
+}
+
+/// The faces (ascending indices into `faces`) that do not have `p` strictly on their inner
+/// side (exact): empty iff [`strictly_inside`].
+pub fn not_strictly_inside(positions: &[Point], faces: &[[u32; 3]], p: &Point) -> Vec<usize> {
+    (0..faces.len())
+        .into_par_iter()
+        .filter(|&k| side(positions, &faces[k], p) != Sign::Negative)
+        .collect()
+}
+
+/// Whether `p` lies in a closed tet among `tets` of `mesh` (exact).
+pub fn point_in_tets(mesh: &TetMesh, tets: impl IntoIterator<Item = u32>, p: &Point) -> bool {
+    tets.into_iter()
+        .any(|t| in_box(mesh, t as usize, p) && point_in_tet(mesh.corners(t as usize), p).is_some())
+}
+
+#[inline]
+fn in_box(mesh: &TetMesh, t: usize, p: &Point) -> bool {
+    let c = mesh.corners(t);
+    (0..3).all(|k| {
+        let lo = c[0][k].min(c[1][k]).min(c[2][k]).min(c[3][k]);
+        let hi = c[0][k].max(c[1][k]).max(c[2][k]).max(c[3][k]);
+        lo <= p[k] && p[k] <= hi
+    })
+}
 
 /// The Chebyshev centre of the part made of `tets` with outward boundary faces `faces`,
 /// accepted only when the exact tests put it strictly on the inner side of every face and
@@ -41,8 +89,7 @@ pub(crate) fn verified_centre(
 /// outward boundary faces `faces`: strictly on the inner side of every face, and inside one
 /// of the tets.
 pub(crate) fn verified(mesh: &TetMesh, faces: &[[u32; 3]], tets: &[u32], x: &Point) -> bool {
-    super::certify::strictly_inside_faces(mesh, faces, x)
-        && super::certify::point_in_tets(mesh, tets.iter().copied(), x)
+    strictly_inside(&mesh.positions, faces, x) && point_in_tets(mesh, tets.iter().copied(), x)
 }
 
 /// The LP frame of a part: coordinates centred on its faces' bounding box and scaled to unit
@@ -85,12 +132,7 @@ impl Frame {
             self.scaled(mesh, f[1]),
             self.scaled(mesh, f[2]),
         );
-        let n = cross(&sub(&b, &a), &sub(&c, &a));
-        let len = dot(&n, &n).sqrt();
-        if !(len > 0.0 && len.is_finite()) {
-            return None;
-        }
-        let u = [n[0] / len, n[1] / len, n[2] / len];
+        let u = normalize(&tri_normal(&a, &b, &c))?;
         let m = [
             (a[0] + b[0] + c[0]) / 3.0,
             (a[1] + b[1] + c[1]) / 3.0,
@@ -222,7 +264,7 @@ pub(crate) fn unblocking_point(
                 [(x, u[0]), (y, u[1]), (z, u[2]), (sl, -1.0)],
             );
         }
-        let cols = optimal_columns(&pb, Sense::Minimise)?;
+        let cols = crate::lp::optimal_columns(&pb, Sense::Minimise, |_| Some(()))?;
         (cols.len() >= 3).then(|| [cols[0], cols[1], cols[2], 0.0])
     })?;
     let p = fr.unscaled(&sol);
@@ -238,31 +280,88 @@ const MAX_ITERATIONS: usize = 64;
 
 /// Solve max r s.t. u·x + r <= b over the rows `idx`; returns (x, y, z, r).
 pub(crate) fn solve(rows: &[([f64; 3], f64)], idx: &[usize]) -> Option<[f64; 4]> {
+    chebyshev_lp(rows, idx, 2.0, 2.0, |_| Some(()))
+}
+
+/// The Chebyshev LP over the rows `idx` of `rows` (`u · x + r ≤ b`, unit `u`): maximise `r`
+/// with `x ∈ [−half_width, half_width]³` and `r ∈ [0, max_radius]`, HiGHS options from
+/// `configure`; returns (x, y, z, r), or `None` when the LP fails or is not optimal.
+fn chebyshev_lp(
+    rows: &[([f64; 3], f64)],
+    idx: &[usize],
+    half_width: f64,
+    max_radius: f64,
+    configure: impl FnMut(&mut highs::Model) -> Option<()>,
+) -> Option<[f64; 4]> {
     let mut pb = RowProblem::default();
-    let x = pb.add_column(0.0, -2.0..=2.0);
-    let y = pb.add_column(0.0, -2.0..=2.0);
-    let z = pb.add_column(0.0, -2.0..=2.0);
-    let r = pb.add_column(1.0, 0.0..=2.0);
+    let x = pb.add_column(0.0, -half_width..=half_width);
+    let y = pb.add_column(0.0, -half_width..=half_width);
+    let z = pb.add_column(0.0, -half_width..=half_width);
+    let r = pb.add_column(1.0, 0.0..=max_radius);
     for &i in idx {
         let (u, b) = &rows[i];
         pb.add_row(..=*b, [(x, u[0]), (y, u[1]), (z, u[2]), (r, 1.0)]);
     }
-    let cols = optimal_columns(&pb, Sense::Maximise)?;
+    let cols = crate::lp::optimal_columns(&pb, Sense::Maximise, configure)?;
     (cols.len() == 4).then(|| [cols[0], cols[1], cols[2], cols[3]])
 }
 
-/// The column values of `pb`'s optimum (HiGHS, the process-wide thread count), or `None` when
-/// the solve fails or is not optimal.
-fn optimal_columns(pb: &RowProblem, sense: Sense) -> Option<Vec<f64>> {
-    let solved = crate::guard::ilp::solve_with_threads(|| {
-        let mut model = pb.clone().try_optimise(sense).ok()?;
-        model.make_quiet();
-        Some(model)
+/// Chebyshev centre, with its radius (in model units), of the region where the guard vertex
+/// `guard` of `part` may move: the kernel of the part (outward boundary faces
+/// `boundary_triangles`) intersected with the inner sides of the faces opposite the guard in
+/// its own tets (so those tets stay positive). In coordinates centred on the guard and scaled
+/// by the part's diagonal; sequential simplex. `None` when the region has no interior (or the
+/// LP fails). A proposal: the caller re-validates the part with the guard moved there.
+pub(crate) fn guard_region_centre(
+    part: &TetMesh,
+    guard: u32,
+    boundary_triangles: &[[u32; 3]],
+) -> Option<(Point, f64)> {
+    let g = part.positions[guard as usize];
+    // Normalized coordinates around the guard, for conditioning.
+    let scale = {
+        let d = part.bbox().diagonal();
+        if d > 0.0 && d.is_finite() {
+            1.0 / d
+        } else {
+            return None;
+        }
+    };
+    let norm = |v: u32| {
+        let d = sub(&part.positions[v as usize], &g);
+        [d[0] * scale, d[1] * scale, d[2] * scale]
+    };
+    let mut planes: Vec<(Point, f64)> = Vec::with_capacity(boundary_triangles.len() + 32);
+    let mut add_plane = |f: [u32; 3]| {
+        let a = norm(f[0]);
+        if let Some(n) = normalize(&tri_normal(&a, &norm(f[1]), &norm(f[2]))) {
+            planes.push((n, dot(&n, &a)));
+        }
+    };
+    for t in boundary_triangles {
+        add_plane(*t);
+    }
+    for tet in &part.tets {
+        if let Some(k) = tet.iter().position(|&v| v == guard) {
+            let f = TET_FACES[k];
+            add_plane([tet[f[0]], tet[f[1]], tet[f[2]]]);
+        }
+    }
+    let all: Vec<usize> = (0..planes.len()).collect();
+    // Sequential simplex: the same answer whatever the machine's thread count.
+    let c = chebyshev_lp(&planes, &all, 10.0, 1.0, |model| {
+        let _ = model.try_set_option("parallel", "off");
+        Some(())
     })?;
-    if solved.status() != HighsModelStatus::Optimal {
+    if c[3].is_nan() || c[3] <= 0.0 {
         return None;
     }
-    Some(solved.get_solution().columns().to_vec())
+    let p = [
+        g[0] + c[0] / scale,
+        g[1] + c[1] / scale,
+        g[2] + c[2] / scale,
+    ];
+    Some((p, c[3] / scale))
 }
 
 #[cfg(test)]
