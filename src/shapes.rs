@@ -298,7 +298,8 @@ pub const KUHN_TETS: [[usize; 4]; 6] = [
 ];
 
 /// Tet mesh of the unit cubes `cells` (integer min corners, in the order given, each once),
-/// each split into the six [`KUHN_TETS`]: conforming, positively oriented for a `coord` that
+/// each split into the six [`KUHN_TETS`], taken in the order `tet_order` (indices into
+/// [`KUHN_TETS`]): conforming, positively oriented for a `coord` that
 /// preserves orientation. Vertices are the cube corners used, at `coord(corner)`, numbered in
 /// grid order: x fastest when `x_fastest`, else x slowest (lexicographic).
 ///
@@ -306,6 +307,7 @@ pub const KUHN_TETS: [[usize; 4]; 6] = [
 pub fn kuhn_mesh(
     cells: &[[i64; 3]],
     x_fastest: bool,
+    tet_order: [usize; 6],
     coord: impl Fn([i64; 3]) -> Point,
 ) -> TetMesh {
     let key = |c: [i64; 3]| if x_fastest { [c[2], c[1], c[0]] } else { c };
@@ -329,7 +331,7 @@ pub fn kuhn_mesh(
     }
     let tets = cells
         .iter()
-        .flat_map(|c| KUHN_TETS.map(|t| t.map(|b| ids[&key(corner(c, b))])))
+        .flat_map(|c| tet_order.map(|k| KUHN_TETS[k].map(|b| ids[&key(corner(c, b))])))
         .collect();
     TetMesh {
         positions,
@@ -340,7 +342,8 @@ pub fn kuhn_mesh(
 
 /// Kuhn grid of `n[0]×n[1]×n[2]` cells over the box `[lo, hi]` ([`kuhn_mesh`]), keeping cells
 /// whose centre satisfies `keep`. Cells in grid order and vertices numbered in grid order
-/// (x fastest), unused ones dropped.
+/// (x fastest), unused ones dropped; in each cube the three even axis orders first (the
+/// order the ball-map tests and benches were tuned on).
 pub fn kuhn_grid(n: [usize; 3], lo: Point, hi: Point, keep: impl Fn(&Point) -> bool) -> TetMesh {
     let h = [
         (hi[0] - lo[0]) / n[0] as f64,
@@ -362,7 +365,7 @@ pub fn kuhn_grid(n: [usize; 3], lo: Point, hi: Point, keep: impl Fn(&Point) -> b
             }
         }
     }
-    kuhn_mesh(&cells, true, |v| {
+    kuhn_mesh(&cells, true, [0, 3, 4, 1, 5, 2], |v| {
         [
             lo[0] + h[0] * v[0] as f64,
             lo[1] + h[1] * v[1] as f64,

@@ -14,7 +14,7 @@ pub fn voxel_mesh(cells: &[[i32; 3]], scale: f64) -> TetMesh {
     let mut cells: Vec<[i64; 3]> = cells.iter().map(|c| c.map(i64::from)).collect();
     cells.sort_unstable();
     cells.dedup();
-    stardec::shapes::kuhn_mesh(&cells, false, |k| {
+    stardec::shapes::kuhn_mesh(&cells, false, [0, 1, 2, 3, 4, 5], |k| {
         [
             k[0] as f64 * scale,
             k[1] as f64 * scale,
