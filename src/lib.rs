@@ -13,6 +13,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod batch;
+pub mod check;
 pub mod decompose;
 pub mod error;
 pub mod geometry;
@@ -26,6 +27,7 @@ pub mod param;
 pub mod pipeline;
 pub mod progress;
 pub mod report;
+pub mod result;
 pub mod shapes;
 pub mod skeleton;
 pub mod tetrahedralize;

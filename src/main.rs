@@ -1,14 +1,14 @@
 //! The `stardec` command line: a thin shell over the library (parse arguments, call the
 //! library, write files, print). Errors go to standard error with a non-zero exit status.
 
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, Parser, Subcommand, ValueEnum};
 use stardec::io::{self, Input};
 use stardec::mesh::validate;
 use stardec::output::{self, OutputOptions};
 use stardec::pipeline::{self, GuardMethod, RunOptions, Stage};
 use stardec::progress::Progress;
 use stardec::report::UpAxis;
-use stardec::{decompose, param, shapes, skeleton, tetrahedralize, Error, Result};
+use stardec::{check, param, shapes, skeleton, tetrahedralize, Error, Result};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -58,10 +58,9 @@ enum Command {
         output: PathBuf,
         #[command(flatten)]
         pipe: PipelineArgs,
-        /// Stop after this stage (validate, tetrahedralize, skeleton, candidates, visibility,
-        /// guard, decompose, param).
-        #[arg(long)]
-        until: Option<String>,
+        /// Stop after this stage.
+        #[arg(long, value_enum)]
+        until: Option<Stage>,
     },
     /// Run the whole pipeline on the built-in torus-cone and write the results to DIR.
     Demo {
@@ -79,8 +78,8 @@ enum Command {
         #[arg(short, long)]
         output: PathBuf,
         /// greedy, ilp, hilp (or auto: ILP with a time limit, HILP if not proven).
-        #[arg(long, default_value = "auto")]
-        method: String,
+        #[arg(long, value_enum, ignore_case = true, default_value_t = defaults().guard_method)]
+        method: GuardMethod,
         #[command(flatten)]
         pipe: PipelineArgs,
     },
@@ -133,6 +132,36 @@ enum Command {
     },
 }
 
+/// The library's defaults, which the options below start from.
+fn defaults() -> RunOptions {
+    RunOptions::default()
+}
+
+/// Where guard candidates come from (`--candidates`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum CandidatesArg {
+    /// Skeleton nodes and samples along skeleton edges.
+    Skeleton,
+    /// Interior vertices of the tet mesh.
+    TetVertices,
+    /// Both of the above.
+    Both,
+    /// The skeleton's, then interior points priced in by column generation.
+    Generated,
+}
+
+impl CandidatesArg {
+    /// The choice that `opts` makes.
+    fn of(opts: &RunOptions) -> CandidatesArg {
+        match (opts.column_generation.is_some(), opts.candidates.source) {
+            (true, _) => CandidatesArg::Generated,
+            (false, skeleton::CandidateSource::Skeleton) => CandidatesArg::Skeleton,
+            (false, skeleton::CandidateSource::TetVertices) => CandidatesArg::TetVertices,
+            (false, skeleton::CandidateSource::Both) => CandidatesArg::Both,
+        }
+    }
+}
+
 /// Options of the pipeline stages shared by run, demo, guard and decompose.
 #[derive(Args, Clone, Debug)]
 struct PipelineArgs {
@@ -140,26 +169,26 @@ struct PipelineArgs {
     tet: TetArgs,
     /// Guard method: auto (exact ILP within the time limit, HILP as fallback), greedy, ilp,
     /// hilp.
-    #[arg(long, default_value = "auto")]
-    guard_method: String,
+    #[arg(long, value_enum, ignore_case = true, default_value_t = defaults().guard_method)]
+    guard_method: GuardMethod,
     /// Time limit for the exact guard solver, in seconds.
-    #[arg(long, default_value_t = 60.0)]
+    #[arg(long, default_value_t = defaults().guard.time_limit.unwrap_or_default())]
     time_limit: f64,
     /// Guard candidates: a fixed set, skeleton (default), tet-vertices or both; or generated
     /// (the skeleton's, then interior points priced in by column generation over the LP's
     /// duals: fewer guards, but not yet fewer parts everywhere, at 2-10x the guarding time).
-    #[arg(long, default_value = "skeleton")]
-    candidates: String,
+    #[arg(long, value_enum, default_value_t = CandidatesArg::of(&defaults()))]
+    candidates: CandidatesArg,
     /// Wanted number of skeleton candidates.
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = defaults().candidates.target_count)]
     candidate_count: usize,
     /// Decomposition: recentring steps after the first growth (guards move to their part's
     /// kernel centre and everything regrows while fewer tets are left over).
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = defaults().decompose.recentre_rounds)]
     recentre_rounds: usize,
     /// Decomposition: recentring steps after each global round's growth; 0 cuts the
     /// decomposition time by about a third for somewhat more parts.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = defaults().decompose.recentre_later_rounds)]
     recentre_later_rounds: usize,
     /// Decomposition: recentring moves each guard to its part's Chebyshev kernel centre only,
     /// not to the kernel point that clears the most back-facing boundary faces blocking it;
@@ -181,7 +210,7 @@ struct PipelineArgs {
     /// (e.g. 2000: 228 parts against 319 over the 12 shared inputs, fandisk 15 → 1,
     /// rocker-arm 19 → 15, at 1.1–3.9× the time and up to 5× the memory). 0 (default) seeds
     /// with the guards, as the paper does.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = defaults().decompose.seed_candidates)]
     seed_candidates: usize,
     /// Decomposition (experimental, hidden: more parts than without on the shared inputs
     /// so far, see issue 20's notes): first cut the tets along the shadow planes of every
@@ -189,7 +218,7 @@ struct PipelineArgs {
     #[arg(long, hide = true)]
     shadow_cut: bool,
     /// With --shadow-cut: stop cutting once the mesh has this many times the input's tets.
-    #[arg(long, default_value_t = 2.0, hide = true)]
+    #[arg(long, default_value_t = defaults().decompose.max_tet_growth, hide = true)]
     max_tet_growth: f64,
     /// Decomposition: never cut tets along planes (by default a small part that cannot be
     /// dissolved otherwise is cut, with the tets around it, along planes separating its
@@ -206,9 +235,9 @@ struct PipelineArgs {
     /// Do not write preview.png.
     #[arg(long)]
     no_png: bool,
-    /// Up axis of the report camera: y or z.
-    #[arg(long, default_value = "y")]
-    up: String,
+    /// Up axis of the report camera.
+    #[arg(long, value_enum, ignore_case = true, default_value_t = OutputOptions::default().up)]
+    up: UpAxis,
     /// Print a machine-readable summary (JSON) on standard output.
     #[arg(long)]
     json: bool,
@@ -218,7 +247,7 @@ struct PipelineArgs {
 #[derive(Args, Clone, Debug)]
 struct TetArgs {
     /// Maximal radius-edge ratio of a tet (TetGen -q); 0 disables quality refinement.
-    #[arg(long, default_value_t = 1.414)]
+    #[arg(long, default_value_t = tetrahedralize::Options::default().radius_edge_ratio.unwrap_or(0.0))]
     radius_edge_ratio: f64,
     /// Maximal tet volume as a fraction of the solid's volume.
     #[arg(long, conflicts_with = "max_volume")]
@@ -274,11 +303,7 @@ fn main() -> ExitCode {
             output,
             pipe,
             until,
-        } => until
-            .as_deref()
-            .map(parse_stage)
-            .transpose()
-            .and_then(|u| run_cmd(&input, &output, &pipe, u, None, &progress)),
+        } => run_cmd(&input, &output, &pipe, until, None, &progress),
         Command::Demo {
             output,
             resolution,
@@ -294,7 +319,7 @@ fn main() -> ExitCode {
             &output,
             &pipe,
             Some(Stage::Guard),
-            Some(&method),
+            Some(method),
             &progress,
         ),
         Command::Decompose {
@@ -490,26 +515,14 @@ fn tetrahedralize_cmd(
     Ok(ExitCode::SUCCESS)
 }
 
-fn parse_stage(s: &str) -> Result<Stage> {
-    Stage::ALL
-        .iter()
-        .copied()
-        .find(|st| st.name() == s)
-        .ok_or_else(|| {
-            Error::Option(format!(
-                "unknown stage {s:?} (expected one of: {})",
-                Stage::ALL.map(|s| s.name()).join(", ")
-            ))
-        })
-}
-
-fn run_options(pipe: &PipelineArgs, method: Option<&str>) -> Result<(RunOptions, OutputOptions)> {
+fn run_options(
+    pipe: &PipelineArgs,
+    method: Option<GuardMethod>,
+) -> Result<(RunOptions, OutputOptions)> {
     let mut o = RunOptions {
         tetrahedralize: pipe.tet.options(),
-        guard_method: method
-            .unwrap_or(&pipe.guard_method)
-            .parse::<GuardMethod>()?,
-        ..Default::default()
+        guard_method: method.unwrap_or(pipe.guard_method),
+        ..defaults()
     };
     if !(pipe.time_limit.is_finite() && pipe.time_limit > 0.0) {
         return Err(Error::Option(format!(
@@ -528,28 +541,18 @@ fn run_options(pipe: &PipelineArgs, method: Option<&str>) -> Result<(RunOptions,
     o.decompose.max_tet_growth = pipe.max_tet_growth;
     o.decompose.interface_cuts = !pipe.keep_mesh;
     o.column_generation =
-        (pipe.candidates == "generated").then(stardec::guard::ColgenOptions::default);
-    o.candidates.source = match pipe.candidates.as_str() {
-        "generated" | "skeleton" => skeleton::CandidateSource::Skeleton,
-        "tet-vertices" => skeleton::CandidateSource::TetVertices,
-        "both" => skeleton::CandidateSource::Both,
-        other => {
-            return Err(Error::Option(format!(
-                "--candidates must be generated, skeleton, tet-vertices or both, got {other:?}"
-            )))
-        }
+        (pipe.candidates == CandidatesArg::Generated).then(stardec::guard::ColgenOptions::default);
+    o.candidates.source = match pipe.candidates {
+        CandidatesArg::Generated | CandidatesArg::Skeleton => skeleton::CandidateSource::Skeleton,
+        CandidatesArg::TetVertices => skeleton::CandidateSource::TetVertices,
+        CandidatesArg::Both => skeleton::CandidateSource::Both,
     };
     o.candidates.target_count = pipe.candidate_count;
-    let up = match pipe.up.as_str() {
-        "y" | "Y" => UpAxis::Y,
-        "z" | "Z" => UpAxis::Z,
-        other => return Err(Error::Option(format!("--up must be y or z, got {other:?}"))),
-    };
     let out = OutputOptions {
         export_visibility: pipe.export_visibility,
         html: !pipe.no_html,
         png: !pipe.no_png,
-        up,
+        up: pipe.up,
         ..Default::default()
     };
     Ok((o, out))
@@ -560,7 +563,7 @@ fn run_cmd(
     output: &Path,
     pipe: &PipelineArgs,
     until: Option<Stage>,
-    method: Option<&str>,
+    method: Option<GuardMethod>,
     progress: &Progress,
 ) -> Result<ExitCode> {
     let (mut opts, mut out_opts) = run_options(pipe, method)?;
@@ -662,134 +665,16 @@ fn demo(
     Ok(verdict_code(&run))
 }
 
-fn read_result(dir: &Path) -> Result<serde_json::Value> {
-    let path = dir.join("result.json");
-    let bytes = io::read_bytes(&path)?;
-    serde_json::from_slice(&bytes).map_err(|e| {
-        Error::parse(
-            &path,
-            format!("line {}", e.line()),
-            format!("not a stardec result: {e}"),
-        )
-    })
-}
-
-fn json_point(v: &serde_json::Value) -> Option<stardec::Point> {
-    let a = v.as_array()?;
-    if a.len() != 3 {
-        return None;
-    }
-    Some([a[0].as_f64()?, a[1].as_f64()?, a[2].as_f64()?])
-}
-
-/// The decomposition stored in a result directory: mesh, part of every tet, and per part
-/// its guard vertex, guard position and centre.
-struct StoredParts {
-    mesh: stardec::TetMesh,
-    part_of_tet: Vec<u32>,
-    guard_vertex: Vec<u32>,
-    guard_position: Vec<stardec::Point>,
-    centre: Vec<stardec::Point>,
-}
-
-fn read_parts(dir: &Path, result: &serde_json::Value) -> Result<StoredParts> {
-    let mesh_path = dir.join("parts.mesh");
-    let mesh = io::read_tet_mesh(&mesh_path)?;
-    let rpath = dir.join("result.json");
-    let bad = |m: String| Error::parse(&rpath, "parts", m);
-    let parts = result
-        .get("parts")
-        .and_then(|p| p.as_array())
-        .ok_or_else(|| bad("no \"parts\" array (was the decomposition run?)".into()))?;
-    let labels = mesh
-        .labels
-        .clone()
-        .ok_or_else(|| Error::parse(&mesh_path, "Tetrahedra", "tets carry no part labels"))?;
-    let n = parts.len();
-    let mut part_of_tet = Vec::with_capacity(labels.len());
-    for (t, &l) in labels.iter().enumerate() {
-        if l < 1 || l as usize > n {
-            return Err(Error::parse(
-                &mesh_path,
-                format!("tet {t}"),
-                format!("part label {l} is not in 1..={n}"),
-            ));
-        }
-        part_of_tet.push(l as u32 - 1);
-    }
-    let mut guard_vertex = Vec::new();
-    let mut guard_position = Vec::new();
-    let mut centre = Vec::new();
-    for (k, p) in parts.iter().enumerate() {
-        let g = p
-            .get("guard")
-            .and_then(|g| g.as_u64())
-            .filter(|&g| (g as usize) < mesh.positions.len())
-            .ok_or_else(|| bad(format!("part {k}: no valid \"guard\" vertex id")))?;
-        guard_vertex.push(g as u32);
-        guard_position.push(
-            p.get("guard_position")
-                .and_then(json_point)
-                .ok_or_else(|| bad(format!("part {k}: no \"guard_position\"")))?,
-        );
-        centre.push(
-            p.get("centre")
-                .and_then(json_point)
-                .ok_or_else(|| bad(format!("part {k}: no \"centre\"")))?,
-        );
-    }
-    Ok(StoredParts {
-        mesh,
-        part_of_tet,
-        guard_vertex,
-        guard_position,
-        centre,
-    })
-}
-
 fn param_cmd(dir: &Path, progress: &Progress) -> Result<ExitCode> {
-    let mut result = read_result(dir)?;
-    let stored = read_parts(dir, &result)?;
-    let t = std::time::Instant::now();
-    let maps = pipeline::ball_maps(
-        &stored.mesh,
-        &stored.part_of_tet,
-        &stored.guard_vertex,
-        &param::Options::default(),
-        progress,
-    )?;
-    let seconds = t.elapsed().as_secs_f64();
-    let pdir = dir.join("param");
-    std::fs::create_dir_all(&pdir).map_err(|e| Error::io(&pdir, e))?;
-    for m in &maps {
-        let orig = stardec::TetMesh {
-            positions: output::refined_positions(m),
-            tets: m.map.tets.clone(),
-            labels: None,
-        };
-        io::write_tet_mesh(&pdir.join(format!("part-{}.mesh", m.part)), &orig)?;
-        let ball = stardec::TetMesh {
-            positions: m.map.positions.clone(),
-            tets: m.map.tets.clone(),
-            labels: None,
-        };
-        io::write_tet_mesh(&pdir.join(format!("part-{}.ball.mesh", m.part)), &ball)?;
-    }
-    let entries = output::param_json(&maps);
-    if let Some(obj) = result.as_object_mut() {
-        obj.insert("param".into(), entries);
-    }
-    let mut bytes =
-        serde_json::to_vec_pretty(&result).map_err(|e| Error::stage("param", e.to_string()))?;
-    bytes.push(b'\n');
-    io::atomic::write_bytes(&dir.join("result.json"), &bytes)?;
-    let ok = maps.iter().filter(|m| m.map.success).count();
+    let rep = output::param_dir(dir, &param::Options::default(), progress)?;
     eprintln!(
-        "param: {ok} of {} parts mapped bijectively onto the ball in {seconds:.2} s; wrote {}/",
-        maps.len(),
-        pdir.display()
+        "param: {} of {} parts mapped bijectively onto the ball in {:.2} s; wrote {}/",
+        rep.bijective,
+        rep.parts,
+        rep.seconds,
+        dir.join("param").display()
     );
-    Ok(if ok == maps.len() {
+    Ok(if rep.bijective == rep.parts {
         ExitCode::SUCCESS
     } else {
         ExitCode::FAILURE
@@ -797,29 +682,17 @@ fn param_cmd(dir: &Path, progress: &Progress) -> Result<ExitCode> {
 }
 
 fn check_cmd(dir: &Path, json: bool) -> Result<ExitCode> {
-    let result = read_result(dir)?;
-    let stored = read_parts(dir, &result)?;
-    let certs = decompose::certify_with_centres(
-        &stored.mesh,
-        &stored.part_of_tet,
-        &stored.guard_position,
-        &stored.centre,
-    )?;
-    let mut all_ok = true;
-    let mut out = Vec::new();
-    for (k, c) in certs.iter().enumerate() {
-        all_ok &= c.certified;
-        out.push(serde_json::json!({
-            "part": k,
-            "tets": c.tets,
-            "faces_checked": c.faces_checked,
-            "certified": c.certified,
-            "strict": c.strict,
-            "centre_strict": c.centre_strict,
-        }));
-        if !json {
+    let report = check::check_dir(dir)?;
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&report).unwrap_or_default()
+        );
+    } else {
+        for c in &report.parts {
             println!(
-                "part {k:>3}: {:>7} tets, {:>6} boundary faces checked: {}{}",
+                "part {:>3}: {:>7} tets, {:>6} boundary faces checked: {}{}",
+                c.part,
                 c.tets,
                 c.faces_checked,
                 if c.certified {
@@ -838,78 +711,35 @@ fn check_cmd(dir: &Path, json: bool) -> Result<ExitCode> {
                 }
             );
         }
-    }
-    let mut maps = Vec::new();
-    if let Some(params) = result.get("param").and_then(|p| p.as_array()) {
-        for p in params {
-            let k = p.get("part").and_then(|x| x.as_u64()).unwrap_or(u64::MAX);
-            let g = p.get("guard_vertex").and_then(|x| x.as_u64());
-            let (Some(g), true) = (g, (k as usize) < certs.len()) else {
-                return Err(Error::parse(
-                    dir.join("result.json"),
-                    "param",
-                    "entry without a valid part and guard_vertex",
-                ));
-            };
-            let part = io::read_tet_mesh(&dir.join(format!("param/part-{k}.mesh")))?;
-            let ball = io::read_tet_mesh(&dir.join(format!("param/part-{k}.ball.mesh")))?;
-            if ball.tets != part.tets {
-                return Err(Error::invalid(
-                    "ball map",
-                    format!("param/part-{k}.ball.mesh does not have the connectivity of param/part-{k}.mesh"),
-                ));
-            }
-            let mut rep = param::verify_meshes(&part, &ball.positions, g as u32);
-            // Without refinement the mapped mesh must have the part's own boundary (the cone
-            // fallback replaces the part's tets: this is what makes it the same solid).
-            if p.get("splits").and_then(|x| x.as_u64()) == Some(0) {
-                let (own, _) = pipeline::part_mesh(&stored.mesh, &stored.part_of_tet, k as u32);
-                if let Err(e) = param::same_boundary(&own, &part) {
-                    rep.ok = false;
-                    rep.problems
-                        .push(format!("param/part-{k}.mesh does not cover part {k}: {e}"));
+        for b in &report.ball_maps {
+            let rep = &b.report;
+            println!(
+                "ball {:>3}: {:>7} tets: {}; inverted {}, flat {}, sphere error {:.1e}, max radius {:.12}{}",
+                b.part,
+                rep.tets,
+                if rep.ok { "bijective (verified)" } else { "FAILED" },
+                rep.inverted,
+                rep.flat,
+                rep.sphere_error,
+                rep.max_radius,
+                if rep.problems.is_empty() {
+                    String::new()
+                } else {
+                    format!("; {}", rep.problems.join("; "))
                 }
-            }
-            all_ok &= rep.ok;
-            if !json {
-                println!(
-                    "ball {k:>3}: {:>7} tets: {}; inverted {}, flat {}, sphere error {:.1e}, max radius {:.12}{}",
-                    rep.tets,
-                    if rep.ok { "bijective (verified)" } else { "FAILED" },
-                    rep.inverted,
-                    rep.flat,
-                    rep.sphere_error,
-                    rep.max_radius,
-                    if rep.problems.is_empty() {
-                        String::new()
-                    } else {
-                        format!("; {}", rep.problems.join("; "))
-                    }
-                );
-            }
-            maps.push(serde_json::json!({"part": k, "report": serde_json::to_value(&rep).unwrap_or_default()}));
+            );
         }
-    }
-    if json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(
-                &serde_json::json!({"ok": all_ok, "parts": out, "ball_maps": maps})
-            )
-            .unwrap_or_default()
-        );
-    } else {
         println!(
             "{}: {}",
             dir.display(),
-            if all_ok {
+            if report.ok {
                 "every check passed"
             } else {
                 "CHECK FAILED"
             }
         );
     }
-    Ok(if all_ok {
+    Ok(if report.ok {
         ExitCode::SUCCESS
     } else {
         ExitCode::FAILURE

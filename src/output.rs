@@ -23,8 +23,12 @@
 
 use crate::error::{Error, Result};
 use crate::io::{self, atomic, CellData};
-use crate::pipeline::{Run, Stage, StageStatus};
+use crate::pipeline::{PartMap, Run, Stage, StageStatus};
 use crate::report::{self, Scene, SceneBallMap, UpAxis};
+use crate::result::{
+    report_value, DecompositionSection, GuardEntry, InputSection, MeshSection, ParamEntry,
+    PartEntry, ResultFile, SkeletonSection, StageEntry, StoredParts, VisibilitySection,
+};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
@@ -54,204 +58,152 @@ impl Default for OutputOptions {
     }
 }
 
-/// Keys holding wall-clock measurements; removed from `result.json` (they go to
-/// `timings.json`) so that the same input and options give byte-identical results.
-const TIMING_KEYS: [&str; 7] = [
-    "seconds",
-    "step_seconds",
-    "timings",
-    "time",
-    "total_seconds",
-    "elapsed",
-    "peak_rss_bytes",
-];
-
-fn strip_timings(v: &mut Value) {
-    match v {
-        Value::Object(m) => {
-            for k in TIMING_KEYS {
-                m.remove(k);
-            }
-            for (_, x) in m.iter_mut() {
-                strip_timings(x);
-            }
-        }
-        Value::Array(a) => a.iter_mut().for_each(strip_timings),
-        _ => {}
-    }
-}
-
-fn to_value<T: serde::Serialize>(x: &T) -> Value {
-    let mut v = serde_json::to_value(x).unwrap_or(Value::Null);
-    strip_timings(&mut v);
-    v
-}
-
-/// The content of `result.json`.
-pub fn result_json(run: &Run, opts: &OutputOptions) -> Value {
+/// The content of `result.json`, typed.
+pub fn result_file(run: &Run, opts: &OutputOptions) -> ResultFile {
     let p = &run.prepared;
-    let mut r = serde_json::Map::new();
-    r.insert("stardec".into(), env!("CARGO_PKG_VERSION").into());
-    r.insert(
-        "input".into(),
-        json!({
-            "name": opts.input_name,
-            "kind": p.kind,
-            "vertices": p.input_vertices,
-        }),
-    );
-    r.insert(
-        "stages".into(),
-        Value::Array(
-            run.stages
-                .iter()
-                .map(|s| json!({"stage": s.stage, "status": s.status}))
-                .collect(),
-        ),
-    );
-    r.insert("warnings".into(), to_value(&p.warnings));
-    r.insert(
-        "mesh".into(),
-        json!({
-            "vertices": p.mesh.positions.len(),
-            "tets": p.mesh.tets.len(),
-            "boundary_vertices": run.boundary.to_mesh.len(),
-            "boundary_triangles": run.boundary.surface.triangles.len(),
-            "volume": p.tet_report.volume,
-            "genus": p.tet_report.boundary_genus,
-        }),
-    );
-    if let Some(s) = &run.skeleton {
-        r.insert(
-            "skeleton".into(),
-            json!({
-                "nodes": s.nodes,
-                "edges": s.edges,
-                "cycles": s.cycle_count(),
-                "stats": to_value(&s.stats),
-            }),
-        );
-    }
-    if let Some(c) = &run.candidates {
-        r.insert("candidates".into(), to_value(&c.points));
-        r.insert("candidate_provenance".into(), to_value(&c.source));
-        r.insert("candidate_stats".into(), to_value(&c.stats));
-    }
-    if let Some(m) = &run.visibility {
-        r.insert(
-            "visibility".into(),
-            json!({
-                "boundary_vertices": m.n_vertices,
-                "candidates": m.n_candidates,
-                "visible_pairs": m.nnz(),
-                "unseen_vertices": m.unseen_vertices().len(),
-                "repair": run.repair.as_ref().map(to_value),
-            }),
-        );
-    }
-    if let (Some(g), Some(c)) = (&run.guards, &run.candidates) {
-        let guards: Vec<Value> = g
-            .guards
+    let guards = run.guards.as_ref().zip(run.candidates.as_ref());
+    ResultFile {
+        stardec: env!("CARGO_PKG_VERSION").into(),
+        input: InputSection {
+            name: opts.input_name.clone(),
+            kind: p.kind,
+            vertices: p.input_vertices,
+        },
+        stages: run
+            .stages
             .iter()
-            .enumerate()
-            .map(|(i, &cand)| {
-                json!({"id": i, "candidate": cand, "position": c.points[cand as usize]})
+            .map(|s| StageEntry {
+                stage: s.stage,
+                status: s.status,
             })
-            .collect();
-        r.insert("guards".into(), Value::Array(guards));
-        r.insert("guarding".into(), to_value(g));
-        if let Some(alt) = &run.guards_alternative {
-            r.insert("guarding_alternative".into(), to_value(alt));
-        }
-        if let Some(cg) = &run.column_generation {
-            r.insert("column_generation".into(), to_value(cg));
-        }
+            .collect(),
+        warnings: p.warnings.clone(),
+        mesh: MeshSection {
+            vertices: p.mesh.positions.len(),
+            tets: p.mesh.tets.len(),
+            boundary_vertices: run.boundary.to_mesh.len(),
+            boundary_triangles: run.boundary.surface.triangles.len(),
+            volume: p.tet_report.volume,
+            genus: p.tet_report.boundary_genus.clone(),
+        },
+        skeleton: run.skeleton.as_ref().map(|s| SkeletonSection {
+            nodes: s.nodes.clone(),
+            edges: s.edges.clone(),
+            cycles: s.cycle_count(),
+            stats: report_value(&s.stats),
+        }),
+        candidates: run.candidates.as_ref().map(|c| c.points.clone()),
+        candidate_provenance: run.candidates.as_ref().map(|c| c.source.clone()),
+        candidate_stats: run.candidates.as_ref().map(|c| c.stats.clone()),
+        visibility: run.visibility.as_ref().map(|m| VisibilitySection {
+            boundary_vertices: m.n_vertices,
+            candidates: m.n_candidates,
+            visible_pairs: m.nnz(),
+            unseen_vertices: m.unseen_vertices().len(),
+            repair: run.repair.as_ref().map(report_value),
+        }),
+        guards: guards.map(|(g, c)| {
+            g.guards
+                .iter()
+                .enumerate()
+                .map(|(id, &cand)| GuardEntry {
+                    id,
+                    candidate: cand,
+                    position: c.points[cand as usize],
+                })
+                .collect()
+        }),
+        guarding: guards.map(|(g, _)| report_value(g)),
+        guarding_alternative: guards
+            .and(run.guards_alternative.as_ref())
+            .map(report_value),
+        column_generation: guards.and(run.column_generation.as_ref()).map(report_value),
+        decomposition: run.decomposition.as_ref().map(|d| DecompositionSection {
+            vertices: d.mesh.positions.len(),
+            tets: d.mesh.tets.len(),
+            input_vertices: d.input_vertices,
+            input_tets: p.mesh.tets.len(),
+            new_vertices: d.mesh.positions.len().saturating_sub(d.input_vertices),
+            leftover_rounds: d.leftover_rounds,
+            all_certified: d.parts.iter().all(|p| p.certificate.certified),
+            stats: report_value(&d.stats),
+        }),
+        parts: run.decomposition.as_ref().map(part_entries),
+        part_graph: run.decomposition.as_ref().map(|d| d.part_graph.clone()),
+        param: run.ball_maps.as_deref().map(param_entries),
     }
-    if let Some(d) = &run.decomposition {
-        let parts = parts_json(d);
-        r.insert(
-            "decomposition".into(),
-            json!({
-                "vertices": d.mesh.positions.len(),
-                "tets": d.mesh.tets.len(),
-                "input_vertices": d.input_vertices,
-                "input_tets": p.mesh.tets.len(),
-                "new_vertices": d.mesh.positions.len().saturating_sub(d.input_vertices),
-                "leftover_rounds": d.leftover_rounds,
-                "all_certified": d.parts.iter().all(|p| p.certificate.certified),
-                "stats": to_value(&d.stats),
-            }),
-        );
-        r.insert("parts".into(), parts);
-        r.insert("part_graph".into(), to_value(&d.part_graph));
-    }
-    if let Some(maps) = &run.ball_maps {
-        r.insert("param".into(), param_json(maps));
-    }
-    Value::Object(r)
+}
+
+/// The content of `result.json` as a JSON value ([`result_file`]).
+pub fn result_json(run: &Run, opts: &OutputOptions) -> Value {
+    serde_json::to_value(result_file(run, opts)).unwrap_or(Value::Null)
 }
 
 /// The `parts` entries of `result.json`: one per part with its guard, centre, size and
 /// exact certificate.
-pub fn parts_json(d: &crate::decompose::Decomposition) -> Value {
-    let parts: Vec<Value> = d
-        .parts
+pub fn part_entries(d: &crate::decompose::Decomposition) -> Vec<PartEntry> {
+    d.parts
         .iter()
-        .map(|part| {
-            json!({
-                "id": part.id,
-                "guard": part.guard_vertex,
-                "guard_position": part.guard_position,
-                "guard_origin": part.origin,
-                "centre": part.centre,
-                "centre_source": part.centre_source,
-                "kernel_radius": part.kernel_radius,
-                "tets": part.tets,
-                "volume": part.volume,
-                "certified": part.certificate.certified,
-                "strict": part.certificate.strict,
-                "certificate": to_value(&part.certificate),
-            })
+        .map(|part| PartEntry {
+            id: part.id,
+            guard: part.guard_vertex,
+            guard_position: part.guard_position,
+            guard_origin: part.origin,
+            centre: part.centre,
+            centre_source: part.centre_source,
+            kernel_radius: part.kernel_radius,
+            tets: part.tets,
+            volume: part.volume,
+            certified: part.certificate.certified,
+            strict: part.certificate.strict,
+            certificate: part.certificate.clone(),
         })
-        .collect();
-    Value::Array(parts)
+        .collect()
+}
+
+/// [`part_entries`] as a JSON value.
+pub fn parts_json(d: &crate::decompose::Decomposition) -> Value {
+    serde_json::to_value(part_entries(d)).unwrap_or(Value::Null)
 }
 
 /// The `param` entries of `result.json` (one per part, no timings).
-pub fn param_json(maps: &[crate::pipeline::PartMap]) -> Value {
-    let v: Vec<Value> = maps
-        .iter()
+pub fn param_entries(maps: &[PartMap]) -> Vec<ParamEntry> {
+    maps.iter()
         .map(|m| {
             let b = &m.map;
-            json!({
-                "part": m.part,
-                "method": b.method,
-                "success": b.success,
-                "tets": b.tets.len(),
-                "vertices": b.positions.len(),
-                "guard_vertex": b.mesh_guard_vertex(),
-                "guard_position": b.guard_position,
-                "residuals": to_value(&b.residuals),
-                "initial_inverted": b.initial_inverted,
-                "initial_flat": b.initial_flat,
-                "inverted": b.inverted,
-                "flat": b.flat,
-                "sphere_error": b.sphere_error,
-                "max_radius": b.max_radius,
-                "volume_ratio": to_value(&b.volume_ratio),
-                "scaled_jacobian": to_value(&b.scaled_jacobian),
-                "distortion": to_value(&b.distortion),
-                "construction": to_value(&b.construction),
-                "sources": b.sources,
-                "offset": b.offset,
-                "fixes": to_value(&b.fixes),
-                "splits": b.splits.len(),
-                "file": format!("param/part-{}.mesh", m.part),
-                "ball_file": format!("param/part-{}.ball.mesh", m.part),
-            })
+            ParamEntry {
+                part: m.part,
+                method: b.method,
+                success: b.success,
+                tets: b.tets.len(),
+                vertices: b.positions.len(),
+                guard_vertex: b.mesh_guard_vertex(),
+                guard_position: b.guard_position,
+                residuals: report_value(&b.residuals),
+                initial_inverted: b.initial_inverted,
+                initial_flat: b.initial_flat,
+                inverted: b.inverted,
+                flat: b.flat,
+                sphere_error: b.sphere_error,
+                max_radius: b.max_radius,
+                volume_ratio: report_value(&b.volume_ratio),
+                scaled_jacobian: report_value(&b.scaled_jacobian),
+                distortion: report_value(&b.distortion),
+                construction: b.construction,
+                sources: b.sources,
+                offset: b.offset,
+                fixes: report_value(&b.fixes),
+                splits: b.splits.len(),
+                file: format!("param/part-{}.mesh", m.part),
+                ball_file: format!("param/part-{}.ball.mesh", m.part),
+            }
         })
-        .collect();
-    Value::Array(v)
+        .collect()
+}
+
+/// [`param_entries`] as a JSON value.
+pub fn param_json(maps: &[PartMap]) -> Value {
+    serde_json::to_value(param_entries(maps)).unwrap_or(Value::Null)
 }
 
 /// The content of `timings.json`.
@@ -488,6 +440,96 @@ fn write_json(path: &Path, v: &Value) -> Result<()> {
     atomic::write_bytes(path, &bytes)
 }
 
+/// Write `DIR/param/part-K.mesh` and `DIR/param/part-K.ball.mesh` for every map; returns
+/// the files written, relative to `dir`.
+fn write_ball_maps(dir: &Path, maps: &[PartMap]) -> Result<Vec<PathBuf>> {
+    let pdir = dir.join("param");
+    std::fs::create_dir_all(&pdir).map_err(|e| Error::io(&pdir, e))?;
+    let mut files = Vec::new();
+    for m in maps {
+        let orig = crate::mesh::TetMesh {
+            positions: refined_positions(m),
+            tets: m.map.tets.clone(),
+            labels: None,
+        };
+        let ball = crate::mesh::TetMesh {
+            positions: m.map.positions.clone(),
+            tets: m.map.tets.clone(),
+            labels: None,
+        };
+        for (name, mesh) in [
+            (format!("param/part-{}.mesh", m.part), &orig),
+            (format!("param/part-{}.ball.mesh", m.part), &ball),
+        ] {
+            io::write_tet_mesh(&dir.join(&name), mesh)?;
+            files.push(PathBuf::from(name));
+        }
+    }
+    Ok(files)
+}
+
+/// What [`param_dir`] did.
+#[derive(Clone, Debug)]
+pub struct ParamDirReport {
+    /// Parts mapped.
+    pub parts: usize,
+    /// Parts whose ball map is bijective (verified).
+    pub bijective: usize,
+    /// Wall-clock seconds of the ball maps.
+    pub seconds: f64,
+    /// The ball maps, in part order.
+    pub maps: Vec<PartMap>,
+}
+
+/// `stardec param DIR`: map every part of the result directory `dir` (written by a run
+/// with the decomposition) onto the unit ball, write `DIR/param/` and add the `param`
+/// entries to `DIR/result.json` (replacing earlier ones).
+///
+/// Guarantee: reads only `result.json` and `parts.mesh`; a malformed directory is an error
+/// naming the file, never a panic. Cost: that of [`crate::pipeline::ball_maps`].
+///
+/// ```
+/// use stardec::{output, pipeline, progress::Progress};
+/// let dir = tempfile::tempdir().unwrap();
+/// let (input, name) = pipeline::load_input("builtin:cube").unwrap();
+/// let opts = pipeline::RunOptions {
+///     until: Some(pipeline::Stage::Decompose),
+///     ..Default::default()
+/// };
+/// let run = pipeline::run(input, &opts, &Progress::hidden()).unwrap();
+/// let out = output::OutputOptions { input_name: name, html: false, png: false, ..Default::default() };
+/// output::write_run(dir.path(), &run, &out).unwrap();
+/// let rep = output::param_dir(dir.path(), &Default::default(), &Progress::hidden()).unwrap();
+/// assert_eq!((rep.parts, rep.bijective), (1, 1));
+/// assert!(dir.path().join("param/part-0.ball.mesh").is_file());
+/// ```
+pub fn param_dir(
+    dir: &Path,
+    opts: &crate::param::Options,
+    progress: &crate::progress::Progress,
+) -> Result<ParamDirReport> {
+    let mut result = ResultFile::read(dir)?;
+    let stored = StoredParts::read(dir, &result)?;
+    let t = std::time::Instant::now();
+    let maps = crate::pipeline::ball_maps(
+        &stored.mesh,
+        &stored.part_of_tet,
+        &stored.guard_vertex,
+        opts,
+        progress,
+    )?;
+    let seconds = t.elapsed().as_secs_f64();
+    write_ball_maps(dir, &maps)?;
+    result.param = Some(param_entries(&maps));
+    result.write(dir)?;
+    Ok(ParamDirReport {
+        parts: maps.len(),
+        bijective: maps.iter().filter(|m| m.map.success).count(),
+        seconds,
+        maps,
+    })
+}
+
 /// Is `dir` safe to replace: a stardec result directory (has `result.json`) or empty?
 fn replaceable(dir: &Path) -> Result<bool> {
     if dir.join("result.json").is_file() {
@@ -499,6 +541,18 @@ fn replaceable(dir: &Path) -> Result<bool> {
 
 /// Write the result directory `out` for `run` (see the module doc). Returns the files
 /// written, relative to `out`.
+///
+/// ```
+/// use stardec::{output, pipeline, progress::Progress, result::ResultFile};
+/// let dir = tempfile::tempdir().unwrap();
+/// let (input, name) = pipeline::load_input("builtin:cube").unwrap();
+/// let run = pipeline::run(input, &Default::default(), &Progress::hidden()).unwrap();
+/// let opts = output::OutputOptions { input_name: name, png: false, ..Default::default() };
+/// let files = output::write_run(dir.path(), &run, &opts).unwrap();
+/// assert!(files.iter().any(|f| f.ends_with("report.html")));
+/// let result = ResultFile::read(dir.path()).unwrap();
+/// assert_eq!(result.parts.unwrap().len(), 1);
+/// ```
 pub fn write_run(out: &Path, run: &Run, opts: &OutputOptions) -> Result<Vec<PathBuf>> {
     if out.exists() {
         if !out.is_dir() {
@@ -584,24 +638,7 @@ fn write_files(dir: &Path, run: &Run, opts: &OutputOptions) -> Result<Vec<PathBu
         add("mesh.mesh");
     }
     if let Some(maps) = &run.ball_maps {
-        let pdir = dir.join("param");
-        std::fs::create_dir_all(&pdir).map_err(|e| Error::io(&pdir, e))?;
-        for m in maps {
-            let orig = crate::mesh::TetMesh {
-                positions: refined_positions(m),
-                tets: m.map.tets.clone(),
-                labels: None,
-            };
-            io::write_tet_mesh(&pdir.join(format!("part-{}.mesh", m.part)), &orig)?;
-            let ball = crate::mesh::TetMesh {
-                positions: m.map.positions.clone(),
-                tets: m.map.tets.clone(),
-                labels: None,
-            };
-            io::write_tet_mesh(&pdir.join(format!("part-{}.ball.mesh", m.part)), &ball)?;
-            files.push(PathBuf::from(format!("param/part-{}.mesh", m.part)));
-            files.push(PathBuf::from(format!("param/part-{}.ball.mesh", m.part)));
-        }
+        files.extend(write_ball_maps(dir, maps)?);
     }
     if let Some(s) = &run.skeleton {
         io::polyline::write(&dir.join("skeleton.obj"), &s.nodes, &s.edges)?;
@@ -635,30 +672,7 @@ fn write_files(dir: &Path, run: &Run, opts: &OutputOptions) -> Result<Vec<PathBu
     write_json(&dir.join("timings.json"), &timings_json(run))?;
     files.push(PathBuf::from("timings.json"));
     // result.json last: its presence marks a complete directory.
-    write_json(&dir.join("result.json"), &result_json(run, opts))?;
+    result_file(run, opts).write(dir)?;
     files.push(PathBuf::from("result.json"));
     Ok(files)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn timings_are_stripped_at_every_depth() {
-        // The guard report's blocks carry `step_seconds` (wall clock): result.json must not.
-        let mut v = serde_json::json!({
-            "guarding": {"objective": 6, "blocks": [{"objective": 6, "step_seconds": [1.6, 0.0]}]},
-            "seconds": 2.0,
-            "parts": [{"id": 0, "timings": {"grow": 0.1}}]
-        });
-        strip_timings(&mut v);
-        assert_eq!(
-            v,
-            serde_json::json!({
-                "guarding": {"objective": 6, "blocks": [{"objective": 6}]},
-                "parts": [{"id": 0}]
-            })
-        );
-    }
 }

@@ -118,7 +118,19 @@ use crate::Point;
 use rayon::prelude::*;
 
 /// The stages of [`run`], in order.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    PartialOrd,
+    Ord,
+    Hash,
+    Serialize,
+    Deserialize,
+    clap::ValueEnum,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum Stage {
     Validate,
@@ -183,7 +195,7 @@ pub struct StageRecord {
 }
 
 /// How guards are chosen in [`run`].
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum GuardMethod {
     /// The best that finishes: the exact ILP within the time limit; if it is not proven
@@ -303,6 +315,15 @@ impl Run {
 }
 
 /// Run every stage (up to `opts.until`) on `input`. See the crate doc for the pipeline.
+///
+/// ```
+/// use stardec::{pipeline, progress::Progress};
+/// let (input, _name) = pipeline::load_input("builtin:l-block").unwrap();
+/// let run = pipeline::run(input, &Default::default(), &Progress::hidden()).unwrap();
+/// let parts = &run.decomposition.as_ref().unwrap().parts;
+/// assert!(parts.iter().all(|p| p.certificate.certified));
+/// assert!(run.ball_maps.unwrap().iter().all(|m| m.map.success));
+/// ```
 pub fn run(input: Input, opts: &RunOptions, progress: &Progress) -> Result<Run> {
     let until = opts.until.unwrap_or(Stage::Param);
     let wants = |s: Stage| s <= until;

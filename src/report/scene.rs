@@ -94,7 +94,7 @@ pub struct SummaryRow {
 }
 
 /// Which model axis points up on screen.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 pub enum UpAxis {
     #[default]
     Y,
