@@ -2,11 +2,11 @@
 //! and by an independent test writer (both byte orders, 4- and 8-byte `size_t`, sparse node
 //! tags, mixed element types, parametric nodes, extra sections) read back identically;
 //! truncation at every byte and corrupted bytes give clean errors naming the file and the
-//! byte offset.
+//! byte offset. The same content written as ASCII reads the same as its binary version.
 
 mod gmsh_writer;
 mod io_common;
-use gmsh_writer::{binary_msh, Opts};
+use gmsh_writer::{ascii_msh, binary_msh, Opts};
 use io_common::*;
 use stardec::io;
 use stardec::TetMesh;
@@ -90,6 +90,47 @@ fn binary_and_ascii_read_the_same_mesh() {
     for o in all_opts() {
         let p = put(d.path(), "b.msh", &binary_msh(&m, &o));
         assert_same(&io::read_tet_mesh(&p).unwrap(), &a, &format!("{o:?}"));
+    }
+}
+
+/// Every layout of the independent writer (2.2 and 4.1, with and without extras: sparse
+/// tags, skipped sections and element types, entities with several physical tags, node
+/// blocks of entity dimensions 3 and 2, parametric nodes with one coordinate per entity
+/// dimension) written once as ASCII and once as binary reads identically; a node block of
+/// entity dimension 4 is refused by both encodings with the same message.
+#[test]
+fn ascii_and_binary_of_the_same_content_read_identically() {
+    let d = tempfile::tempdir().unwrap();
+    let m = cube_tets(2);
+    for o in all_opts() {
+        let a = put(d.path(), "a.msh", &ascii_msh(&m, &o));
+        let b = put(d.path(), "b.msh", &binary_msh(&m, &o));
+        let ra = io::read_tet_mesh(&a).unwrap_or_else(|e| panic!("{o:?} ASCII: {e}"));
+        let rb = io::read_tet_mesh(&b).unwrap_or_else(|e| panic!("{o:?} binary: {e}"));
+        assert_same(&ra, &rb, &format!("{o:?} ASCII against binary"));
+        assert_same(&ra, &m, &format!("{o:?} ASCII"));
+        if !o.v41 {
+            continue;
+        }
+        // The first node block's entity dimension (3) becomes 4.
+        let mut text = ascii_msh(&m, &o);
+        let header = find(&text, b"$Nodes\n") + 7;
+        let block = header + text[header..].iter().position(|&c| c == b'\n').unwrap() + 1;
+        assert_eq!(text[block], b'3', "{o:?}");
+        text[block] = b'4';
+        let mut bin = binary_msh(&m, &o);
+        let k = find(&bin, b"$Nodes\n") + 7 + 4 * o.size_t;
+        let dim = if o.big { &mut bin[k + 3] } else { &mut bin[k] };
+        assert_eq!(*dim, 3, "{o:?}");
+        *dim = 4;
+        for (name, bytes) in [("dim4.msh", text), ("dim4b.msh", bin)] {
+            let p = put(d.path(), name, &bytes);
+            let e = expect_err(io::read(&p), &p);
+            assert!(
+                e.contains("entity dimension 4 (0 to 3)"),
+                "{o:?} {name}: {e}"
+            );
+        }
     }
 }
 

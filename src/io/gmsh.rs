@@ -1017,7 +1017,7 @@ pub fn write(path: &Path, m: &TetMesh) -> Result<()> {
 /// Node count of each Gmsh element type (Gmsh's `GmshDefines.h`; the count is in each type's
 /// name, e.g. `MSH_TET_10`), needed to skip non-tet records in binary files. `None` for
 /// unknown types and the variable-size polygons/polyhedra (34, 35, 67–70, 133–136).
-pub fn nodes_of_element_type(ty: i64) -> Option<usize> {
+fn nodes_of_element_type(ty: i64) -> Option<usize> {
     Some(match ty {
         1 => 2,
         2 => 3,

@@ -1,6 +1,7 @@
-//! An independent writer of binary Gmsh `.msh` 2.2 and 4.1 files in either byte order, for
-//! testing the reader (stardec itself writes ASCII 2.2 only). Written from the Gmsh file
-//! format documentation, sharing no code with `stardec::io::gmsh`.
+//! An independent writer of Gmsh `.msh` 2.2 and 4.1 files, binary in either byte order or
+//! ASCII with the same content, for testing the reader (stardec itself writes ASCII 2.2
+//! only). Written from the Gmsh file format documentation, sharing no code with
+//! `stardec::io::gmsh`.
 #![allow(dead_code)]
 
 use stardec::TetMesh;
@@ -24,13 +25,31 @@ struct W {
     b: Vec<u8>,
     big: bool,
     size_t: usize,
+    /// Numbers as text, one record per line (else binary).
+    ascii: bool,
 }
 
 impl W {
     fn s(&mut self, t: &str) {
         self.b.extend_from_slice(t.as_bytes());
     }
+    /// A number as an ASCII field.
+    fn word(&mut self, t: String) {
+        if !matches!(self.b.last(), None | Some(b'\n')) {
+            self.b.push(b' ');
+        }
+        self.s(&t);
+    }
+    /// End of a record: a line end in ASCII, nothing in binary.
+    fn nl(&mut self) {
+        if self.ascii {
+            self.b.push(b'\n');
+        }
+    }
     fn int(&mut self, v: i32) {
+        if self.ascii {
+            return self.word(v.to_string());
+        }
         let a = if self.big {
             v.to_be_bytes()
         } else {
@@ -39,6 +58,9 @@ impl W {
         self.b.extend_from_slice(&a);
     }
     fn size(&mut self, v: u64) {
+        if self.ascii {
+            return self.word(v.to_string());
+        }
         if self.size_t == 8 {
             let a = if self.big {
                 v.to_be_bytes()
@@ -57,6 +79,9 @@ impl W {
         }
     }
     fn f(&mut self, v: f64) {
+        if self.ascii {
+            return self.word(format!("{v:?}"));
+        }
         let a = if self.big {
             v.to_be_bytes()
         } else {
@@ -91,19 +116,58 @@ fn runs(m: &TetMesh) -> Vec<(i32, usize, usize)> {
 /// The binary `.msh` bytes of `m`. The mesh read back must equal `m` (positions bit for
 /// bit, tets in order, labels; without labels 2.2 gives none, 4.1 gives the entity tag 1).
 pub fn binary_msh(m: &TetMesh, o: &Opts) -> Vec<u8> {
+    msh(m, o, false)
+}
+
+/// The ASCII `.msh` text of `m` with the same sections, entities, blocks and records as
+/// [`binary_msh`] (`big` and `size_t` do not apply); it must read back the same.
+pub fn ascii_msh(m: &TetMesh, o: &Opts) -> Vec<u8> {
+    msh(m, o, true)
+}
+
+/// A 2.2 element run of type `ty` with `ntags` tags: binary, a block header then the
+/// records; ASCII, one line `number type ntags tags nodes` per element.
+fn v2_elements(w: &mut W, ty: i32, ntags: i32, records: &[(i32, Vec<i32>, Vec<i32>)]) {
+    if !w.ascii {
+        w.int(ty);
+        w.int(records.len() as i32);
+        w.int(ntags);
+    }
+    for (number, tags, nodes) in records {
+        w.int(*number);
+        if w.ascii {
+            w.int(ty);
+            w.int(ntags);
+        }
+        for &t in tags.iter().chain(nodes) {
+            w.int(t);
+        }
+        w.nl();
+    }
+}
+
+fn msh(m: &TetMesh, o: &Opts, ascii: bool) -> Vec<u8> {
     let mut w = W {
         b: Vec::new(),
         big: o.big,
         size_t: if o.v41 { o.size_t } else { 8 },
+        ascii,
     };
     w.s("$MeshFormat\n");
+    let ftype = if ascii { 0 } else { 1 };
     if o.v41 {
-        w.s(&format!("4.1 1 {}\n", o.size_t));
+        w.s(&format!(
+            "4.1 {ftype} {}\n",
+            if ascii { 8 } else { o.size_t }
+        ));
     } else {
-        w.s("2.2 1 8\n");
+        w.s(&format!("2.2 {ftype} 8\n"));
     }
-    w.int(1);
-    w.s("\n$EndMeshFormat\n");
+    if !ascii {
+        w.int(1);
+        w.s("\n");
+    }
+    w.s("$EndMeshFormat\n");
     if o.extras {
         w.s("$PhysicalNames\n2\n3 1 \"inside\"\n2 9 \"skin $EndNodes\"\n$EndPhysicalNames\n");
     }
@@ -118,52 +182,43 @@ pub fn binary_msh(m: &TetMesh, o: &Opts) -> Vec<u8> {
             for &c in p {
                 w.f(c);
             }
+            w.nl();
         }
         w.s("\n$EndNodes\n");
         let ntri = m.tets.len().min(3);
         let extra = if o.extras { ntri + 2 } else { 0 };
         w.s(&format!("$Elements\n{}\n", m.tets.len() + extra));
         let mut number = 1;
+        let tag = |v: u32| node_tag(v as usize, o) as i32;
+        let mut next = || {
+            number += 1;
+            number - 1
+        };
         if o.extras {
             // Two points (type 15), no tags.
-            w.int(15);
-            w.int(2);
-            w.int(0);
-            for v in [0usize, 1] {
-                w.int(number);
-                number += 1;
-                w.int(node_tag(v, o) as i32);
-            }
+            let recs: Vec<_> = [0u32, 1].map(|v| (next(), vec![], vec![tag(v)])).into();
+            v2_elements(&mut w, 15, 0, &recs);
         }
         for &(label, first, count) in &runs {
-            w.int(4);
-            w.int(count as i32);
-            w.int(2);
-            for t in &m.tets[first..first + count] {
-                w.int(number);
-                number += 1;
-                w.int(label);
-                w.int(label + 100);
-                for &v in t {
-                    w.int(node_tag(v as usize, o) as i32);
-                }
-            }
+            let recs: Vec<_> = m.tets[first..first + count]
+                .iter()
+                .map(|t| (next(), vec![label, label + 100], t.map(tag).to_vec()))
+                .collect();
+            v2_elements(&mut w, 4, 2, &recs);
         }
         if o.extras {
             // Up to three triangles with 3 tags, then nothing else.
-            w.int(2);
-            w.int(ntri as i32);
-            w.int(3);
-            for t in &m.tets[..ntri] {
-                w.int(number);
-                number += 1;
-                w.int(9);
-                w.int(9);
-                w.int(0);
-                for &v in &t[..3] {
-                    w.int(node_tag(v as usize, o) as i32);
-                }
-            }
+            let recs: Vec<_> = m.tets[..ntri]
+                .iter()
+                .map(|t| {
+                    (
+                        next(),
+                        vec![9, 9, 0],
+                        t[..3].iter().map(|&v| tag(v)).collect(),
+                    )
+                })
+                .collect();
+            v2_elements(&mut w, 2, 3, &recs);
         }
         w.s("\n$EndElements\n");
     }
@@ -174,6 +229,7 @@ pub fn binary_msh(m: &TetMesh, o: &Opts) -> Vec<u8> {
         for i in 0..n {
             w.int(node_tag(i, o) as i32);
             w.f(i as f64 * 0.5);
+            w.nl();
         }
         w.s("\n$EndNodeData\n");
     }
@@ -195,6 +251,7 @@ fn write_v41(w: &mut W, m: &TetMesh, o: &Opts, runs: &[(i32, usize, usize)]) {
     w.size(0); // curves
     w.size(1); // surfaces
     w.size(labels.len() as u64);
+    w.nl();
     // Point 1 at the origin with one physical tag.
     w.int(1);
     for _ in 0..3 {
@@ -202,6 +259,7 @@ fn write_v41(w: &mut W, m: &TetMesh, o: &Opts, runs: &[(i32, usize, usize)]) {
     }
     w.size(1);
     w.int(77);
+    w.nl();
     // Surface 1: no physical tag, two bounding curves.
     w.int(1);
     for _ in 0..6 {
@@ -211,6 +269,7 @@ fn write_v41(w: &mut W, m: &TetMesh, o: &Opts, runs: &[(i32, usize, usize)]) {
     w.size(2);
     w.int(1);
     w.int(-2);
+    w.nl();
     for &l in &labels {
         w.int(vol_tag(l));
         for _ in 0..6 {
@@ -226,6 +285,7 @@ fn write_v41(w: &mut W, m: &TetMesh, o: &Opts, runs: &[(i32, usize, usize)]) {
         }
         w.size(1);
         w.int(1);
+        w.nl();
     }
     w.s("\n$EndEntities\n");
     // Nodes: one block, or (extras) a volume block and a parametric surface block.
@@ -240,13 +300,16 @@ fn write_v41(w: &mut W, m: &TetMesh, o: &Opts, runs: &[(i32, usize, usize)]) {
     w.size(n as u64);
     w.size(node_tag(0, o));
     w.size(node_tag(n - 1, o));
+    w.nl();
     for (dim, tag, param, r) in blocks {
         w.int(dim);
         w.int(tag);
         w.int(param);
         w.size(r.len() as u64);
+        w.nl();
         for i in r.clone() {
             w.size(node_tag(i, o));
+            w.nl();
         }
         for i in r {
             for &c in &m.positions[i] {
@@ -257,6 +320,7 @@ fn write_v41(w: &mut W, m: &TetMesh, o: &Opts, runs: &[(i32, usize, usize)]) {
                     w.f(k as f64 + 0.25);
                 }
             }
+            w.nl();
         }
     }
     w.s("\n$EndNodes\n");
@@ -268,6 +332,7 @@ fn write_v41(w: &mut W, m: &TetMesh, o: &Opts, runs: &[(i32, usize, usize)]) {
     w.size((m.tets.len() + extra_elems) as u64);
     w.size(1);
     w.size((m.tets.len() + extra_elems) as u64);
+    w.nl();
     let mut number = 1u64;
     if o.extras {
         // Two triangles on surface 1.
@@ -275,12 +340,14 @@ fn write_v41(w: &mut W, m: &TetMesh, o: &Opts, runs: &[(i32, usize, usize)]) {
         w.int(1);
         w.int(2);
         w.size(ntri as u64);
+        w.nl();
         for t in &m.tets[..ntri] {
             w.size(number);
             number += 1;
             for &v in &t[..3] {
                 w.size(node_tag(v as usize, o));
             }
+            w.nl();
         }
     }
     for &(label, first, count) in runs {
@@ -292,12 +359,14 @@ fn write_v41(w: &mut W, m: &TetMesh, o: &Opts, runs: &[(i32, usize, usize)]) {
         });
         w.int(4);
         w.size(count as u64);
+        w.nl();
         for t in &m.tets[first..first + count] {
             w.size(number);
             number += 1;
             for &v in t {
                 w.size(node_tag(v as usize, o));
             }
+            w.nl();
         }
     }
     if o.extras {
@@ -306,10 +375,12 @@ fn write_v41(w: &mut W, m: &TetMesh, o: &Opts, runs: &[(i32, usize, usize)]) {
         w.int(1);
         w.int(11);
         w.size(1);
+        w.nl();
         w.size(number);
         for k in 0..10 {
             w.size(node_tag(k % n, o));
         }
+        w.nl();
     }
     w.s("\n$EndElements\n");
 }
