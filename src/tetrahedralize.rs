@@ -159,6 +159,12 @@ impl Options {
 
 /// Tetrahedralize the solid bounded by `surface` (which must be valid: see
 /// [`crate::mesh::validate::surface`]). See the module doc for what is guaranteed.
+///
+/// ```
+/// let cube = stardec::shapes::cube(1);
+/// let mesh = stardec::tetrahedralize::tetrahedralize(&cube, &Default::default()).unwrap();
+/// assert!((mesh.volume() - 1.0).abs() < 1e-9);
+/// ```
 pub fn tetrahedralize(surface: &Surface, options: &Options) -> Result<TetMesh> {
     check_input(&surface.positions, "surface")?;
     validate::check_surface_indices(surface)?;

@@ -1120,6 +1120,15 @@ fn insert_guard(
 
 /// Decompose `mesh` into star-shaped parts seeded by `guards` (see the module doc).
 ///
+/// ```
+/// use stardec::{decompose, progress::Progress, shapes, tetrahedralize};
+/// let mesh = tetrahedralize::tetrahedralize(&shapes::l_block(1), &Default::default()).unwrap();
+/// let guards = [[0.5, 0.5, 0.5]]; // the L-block is star-shaped w.r.t. this point
+/// let d = decompose::decompose(&mesh, &guards, &Default::default(), &Progress::hidden()).unwrap();
+/// assert_eq!(d.parts.len(), 1);
+/// assert!(d.parts[0].certificate.certified);
+/// ```
+///
 /// `guards` may be empty: the whole solid is then treated as a leftover. Errors: malformed
 /// mesh (indices, non-positive tets, non-manifold faces), a guard not strictly inside the
 /// solid, or (never expected) a failed final audit.

@@ -215,6 +215,15 @@ pub struct GuardGeometry<'a> {
 
 /// Choose guards for `matrix` with `options.method` (Greedy or ILP; HILP needs geometry: see
 /// [`guard_with_geometry`]).
+///
+/// ```
+/// use stardec::{guard, progress::Progress, shapes, visibility};
+/// let cube = shapes::cube(1);
+/// let candidates = [[0.5, 0.5, 0.5], [0.1, 0.2, 0.3]];
+/// let matrix = visibility::compute(&cube, &candidates, &Default::default(), &Progress::hidden());
+/// let g = guard::guard(&matrix, &Default::default(), &Progress::hidden()).unwrap();
+/// assert_eq!(g.guards.len(), 1); // a cube is convex: any inner point sees all of it
+/// ```
 pub fn guard(
     matrix: &VisibilityMatrix,
     options: &Options,

@@ -176,6 +176,17 @@ impl CellValues {
 }
 
 /// Read a surface or a tet mesh, by extension.
+///
+/// ```
+/// let dir = tempfile::tempdir().unwrap();
+/// let path = dir.path().join("tet.obj");
+/// let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+/// std::fs::write(&path, obj).unwrap();
+/// let stardec::io::Input::Surface(s) = stardec::io::read(&path).unwrap() else {
+///     panic!("an OBJ file holds a surface")
+/// };
+/// assert_eq!((s.positions.len(), s.triangles.len()), (4, 4));
+/// ```
 pub fn read(path: &Path) -> Result<Input> {
     Ok(match Format::of_path(path)? {
         Format::Obj => Input::Surface(obj::read(path)?),

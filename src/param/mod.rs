@@ -626,6 +626,17 @@ pub(crate) fn classify(pos: &[Point], tets: &[[u32; 4]]) -> (usize, usize, Vec<u
 
 /// Map the part with the MFS Green's-function radial coordinate. See the module doc.
 ///
+/// ```
+/// use stardec::{decompose, param, pipeline, progress::Progress, shapes, tetrahedralize};
+/// let mesh = tetrahedralize::tetrahedralize(&shapes::cube(1), &Default::default()).unwrap();
+/// let d = decompose::decompose(&mesh, &[[0.5, 0.5, 0.5]], &Default::default(), &Progress::hidden())
+///     .unwrap();
+/// let (part, global) = pipeline::part_mesh(&d.mesh, &d.part_of_tet, 0);
+/// let guard = global.binary_search(&d.parts[0].guard_vertex).unwrap() as u32;
+/// let map = param::ball_map(&part, guard, &Default::default()).unwrap();
+/// assert!(map.success && map.inverted == 0);
+/// ```
+///
 /// `guard_vertex` is the id (in `part`) of the guard. Errors: invalid part, guard not
 /// strictly inside the kernel (the part is then not star-shaped with respect to it), or a
 /// failed fit. Remaining inverted tets are not an error: see [`BallMap::success`].
