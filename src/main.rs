@@ -192,7 +192,7 @@ struct PipelineArgs {
     recentre_later_rounds: usize,
     /// Decomposition: recentring moves each guard to its part's Chebyshev kernel centre only,
     /// not to the kernel point that clears the most back-facing boundary faces blocking it;
-    /// more parts in all (269 against 246 over the 8 shared models), though fewer on some.
+    /// more parts on most shared models, though fewer on some.
     #[arg(long)]
     no_unblock: bool,
     /// Decomposition: do not offer leftover tets to the parts around them (whole or split
@@ -207,9 +207,8 @@ struct PipelineArgs {
     /// Decomposition: seed the first growth with the fewest candidates whose reaches (what
     /// each could take alone, exactly) cover the tets, found by the exact set cover; the
     /// candidates are the guards and interior points of this many tets spread over the mesh
-    /// (e.g. 2000: 228 parts against 319 over the 12 shared inputs, fandisk 15 → 1,
-    /// rocker-arm 19 → 15, at 1.1–3.9× the time and up to 5× the memory). 0 (default) seeds
-    /// with the guards, as the paper does.
+    /// (e.g. 2000: fewer parts on some solids, more on others, at several times the
+    /// decomposition's time). 0 (default) seeds with the guards, as the paper does.
     #[arg(long, default_value_t = defaults().decompose.seed_candidates)]
     seed_candidates: usize,
     /// Decomposition (experimental, hidden: more parts than without on the shared inputs

@@ -126,12 +126,7 @@ pub struct Options {
     /// (default 2; needs `chebyshev`).
     pub recentre_rounds: usize,
     /// Recentring steps after the growth of every global round (default 2). 0 cuts the
-    /// decomposition time by about a fifth to a third for more parts, measured on the 8 shared
-    /// models (2 → 0, with unblocking, absorption and relabelling): rocker-arm 19 → 22 parts,
-    /// bunny 23 → 32, spot 20 → 21, fandisk 15 → 11; all models 246 → 282 parts. (Without
-    /// unblocking: 269 → 283 parts, 22.5 → 14.9 s on a machine where rocker-arm took 1.76 s. Before
-    /// relabelling, 1 step was not a compromise: 391 parts in all against 359 for 2 and 394
-    /// for 0; fandisk 17 → 47, bunny 38 → 32.)
+    /// decomposition time by about a fifth to a third for more parts on most inputs.
     #[serde(default = "two_steps")]
     pub recentre_later_rounds: usize,
     /// Recentring moves a guard to a point of its part's kernel that clears the most of the
