@@ -121,7 +121,7 @@ impl Frame {
             return Frame::IDENTITY;
         };
         let m = e[0].max(e[1]).max(e[2]);
-        if !(m > 0.0 && m.is_finite()) || !b.center().iter().all(|c| c.is_finite()) {
+        if !(m > 0.0 && m.is_finite() && b.center().iter().all(|c| c.is_finite())) {
             return Frame::IDENTITY;
         }
         let k = m.log2().floor();

@@ -210,26 +210,8 @@ impl std::str::FromStr for GuardMethod {
     }
 }
 
-impl Default for RunOptions {
-    fn default() -> Self {
-        RunOptions {
-            tetrahedralize: Default::default(),
-            skeleton: Default::default(),
-            candidates: Default::default(),
-            repair: Default::default(),
-            visibility: Default::default(),
-            guard_method: Default::default(),
-            guard: Default::default(),
-            column_generation: None,
-            decompose: Default::default(),
-            param: Default::default(),
-            until: None,
-        }
-    }
-}
-
 /// Options of every stage of [`run`].
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct RunOptions {
     pub tetrahedralize: tetrahedralize::Options,
     pub skeleton: skeleton::Options,

@@ -20,6 +20,8 @@ struct Summary {
     tets: usize,
     guards: usize,
     part_tets: Vec<usize>,
+    /// Printed (through `Debug`), not compared.
+    #[allow(dead_code)]
     repaired: usize,
 }
 
