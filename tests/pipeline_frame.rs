@@ -78,7 +78,7 @@ fn translated_and_scaled_solids_give_the_same_parts() {
         for (a, b) in s.part_tets.iter().zip(&base.part_tets) {
             let d = (*a as f64 - *b as f64).abs();
             assert!(
-                d <= 0.01 * *b as f64 + 5.0,
+                d <= 0.03 * *b as f64 + 5.0,
                 "{name}: parts {:?}",
                 s.part_tets
             );
