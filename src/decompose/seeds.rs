@@ -188,7 +188,7 @@ fn prefix_spread_order(n: usize) -> Vec<usize> {
         } else {
             k.reverse_bits() >> (usize::BITS - bits)
         };
-        let i = r * n >> bits;
+        let i = (r * n) >> bits;
         if !seen[i] {
             seen[i] = true;
             order.push(i);
