@@ -282,14 +282,9 @@ pub fn scene(run: &Run, opts: &OutputOptions) -> Result<Scene> {
     if let Some(maps) = &run.ball_maps {
         let mut v = Vec::new();
         for m in maps {
-            let part_mesh = crate::mesh::TetMesh {
-                positions: refined_positions(m),
-                tets: m.map.tets.clone(),
-                labels: None,
-            };
             v.push(SceneBallMap::from_part(
                 m.part,
-                &part_mesh,
+                &refined_mesh(m),
                 m.map.positions.clone(),
             )?);
         }
@@ -299,6 +294,16 @@ pub fn scene(run: &Run, opts: &OutputOptions) -> Result<Scene> {
         s = s.row(k, v);
     }
     Ok(s)
+}
+
+/// The part's (possibly refined) mesh that its ball map is defined on: [`refined_positions`]
+/// with the map's tets.
+fn refined_mesh(m: &crate::pipeline::PartMap) -> crate::mesh::TetMesh {
+    crate::mesh::TetMesh {
+        positions: refined_positions(m),
+        tets: m.map.tets.clone(),
+        labels: None,
+    }
 }
 
 /// Original-space positions of a part's (possibly refined) ball-map mesh: the part's
@@ -447,11 +452,7 @@ fn write_ball_maps(dir: &Path, maps: &[PartMap]) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(&pdir).map_err(|e| Error::io(&pdir, e))?;
     let mut files = Vec::new();
     for m in maps {
-        let orig = crate::mesh::TetMesh {
-            positions: refined_positions(m),
-            tets: m.map.tets.clone(),
-            labels: None,
-        };
+        let orig = refined_mesh(m);
         let ball = crate::mesh::TetMesh {
             positions: m.map.positions.clone(),
             tets: m.map.tets.clone(),

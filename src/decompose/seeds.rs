@@ -174,7 +174,8 @@ pub(crate) fn cover(
 }
 
 /// An order of `0..n` whose every prefix is spread over the range: bit-reversed positions
-/// (0, n/2, n/4, 3n/4, …), each index once.
+/// (0, n/2, n/4, 3n/4, …), each index once (`r ↦ ⌊r n / 2^bits⌋` over `r < 2^bits ≥ n`
+/// steps by at most 1 from 0 to `n − 1`, so it meets every index).
 fn prefix_spread_order(n: usize) -> Vec<usize> {
     if n == 0 {
         return Vec::new();
@@ -194,7 +195,6 @@ fn prefix_spread_order(n: usize) -> Vec<usize> {
             order.push(i);
         }
     }
-    order.extend((0..n).filter(|&i| !seen[i]));
     order
 }
 
