@@ -94,13 +94,13 @@ pub(crate) fn verified(mesh: &TetMesh, faces: &[[u32; 3]], tets: &[u32], x: &Poi
 
 /// The LP frame of a part: coordinates centred on its faces' bounding box and scaled to unit
 /// size, so that HiGHS's absolute tolerances are relative to the part.
-struct Frame {
-    o: Point,
-    s: f64,
+pub(crate) struct Frame {
+    pub o: Point,
+    pub s: f64,
 }
 
 impl Frame {
-    fn of(mesh: &TetMesh, faces: &[[u32; 3]]) -> Option<Frame> {
+    pub(crate) fn of(mesh: &TetMesh, faces: &[[u32; 3]]) -> Option<Frame> {
         let bbox = Aabb::of_points(
             faces
                 .iter()
@@ -118,7 +118,13 @@ impl Frame {
         [(p[0] - o[0]) / s, (p[1] - o[1]) / s, (p[2] - o[2]) / s]
     }
 
-    fn unscaled(&self, x: &[f64]) -> Point {
+    /// `p` in the frame's coordinates.
+    pub(crate) fn local(&self, p: &Point) -> Point {
+        let (o, s) = (&self.o, self.s);
+        [(p[0] - o[0]) / s, (p[1] - o[1]) / s, (p[2] - o[2]) / s]
+    }
+
+    pub(crate) fn unscaled(&self, x: &[f64]) -> Point {
         let (o, s) = (&self.o, self.s);
         [o[0] + s * x[0], o[1] + s * x[1], o[2] + s * x[2]]
     }
@@ -142,7 +148,7 @@ impl Frame {
     }
 
     /// The rows of `faces`, deduplicated exactly on their f64 values (sorted).
-    fn rows(&self, mesh: &TetMesh, faces: &[[u32; 3]]) -> Vec<([f64; 3], f64)> {
+    pub(crate) fn rows(&self, mesh: &TetMesh, faces: &[[u32; 3]]) -> Vec<([f64; 3], f64)> {
         let mut rows: Vec<([f64; 3], f64)> =
             faces.iter().filter_map(|f| self.row(mesh, f)).collect();
         rows.sort_by(|x, y| {

@@ -219,10 +219,11 @@ struct PipelineArgs {
     /// With --shadow-cut: stop cutting once the mesh has this many times the input's tets.
     #[arg(long, default_value_t = defaults().decompose.max_tet_growth, hide = true)]
     max_tet_growth: f64,
-    /// Decomposition: never cut tets along planes (by default a small part that cannot be
+    /// Decomposition: never cut or re-mesh tets (by default a small part that cannot be
     /// dissolved otherwise is cut, with the tets around it, along planes separating its
-    /// neighbours' witnesses). Guards are still inserted as vertices and leftover tets may
-    /// still be split at a point; parent.txt maps every output tet to its input tet.
+    /// neighbours' witnesses, or re-meshed as a cone from a point of its kernel). Guards are
+    /// still inserted as vertices and leftover tets may still be split at a point; parent.txt
+    /// then maps every output tet to its input tet (no -1 lines).
     #[arg(long)]
     keep_mesh: bool,
     /// Write OUT/visibility.mtx (rows: tet-mesh vertices, columns: candidates).
@@ -539,6 +540,7 @@ fn run_options(
     o.decompose.shadow_cut = pipe.shadow_cut;
     o.decompose.max_tet_growth = pipe.max_tet_growth;
     o.decompose.interface_cuts = !pipe.keep_mesh;
+    o.decompose.cone_cells = !pipe.keep_mesh;
     o.column_generation =
         (pipe.candidates == CandidatesArg::Generated).then(stardec::guard::ColgenOptions::default);
     o.candidates.source = match pipe.candidates {

@@ -7,7 +7,7 @@
 //! | `timings.json` | seconds per stage (kept apart so `result.json` is byte-identical between runs) |
 //! | `parts.mesh` | Medit: every tet of the decomposition mesh, ref = part id + 1, guards among the vertices |
 //! | `parts.vtu` | the same with cell data `part` and `parent` (ParaView, meshio) |
-//! | `parent.txt` | per tet of `parts.mesh`, in order, the input tet it was cut or split from (0-based) |
+//! | `parent.txt` | per tet of `parts.mesh`, in order, the input tet it was cut or split from (0-based; -1 for a cone cell) |
 //! | `param/part-K.mesh`, `param/part-K.ball.mesh` | part K in original and in ball coordinates (same connectivity and vertex order) |
 //! | `skeleton.obj` | the curve skeleton as OBJ polylines |
 //! | `visibility.mtx` | with `--export-visibility`: Matrix Market pattern, rows = tet-mesh vertex ids, columns = candidates |
@@ -619,15 +619,19 @@ fn write_files(dir: &Path, run: &Run, opts: &OutputOptions) -> Result<Vec<PathBu
         add("parts.mesh");
         mesh.labels = None;
         let part: Vec<i32> = d.part_of_tet.iter().map(|&p| p as i32).collect();
+        // `NONE` (a cone cell, no single input tet) becomes -1.
         let parent: Vec<i32> = d.parent.iter().map(|&p| p as i32).collect();
         io::write_vtu(
             &dir.join("parts.vtu"),
             &mesh,
-            &[CellData::i32("part", part), CellData::i32("parent", parent)],
+            &[
+                CellData::i32("part", part),
+                CellData::i32("parent", parent.clone()),
+            ],
         )?;
         add("parts.vtu");
         let mut text = String::with_capacity(8 * d.parent.len());
-        for p in &d.parent {
+        for &p in &parent {
             text.push_str(&p.to_string());
             text.push('\n');
         }

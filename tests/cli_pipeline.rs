@@ -310,6 +310,17 @@ fn demo_passes_every_check() {
         assert_eq!(m["inverted"], 0, "ball map of part {}", m["part"]);
         assert_eq!(m["flat"], 0, "ball map of part {}", m["part"]);
     }
+    // Cone cells: the demo's small parts include some that only a cone re-mesh dissolves;
+    // their tets have no input tet (-1 in parent.txt) and are certified and mapped above.
+    let stats = &r["decomposition"]["stats"];
+    let coned = stats["cone_parts"].as_u64().unwrap_or(0);
+    assert!(coned >= 1, "no part dissolved by a cone: {stats}");
+    let parent = std::fs::read_to_string(out.join("parent.txt")).unwrap();
+    let remeshed = parent.lines().filter(|l| l.trim() == "-1").count() as u64;
+    assert!(
+        remeshed >= 1 && remeshed <= stats["cone_tets"].as_u64().unwrap(),
+        "{remeshed} tets without an input tet, stats {stats}"
+    );
     let c = stardec(&["check", out.to_str().unwrap()]);
     assert!(c.status.success(), "{}", text(&c));
     assert!(text(&c).contains("every check passed"), "{}", text(&c));

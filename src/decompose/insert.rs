@@ -63,14 +63,26 @@ pub(crate) struct MeshEditor<'a> {
     extra: HashMap<u32, Vec<u32>>,
     /// For tets appended by splits: the original tet they descend from.
     origin_extra: Vec<u32>,
+    /// Tets whose origin is not given by the records above: tets of a cone re-mesh
+    /// ([`MeshEditor::cone`]) map to [`NONE`].
+    origin_override: HashMap<u32, u32>,
+    /// Unused tet slots (freed by a cone re-mesh with fewer tets than it replaced), descending;
+    /// [`MeshEditor::compact`] drops them.
+    free: Vec<u32>,
+    /// Whether a cone re-mesh happened (point location is then off).
+    remeshed: bool,
 }
 
 /// A saved [`MeshEditor`] state ([`MeshEditor::snapshot`]).
+#[derive(Clone)]
 pub(crate) struct EditorState {
     mesh: TetMesh,
     neighbors: Vec<[u32; 4]>,
     extra: HashMap<u32, Vec<u32>>,
     origin_extra: Vec<u32>,
+    origin_override: HashMap<u32, u32>,
+    free: Vec<u32>,
+    remeshed: bool,
 }
 
 /// Result of inserting one point.
@@ -98,6 +110,9 @@ impl<'a> MeshEditor<'a> {
             n_original_vertices: original.positions.len(),
             extra: HashMap::new(),
             origin_extra: Vec::new(),
+            origin_override: HashMap::new(),
+            free: Vec::new(),
+            remeshed: false,
         }
     }
 
@@ -133,6 +148,9 @@ impl<'a> MeshEditor<'a> {
             neighbors: self.neighbors.clone(),
             extra: self.extra.clone(),
             origin_extra: self.origin_extra.clone(),
+            origin_override: self.origin_override.clone(),
+            free: self.free.clone(),
+            remeshed: self.remeshed,
         }
     }
 
@@ -142,6 +160,9 @@ impl<'a> MeshEditor<'a> {
         self.neighbors = state.neighbors;
         self.extra = state.extra;
         self.origin_extra = state.origin_extra;
+        self.origin_override = state.origin_override;
+        self.free = state.free;
+        self.remeshed = state.remeshed;
     }
 
     /// Number of vertices of the original mesh.
@@ -151,7 +172,9 @@ impl<'a> MeshEditor<'a> {
 
     /// The tet of the original mesh that tet `t` was split from (itself if never split).
     pub fn origin(&self, t: u32) -> u32 {
-        if (t as usize) < self.n_original {
+        if let Some(&o) = self.origin_override.get(&t) {
+            o
+        } else if (t as usize) < self.n_original {
             t
         } else {
             self.origin_extra[t as usize - self.n_original]
@@ -211,6 +234,12 @@ impl<'a> MeshEditor<'a> {
                 format!("{what} has a non-finite coordinate {p:?}"),
             ));
         }
+        if self.remeshed {
+            return Err(Error::stage(
+                "decompose",
+                format!("internal: {what} inserted after a cone re-mesh (location no longer sees every tet)"),
+            ));
+        }
         match self.locate(p) {
             Located::Outside => Err(Error::invalid(
                 "guard",
@@ -239,6 +268,188 @@ impl<'a> MeshEditor<'a> {
     /// tets of a face, the ring of an edge, or the one tet strictly containing `p`.
     pub fn tets_containing(&self, p: &Point) -> Vec<u32> {
         self.containing(p).into_iter().map(|(t, _)| t).collect()
+    }
+
+    /// Re-mesh the tets `region` (a part: its boundary a closed surface) as the cone from
+    /// `apex` over the region's boundary faces: one tet per boundary face, the face's tet with
+    /// the vertex opposite the face replaced by the apex. The apex becomes a new vertex, or
+    /// reuses a vertex of the region at exactly that point; vertices strictly inside the region
+    /// are no longer used. Refused (`None`, nothing changed) unless every cone tet is
+    /// positively oriented by exact [`orient3d`] on the apex as given (the apex strictly on
+    /// the inner side of every boundary face) and the faces through the apex pair up (a
+    /// closed, edge-manifold boundary). On success returns the cone tets: the region's slots
+    /// are reused first (ascending), then freed slots, then new ones; slots left over are
+    /// freed. Cone tets keep the label of their face's tet and have origin [`NONE`]. After a
+    /// cone re-mesh the editor no longer locates points ([`MeshEditor::insert`] refuses).
+    /// Cost: O(r log r) for a region with `r` boundary faces.
+    pub fn cone(&mut self, region: &[u32], apex: &Point) -> Option<Vec<u32>> {
+        let inside: std::collections::HashSet<u32> = region.iter().copied().collect();
+        let mut region: Vec<u32> = region.to_vec();
+        region.sort_unstable();
+        region.dedup();
+        // Boundary faces (tet, face, tet across or NONE), and the apex vertex.
+        let mut base: Vec<(u32, usize, u32)> = Vec::new();
+        let mut apex_v = None;
+        for &t in &region {
+            for i in 0..4 {
+                let n = self.neighbors[t as usize][i];
+                if n == NONE || !inside.contains(&n) {
+                    base.push((t, i, n));
+                }
+                let v = self.mesh.tets[t as usize][i];
+                if self.mesh.positions[v as usize] == *apex {
+                    apex_v = Some(v);
+                }
+            }
+        }
+        if base.is_empty() {
+            return None;
+        }
+        let apex_id = apex_v.unwrap_or(self.mesh.positions.len() as u32);
+        let cone: Vec<[u32; 4]> = base
+            .iter()
+            .map(|&(t, i, _)| {
+                let mut v = self.mesh.tets[t as usize];
+                v[i] = apex_id;
+                v
+            })
+            .collect();
+        for &(t, i, _) in &base {
+            let q = self.mesh.corners(t as usize);
+            let mut c = [q[0], q[1], q[2], q[3]];
+            c[i] = apex;
+            if orient3d(c[0], c[1], c[2], c[3]) != Sign::Positive {
+                return None;
+            }
+        }
+        // Faces through the apex, paired by their vertex sets.
+        let mut inner: Vec<([u32; 3], usize, usize)> = Vec::with_capacity(3 * cone.len());
+        for (k, (&(_, i, _), cv)) in base.iter().zip(&cone).enumerate() {
+            for j in (0..4).filter(|&j| j != i) {
+                let f = TET_FACES[j];
+                let mut key = [cv[f[0]], cv[f[1]], cv[f[2]]];
+                key.sort_unstable();
+                inner.push((key, k, j));
+            }
+        }
+        inner.sort_unstable();
+        let mut pairs = Vec::with_capacity(inner.len() / 2);
+        let mut a = 0;
+        while a < inner.len() {
+            let b = a + 1;
+            let paired = b < inner.len() && inner[a].0 == inner[b].0;
+            let third = b + 1 < inner.len() && inner[b + 1].0 == inner[a].0;
+            if !paired || third {
+                return None;
+            }
+            pairs.push(((inner[a].1, inner[a].2), (inner[b].1, inner[b].2)));
+            a += 2;
+        }
+        // The slot of each outer neighbour's face towards the region, read before any write.
+        let mut back: Vec<Option<usize>> = Vec::with_capacity(base.len());
+        for &(t, _, n) in &base {
+            back.push(if n == NONE {
+                None
+            } else {
+                Some(self.neighbors[n as usize].iter().position(|&x| x == t)?)
+            });
+        }
+        // Commit.
+        if apex_v.is_none() {
+            self.mesh.positions.push(*apex);
+        }
+        self.remeshed = true;
+        let labels: Vec<i32> = match &self.mesh.labels {
+            Some(l) => base.iter().map(|&(t, _, _)| l[t as usize]).collect(),
+            None => Vec::new(),
+        };
+        let mut slots: Vec<u32> = Vec::with_capacity(cone.len());
+        let mut reuse = region.iter().copied();
+        for _ in 0..cone.len() {
+            let s = match reuse.next().or_else(|| self.free.pop()) {
+                Some(s) => s,
+                None => {
+                    let s = self.mesh.tets.len() as u32;
+                    self.mesh.tets.push([apex_id; 4]);
+                    self.neighbors.push([NONE; 4]);
+                    if let Some(l) = self.mesh.labels.as_mut() {
+                        l.push(0);
+                    }
+                    if s as usize >= self.n_original {
+                        self.origin_extra.push(NONE);
+                    }
+                    s
+                }
+            };
+            slots.push(s);
+        }
+        for s in reuse {
+            self.mesh.tets[s as usize] = [apex_id; 4];
+            self.neighbors[s as usize] = [NONE; 4];
+            self.origin_override.insert(s, NONE);
+            self.free.push(s);
+        }
+        self.free.sort_unstable_by(|a, b| b.cmp(a));
+        for (k, &s) in slots.iter().enumerate() {
+            let (_, i, n) = base[k];
+            self.mesh.tets[s as usize] = cone[k];
+            if let Some(l) = self.mesh.labels.as_mut() {
+                l[s as usize] = labels[k];
+            }
+            self.origin_override.insert(s, NONE);
+            let mut nb = [NONE; 4];
+            nb[i] = n;
+            self.neighbors[s as usize] = nb;
+            if let Some(j) = back[k] {
+                self.neighbors[n as usize][j] = s;
+            }
+        }
+        for &((ka, ja), (kb, jb)) in &pairs {
+            self.neighbors[slots[ka] as usize][ja] = slots[kb];
+            self.neighbors[slots[kb] as usize][jb] = slots[ka];
+        }
+        Some(slots)
+    }
+
+    /// Drop the slots freed by [`MeshEditor::cone`]: tets, adjacency, labels and `colour`
+    /// (one entry per tet) are renumbered in order; origins are kept. Location stays off.
+    pub fn compact(&mut self, colour: &mut Vec<u32>) {
+        if self.free.is_empty() {
+            return;
+        }
+        let n = self.mesh.tets.len();
+        let mut dead = vec![false; n];
+        for &s in &self.free {
+            dead[s as usize] = true;
+        }
+        let mut new_id = vec![NONE; n];
+        let mut kept = 0u32;
+        for t in 0..n {
+            if !dead[t] {
+                new_id[t] = kept;
+                kept += 1;
+            }
+        }
+        let origins: Vec<u32> = (0..n as u32)
+            .filter(|&t| !dead[t as usize])
+            .map(|t| self.origin(t))
+            .collect();
+        let keep = |t: &usize| !dead[*t];
+        self.mesh.tets = (0..n).filter(keep).map(|t| self.mesh.tets[t]).collect();
+        self.neighbors = (0..n)
+            .filter(keep)
+            .map(|t| self.neighbors[t].map(|u| if u == NONE { NONE } else { new_id[u as usize] }))
+            .collect();
+        if let Some(l) = self.mesh.labels.as_mut() {
+            *l = (0..n).filter(keep).map(|t| l[t]).collect();
+        }
+        *colour = (0..n).filter(keep).map(|t| colour[t]).collect();
+        // Every tet's origin now comes from the records of appended tets.
+        self.n_original = 0;
+        self.origin_extra = origins;
+        self.origin_override.clear();
+        self.extra.clear();
+        self.free.clear();
     }
 
     /// Split every tet of `tets` (all contain `p` in their closure, `p` strictly inside the
@@ -467,5 +678,68 @@ mod tests {
         assert_eq!(ins.children.len(), 8);
         check_consistent(&ed);
         assert!((ed.mesh.volume() - vol).abs() < 1e-15);
+    }
+
+    #[test]
+    fn cone_remesh_reuses_and_frees_slots_and_compacts_to_a_conforming_mesh() {
+        let m = crate::shapes::kuhn_grid([5, 5, 5], [0.0; 3], [5.0; 3], |_| true);
+        let n0 = m.tets.len();
+        let mut ed = editor(&m);
+        let centroid = |ed: &MeshEditor, t: usize| {
+            let c = ed.mesh.corners(t);
+            [0, 1, 2].map(|k| (c[0][k] + c[1][k] + c[2][k] + c[3][k]) / 4.0)
+        };
+        let within = |p: &[f64; 3], lo: f64, hi: f64| p.iter().all(|&x| lo < x && x < hi);
+        let block: Vec<u32> = (0..n0)
+            .filter(|&t| within(&centroid(&ed, t), 1.0, 4.0))
+            .map(|t| t as u32)
+            .collect();
+        assert_eq!(block.len(), 27 * 6);
+        // Refused: an apex outside the block's kernel changes nothing.
+        let before = ed.mesh.tets.clone();
+        assert!(ed.cone(&block, &[0.5, 0.5, 0.5]).is_none());
+        assert_eq!(ed.mesh.tets, before);
+        // 162 tets -> 108 cone tets (6 faces x 9 squares x 2 triangles): 54 slots freed.
+        let cone = ed.cone(&block, &[2.5, 2.5, 2.5]).expect("convex block");
+        assert_eq!(cone.len(), 108);
+        assert_eq!(ed.mesh.tets.len(), n0);
+        // One corner cell: 6 tets -> 12 cone tets, 6 of them in freed slots.
+        let cell: Vec<u32> = (0..n0)
+            .filter(|&t| within(&centroid(&ed, t), 0.0, 1.0))
+            .map(|t| t as u32)
+            .collect();
+        assert_eq!(cell.len(), 6);
+        let cone2 = ed.cone(&cell, &[0.5, 0.25, 0.5]).expect("convex cell");
+        assert_eq!(cone2.len(), 12);
+        assert_eq!(ed.mesh.tets.len(), n0, "freed slots are reused first");
+        assert!(cone.iter().chain(&cone2).all(|&t| ed.origin(t) == NONE));
+        assert!(
+            ed.insert(&[4.5, 4.5, 4.5], "guard").is_err(),
+            "no location after a cone"
+        );
+        let mut colour: Vec<u32> = (0..ed.mesh.tets.len() as u32).collect();
+        ed.compact(&mut colour);
+        assert_eq!(ed.mesh.tets.len(), n0 - 54 + 6);
+        assert_eq!(colour.len(), ed.mesh.tets.len());
+        check_consistent(&ed);
+        let volume: f64 = (0..ed.mesh.tets.len())
+            .map(|t| {
+                let c = ed.mesh.corners(t);
+                crate::math::tet_volume(c[0], c[1], c[2], c[3])
+            })
+            .sum();
+        assert!((volume - 125.0).abs() < 1e-9, "{volume}");
+        // Tets outside both regions keep their input tet; the cone tets have none.
+        let kept = (0..ed.mesh.tets.len() as u32)
+            .filter(|&t| ed.origin(t) != NONE)
+            .count();
+        assert_eq!(kept, n0 - 162 - 6);
+        for t in 0..ed.mesh.tets.len() as u32 {
+            let o = ed.origin(t);
+            if o != NONE {
+                assert_eq!(ed.mesh.tets[t as usize], m.tets[o as usize]);
+                assert_eq!(colour[t as usize], o, "colour follows its tet");
+            }
+        }
     }
 }

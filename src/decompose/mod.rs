@@ -45,14 +45,18 @@
 //! 9. **Merge** (optional): adjacent parts whose union is still star-shaped with a kernel
 //!    that has interior are merged (exact test; the new guard is an old guard or the union's
 //!    Chebyshev centre, inserted).
-//! 10. **Centres**: the Chebyshev centre of each part's kernel (LP, HiGHS), accepted only when
+//! 10. **Cone cells** (module `cone`): each small part still left (of any guard) is re-meshed
+//!     as the cone from a point of its kernel over its boundary faces and relabelled again;
+//!     kept only when the part dissolves (off with [`Options::cone_cells`] = false, CLI
+//!     `--keep-mesh`). Its tets have no single input tet ([`Decomposition::parent`] [`NONE`]).
+//! 11. **Centres**: the Chebyshev centre of each part's kernel (LP, HiGHS), accepted only when
 //!     strictly inside every boundary face and inside the part (exact); otherwise the guard when
 //!     it is strict. The ball map needs such a point.
 //!
 //! Guarantees: every tet has exactly one part; every part is face-connected, certified
 //! star-shaped w.r.t. its guard, and has a centre strictly inside its kernel — all checked by
 //! a final exact audit (a failure is an error, never a silently wrong result). Each output
-//! tet records its input tet ([`Decomposition::parent`]). Deterministic: parallel stages
+//! tet records its input tet ([`Decomposition::parent`]; [`NONE`] for cone cells). Deterministic: parallel stages
 //! combine results in a fixed order; ties break by index.
 //!
 //! What limits the part count: a guard can only take a tet if every tet on the way from the
@@ -67,6 +71,7 @@
 
 mod absorb;
 pub mod certify;
+mod cone;
 pub mod cut;
 mod dependency;
 mod grow;
@@ -175,6 +180,12 @@ pub struct Options {
     /// `--keep-mesh`) keeps the decomposition of the input tets.
     #[serde(default = "yes")]
     pub interface_cuts: bool,
+    /// Last, re-mesh each small part that is left as the cone from its kernel centre over its
+    /// boundary faces and try again to share it among its neighbours (module `cone`); the
+    /// re-mesh is kept only when the part dissolves. Default true; false (CLI `--keep-mesh`)
+    /// keeps the decomposition of the input tets.
+    #[serde(default = "yes")]
+    pub cone_cells: bool,
 }
 
 fn two() -> f64 {
@@ -231,6 +242,7 @@ impl Default for Options {
             shadow_cut: false,
             max_tet_growth: two(),
             interface_cuts: true,
+            cone_cells: true,
         }
     }
 }
@@ -376,6 +388,14 @@ pub struct Stats {
     pub interface_planes: usize,
     #[serde(default, skip_serializing_if = "is_zero")]
     pub interface_splits: usize,
+    /// Cone cells (`Options::cone_cells`): small parts dissolved after a cone re-mesh, the
+    /// tets they had and the cone tets that replaced them.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub cone_parts: usize,
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub cone_input_tets: usize,
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub cone_tets: usize,
 }
 
 /// Wall-clock seconds per stage.
@@ -411,7 +431,8 @@ pub struct Decomposition {
     pub mesh: TetMesh,
     /// Number of input vertices (vertices `input_vertices..` were inserted).
     pub input_vertices: usize,
-    /// Input tet of every tet of `mesh` (the tet it was cut or split from).
+    /// Input tet of every tet of `mesh` (the tet it was cut or split from; [`NONE`] for a tet
+    /// of a cone cell, which no single input tet holds).
     #[serde(default)]
     pub parent: Vec<u32>,
     /// Part of each tet of `mesh`.
@@ -1030,6 +1051,48 @@ fn relabel_small_parts(
     Ok(())
 }
 
+/// Re-mesh, smallest first, every part (of any guard) with at most [`RELABEL_MAX_TETS`] tets
+/// or under [`RELABEL_SLIVER_VOLUME`] of the solid's volume with at most
+/// [`RELABEL_MAX_SLIVER_TETS`] tets as a cone, and share it among its neighbours when it can
+/// be (module `cone`); then drop the tet slots the re-meshes freed.
+fn cone_small_parts(
+    ed: &mut MeshEditor,
+    colour: &mut Vec<u32>,
+    metas: &[GuardMeta],
+    stats: &mut Stats,
+) -> Result<()> {
+    let np = metas.len();
+    let sizes = part_sizes(colour, np);
+    let mut volume = vec![0.0f64; np];
+    for (t, &c) in colour.iter().enumerate() {
+        if c != NONE {
+            let q = ed.mesh.corners(t);
+            volume[c as usize] += crate::mesh::tet_volume(q[0], q[1], q[2], q[3]);
+        }
+    }
+    let total: f64 = volume.iter().sum();
+    let mut offered: Vec<(usize, u32)> = (0..np)
+        .filter(|&k| {
+            sizes[k] > 0
+                && (sizes[k] <= RELABEL_MAX_TETS
+                    || (sizes[k] <= RELABEL_MAX_SLIVER_TETS
+                        && volume[k] < RELABEL_SLIVER_VOLUME * total))
+        })
+        .map(|k| (sizes[k], k as u32))
+        .collect();
+    offered.sort_unstable();
+    let witnesses = witnesses_of(metas);
+    for (_, k) in offered {
+        if let Some(d) = cone::dissolve_by_cone(ed, colour, &witnesses, k)? {
+            stats.cone_parts += 1;
+            stats.cone_input_tets += d.tets_before;
+            stats.cone_tets += d.cone_tets;
+        }
+    }
+    ed.compact(colour);
+    Ok(())
+}
+
 /// Replace the seeds of the first growth by the cover of module `seeds`: the input guards it
 /// does not choose keep their metadata but get an empty DAG (they take no part), the pool
 /// candidates it chooses are appended (not inserted yet, like global guards). Nothing changes
@@ -1502,7 +1565,9 @@ pub fn decompose(
     )?;
     if let Some(cp) = cut_parent {
         for p in d.parent.iter_mut() {
-            *p = cp[*p as usize];
+            if *p != NONE {
+                *p = cp[*p as usize];
+            }
         }
         d.input_vertices = input_vertex_count;
     }
@@ -1585,6 +1650,12 @@ fn finish(
             )?;
             timings.relabel += t.elapsed().as_secs_f64();
         }
+    }
+
+    if opts.cone_cells {
+        let t = Instant::now();
+        cone_small_parts(&mut ed, &mut colour, &metas, &mut stats)?;
+        timings.relabel += t.elapsed().as_secs_f64();
     }
 
     // 6. Compact parts, centres, final audit.
