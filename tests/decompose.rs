@@ -224,8 +224,10 @@ fn square_frame_needs_several_parts() {
         [4.96, 4.98, 0.49],
         [1.01, 4.99, 0.48],
     ];
+    // Two L-shaped parts, each star-shaped w.r.t. its corner block, tile the frame: cone
+    // cells may dissolve a corner's part into its neighbours even without merging.
     let d = run(&m, &g, &no_merge());
-    assert!(d.parts.len() >= 4);
+    assert!(d.parts.len() >= 2 && d.parts.len() <= 4, "{} parts", d.parts.len());
     check_decomposition(&m, &d, 60);
     let d = run(&m, &g, &Options::default());
     assert!(d.parts.len() >= 2);

@@ -182,8 +182,8 @@ pub struct Options {
     pub interface_cuts: bool,
     /// Last, re-mesh each small part that is left as the cone from its kernel centre over its
     /// boundary faces and try again to share it among its neighbours (module `cone`); the
-    /// re-mesh is kept only when the part dissolves. Default true; false (CLI `--keep-mesh`)
-    /// keeps the decomposition of the input tets.
+    /// re-mesh is kept only when the part dissolves. Needs [`Options::relabel`]. Default
+    /// true; false (CLI `--keep-mesh`) keeps the decomposition of the input tets.
     #[serde(default = "yes")]
     pub cone_cells: bool,
 }
@@ -1652,7 +1652,7 @@ fn finish(
         }
     }
 
-    if opts.cone_cells {
+    if opts.relabel && opts.cone_cells {
         let t = Instant::now();
         cone_small_parts(&mut ed, &mut colour, &metas, &mut stats)?;
         timings.relabel += t.elapsed().as_secs_f64();
