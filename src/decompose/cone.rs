@@ -1,8 +1,8 @@
-//! Dissolving a small part by re-meshing it as a cone from a point of its kernel (beyond the
+//! Dissolving a part by re-meshing it as a cone from a point of its kernel (beyond the
 //! paper).
 //!
-//! A small part that absorption, relabelling and interface cuts (modules `absorb`,
-//! `relabel`) could not share among its neighbours is held by its tets: some face between two
+//! A part that absorption, relabelling and interface cuts (modules `absorb`, `relabel`)
+//! could not share among its neighbours is often held by its tets: some face between two
 //! of them separates no pair of neighbours' witnesses. [`dissolve_by_cone`] replaces the
 //! part's tets by the cone from an apex `c` strictly inside its kernel over its boundary faces
 //! (one tet per face, [`MeshEditor::cone`]) and runs the relabelling again. Each cone tet sits
@@ -13,7 +13,8 @@
 //! that fails, a small mixed program ([`separating_apex`]) looks for an apex and labelling
 //! together. The re-mesh is undone unless the part dissolves.
 //!
-//! Guarantees: the solid and every other part are unchanged as point sets; every cone tet is
+//! Guarantees: the solid is unchanged as a point set, and other parts change only by the
+//! relabelling of a window around the part; every cone tet is
 //! positive by exact `orient3d` (the apex is verified strictly inside every boundary face);
 //! the labelling is the one of `relabel::dissolve`, re-verified exactly face by face, so every
 //! part keeps its witnesses strictly inside its outward faces (the final audit re-checks
@@ -21,7 +22,8 @@
 //! different input labels are left alone. Deterministic: parts are visited in the caller's
 //! order, HiGHS is seeded and limited by nodes.
 //!
-//! Cost: per part a Chebyshev LP over its boundary faces, up to two copies of the mesh (to
+//! Cost: per part with at most `MAX_SEARCH_COLUMNS / 2` boundary faces (larger ones are
+//! skipped) a Chebyshev LP over them, up to two copies of the mesh (to
 //! undo), O(b log b) per cone over `b` faces, up to two relabelling attempts and, for at most
 //! [`MAX_CONE_TETS`] cone tets, one mixed program with `3 + 1 + b·l` columns (`l` neighbours)
 //! and O(b · l · w) rows (`w` witnesses per neighbour).
@@ -71,6 +73,10 @@ pub(crate) fn dissolve_by_cone(
     let faces = certify::boundary_faces(&ed.mesh, &ed.neighbors, &members, |t| {
         colour[t as usize] == part
     });
+    // One cone tet per face, each with at least two labels: past this no window is searched.
+    if 2 * faces.len() > relabel::MAX_SEARCH_COLUMNS {
+        return Ok(None);
+    }
     let Some((centre, _)) = kernel::verified_centre(&ed.mesh, &faces, &members) else {
         return Ok(None);
     };

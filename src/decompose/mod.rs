@@ -45,8 +45,10 @@
 //! 9. **Merge** (optional): adjacent parts whose union is still star-shaped with a kernel
 //!    that has interior are merged (exact test; the new guard is an old guard or the union's
 //!    Chebyshev centre, inserted).
-//! 10. **Cone cells** (module `cone`): each small part still left (of any guard) is re-meshed
-//!     as the cone from a point of its kernel over its boundary faces and relabelled again;
+//! 10. **Cone cells** (module `cone`): each part still left (of any guard, smallest first) is
+//!     re-meshed as the cone from a point of its kernel over its boundary faces and relabelled
+//!     again (a window of its neighbours' tets may change hands), in passes while parts
+//!     dissolve;
 //!     kept only when the part dissolves (off with [`Options::cone_cells`] = false, CLI
 //!     `--keep-mesh`). Its tets have no single input tet ([`Decomposition::parent`] [`NONE`]).
 //! 11. **Centres**: the Chebyshev centre of each part's kernel (LP, HiGHS), accepted only when
@@ -180,7 +182,7 @@ pub struct Options {
     /// `--keep-mesh`) keeps the decomposition of the input tets.
     #[serde(default = "yes")]
     pub interface_cuts: bool,
-    /// Last, re-mesh each small part that is left as the cone from its kernel centre over its
+    /// Last, re-mesh each part, smallest first, as the cone from its kernel centre over its
     /// boundary faces and try again to share it among its neighbours (module `cone`); the
     /// re-mesh is kept only when the part dissolves. Needs [`Options::relabel`]. Default
     /// true; false (CLI `--keep-mesh`) keeps the decomposition of the input tets.
@@ -1051,11 +1053,13 @@ fn relabel_small_parts(
     Ok(())
 }
 
-/// Re-mesh, smallest first, every part (of any guard) with at most [`RELABEL_MAX_TETS`] tets
-/// or under [`RELABEL_SLIVER_VOLUME`] of the solid's volume with at most
-/// [`RELABEL_MAX_SLIVER_TETS`] tets as a cone, and share it among its neighbours when it can
-/// be (module `cone`); then drop the tet slots the re-meshes freed.
-fn cone_small_parts(
+/// Passes of [`cone_parts`] at most (each after one that dissolved a part).
+const CONE_PASSES: usize = 4;
+
+/// Re-mesh every part (of any guard), smallest first, as a cone, and share it among its
+/// neighbours when it can be (module `cone`; parts too large for a labelling window are
+/// skipped there); then drop the tet slots the re-meshes freed.
+fn cone_parts(
     ed: &mut MeshEditor,
     colour: &mut Vec<u32>,
     metas: &[GuardMeta],
@@ -1063,21 +1067,8 @@ fn cone_small_parts(
 ) -> Result<()> {
     let np = metas.len();
     let sizes = part_sizes(colour, np);
-    let mut volume = vec![0.0f64; np];
-    for (t, &c) in colour.iter().enumerate() {
-        if c != NONE {
-            let q = ed.mesh.corners(t);
-            volume[c as usize] += crate::mesh::tet_volume(q[0], q[1], q[2], q[3]);
-        }
-    }
-    let total: f64 = volume.iter().sum();
     let mut offered: Vec<(usize, u32)> = (0..np)
-        .filter(|&k| {
-            sizes[k] > 0
-                && (sizes[k] <= RELABEL_MAX_TETS
-                    || (sizes[k] <= RELABEL_MAX_SLIVER_TETS
-                        && volume[k] < RELABEL_SLIVER_VOLUME * total))
-        })
+        .filter(|&k| sizes[k] > 0)
         .map(|k| (sizes[k], k as u32))
         .collect();
     offered.sort_unstable();
@@ -1654,7 +1645,14 @@ fn finish(
 
     if opts.relabel && opts.cone_cells {
         let t = Instant::now();
-        cone_small_parts(&mut ed, &mut colour, &metas, &mut stats)?;
+        // A part that took a neighbour's tets has new faces: pass again while parts dissolve.
+        for _ in 0..CONE_PASSES {
+            let before = stats.cone_parts;
+            cone_parts(&mut ed, &mut colour, &metas, &mut stats)?;
+            if stats.cone_parts == before {
+                break;
+            }
+        }
         timings.relabel += t.elapsed().as_secs_f64();
     }
 

@@ -34,8 +34,9 @@
 //! labelling is taken). Every separation test is an exact `orient3d` sign on every witness;
 //! the search and the solver only search. Its answer is rounded and then *re-verified* exactly, face by face, and
 //! every part whose tets changed must still be face-connected; otherwise nothing changes.
-//! Windows grow ([`RINGS`]) until one works, the largest fails, or the program would exceed
-//! [`MAX_COLUMNS`] columns.
+//! Windows grow ([`RINGS`]) until one works, the largest fails, or the window would exceed
+//! [`MAX_SEARCH_COLUMNS`] tets × labels; past [`MAX_COLUMNS`] the search decides alone (no
+//! MIP).
 //!
 //! **Interface cuts** ([`dissolve_with_cuts`]; `Options::interface_cuts`, on by default): when
 //! no labelling exists, the pocket and [`CUT_RINGS`] face rings around it are cut
@@ -60,8 +61,8 @@
 //!
 //! Cost: per attempt O(w · l) exact tests for a window of `w` tets and `l` labels, arc
 //! consistency in O(w · l²), a search of at most [`SEARCH_BUDGET`] choices (each O(w) to pick
-//! a tet, plus propagation), only if it gives up one MIP with at most [`MAX_COLUMNS`]
-//! columns, and a connectivity check that searches outwards from the window only until the
+//! a tet, plus propagation) on at most [`MAX_SEARCH_COLUMNS`] tets × labels, only if it
+//! gives up one MIP with at most [`MAX_COLUMNS`] columns, and a connectivity check that searches outwards from the window only until the
 //! changed parts' tets near it are joined; milliseconds per small part. An interface cut adds
 //! a copy of the mesh (to undo it) and O(r) splits for the `r` tets of its region per plane.
 
@@ -78,8 +79,11 @@ use std::collections::{BTreeMap, HashMap, HashSet, VecDeque};
 /// Window sizes tried in turn: face rings of neighbour tets around the part.
 pub(crate) const RINGS: [usize; 3] = [4, 8, 12];
 /// Largest program handed to the MIP: window tets × labels (beyond it a feasible labelling
-/// can take HiGHS seconds to find; horse: 10 s for 2187 tets × 7 labels).
+/// can take HiGHS seconds to find).
 pub(crate) const MAX_COLUMNS: usize = 8_000;
+/// Largest window (tets × labels) the labelling search takes on alone, without the MIP
+/// behind it: arc consistency and a budgeted search stay linear in the window.
+pub(crate) const MAX_SEARCH_COLUMNS: usize = 60_000;
 /// Choices the labelling search may try before the MIP takes over (a work limit, so the
 /// answer is deterministic).
 const SEARCH_BUDGET: usize = 20_000;
@@ -304,16 +308,19 @@ fn dissolve_within(
         if labels.is_empty() {
             continue;
         }
-        if window.len() * labels.len() > MAX_COLUMNS {
+        let columns = window.len() * labels.len();
+        if columns > MAX_SEARCH_COLUMNS {
             break;
         }
+        // Past MAX_COLUMNS only the search decides (the MIP would be slow).
+        let mip = columns <= MAX_COLUMNS || budget.is_none();
         let win = Window {
             part,
             labels: &labels,
             tets: &window,
             in_window: &in_window,
         };
-        let sol = solve(ed, colour, witnesses, &win, budget)?;
+        let sol = solve(ed, colour, witnesses, &win, budget, mip)?;
         if let Some(new) = sol {
             if verify(ed, colour, witnesses, &window, &new) && connected(ed, colour, &window, &new)
             {
@@ -334,14 +341,16 @@ fn dissolve_within(
     Ok(None)
 }
 
-/// The MIP over `window` (see the module doc): a new label per window tet, or `None` when the
-/// program is infeasible or the node limit ends the search without a labelling.
+/// The labelling over `window` (see the module doc): a new label per window tet, or `None`
+/// when there is none, or the search gives up and `mip` is false, or the node limit ends the
+/// MIP without a labelling.
 fn solve(
     ed: &MeshEditor,
     colour: &[u32],
     witnesses: &[Vec<Point>],
     win: &Window,
     budget: Option<usize>,
+    mip: bool,
 ) -> Result<Option<Vec<u32>>> {
     let (part, labels, window, in_window) = (win.part, win.labels, win.tets, win.in_window);
     let nl = labels.len();
@@ -428,6 +437,7 @@ fn solve(
         // Every tet has one label left: the closed tets below are the whole labelling.
         Search::Found => allowed = found,
         Search::None => return Ok(None),
+        Search::GaveUp if !mip => return Ok(None),
         Search::GaveUp => {}
     }
     // Tets left with one label keep it; only the others are the program's.
