@@ -227,7 +227,11 @@ fn square_frame_needs_several_parts() {
     // Two L-shaped parts, each star-shaped w.r.t. its corner block, tile the frame: cone
     // cells may dissolve a corner's part into its neighbours even without merging.
     let d = run(&m, &g, &no_merge());
-    assert!(d.parts.len() >= 2 && d.parts.len() <= 4, "{} parts", d.parts.len());
+    assert!(
+        d.parts.len() >= 2 && d.parts.len() <= 4,
+        "{} parts",
+        d.parts.len()
+    );
     check_decomposition(&m, &d, 60);
     let d = run(&m, &g, &Options::default());
     assert!(d.parts.len() >= 2);

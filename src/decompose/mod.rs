@@ -36,12 +36,13 @@
 //!    keeps the part's witnesses strictly inside (exact).
 //! 7. **Local leftover rounds** (the paper's iteration): each remaining leftover component
 //!    gets its own guard(s), grown inside it only, until every tet has a part.
-//! 8. **Dissolve small parts**: small parts of non-input guards are offered to their
+//! 8. **Dissolve parts**: small parts of non-input guards are offered to their
 //!    neighbours by absorption, then by *relabelling* a window of their neighbours' tets
 //!    (module `relabel`: a labelling search, every interface face separating the two
 //!    witnesses, exactly verified); failing that, after *interface cuts* along planes that
 //!    separate the neighbours' witnesses (kept only when the part then dissolves; off with
-//!    [`Options::interface_cuts`] = false, CLI `--keep-mesh`).
+//!    [`Options::interface_cuts`] = false, CLI `--keep-mesh`). Then every other part, of
+//!    any guard and size, smallest first, is offered to relabelling alone.
 //! 9. **Merge** (optional): adjacent parts whose union is still star-shaped with a kernel
 //!    that has interior are merged (exact test; the new guard is an old guard or the union's
 //!    Chebyshev centre, inserted).
@@ -146,9 +147,9 @@ pub struct Options {
     /// whole or split 1 → 4 among them (default true; the module doc, step 6).
     #[serde(default = "yes")]
     pub absorb: bool,
-    /// Before merging, try to dissolve each small part of a non-input guard by relabelling a
-    /// window of its neighbours' tets around it (a 0/1 program, exactly verified; module doc,
-    /// step 8; default true).
+    /// Before merging, try to dissolve each part (small parts of non-input guards first) by
+    /// relabelling a window of its neighbours' tets around it (a labelling search, exactly
+    /// verified; module doc, step 8; default true).
     #[serde(default = "yes")]
     pub relabel: bool,
     /// Seed the first growth with the fewest candidates whose reaches cover the tets
@@ -1004,7 +1005,8 @@ fn small_parts(sizes: &[usize], metas: &[GuardMeta], max: usize) -> Vec<u32> {
 }
 
 /// Dissolve, smallest first, the parts of non-input guards with at most [`RELABEL_MAX_TETS`]
-/// tets by relabelling a window around each (module `relabel`).
+/// tets (or slivers) by relabelling a window around each, with interface cuts when asked
+/// (module `relabel`); then every other part, smallest first, by relabelling alone.
 fn relabel_small_parts(
     ed: &mut MeshEditor,
     colour: &mut Vec<u32>,
@@ -1031,8 +1033,17 @@ fn relabel_small_parts(
         })
         .collect();
     offered.extend(slivers);
-    for k in offered {
-        let done = if interface_cuts {
+    // Then every other part (of any guard), smallest first, by relabelling alone: interface
+    // cuts copy the mesh per attempt, too dear for every part.
+    let small = offered.len();
+    let mut rest: Vec<(usize, u32)> = (0..metas.len())
+        .filter(|&k| sizes[k] > 0 && !offered.contains(&(k as u32)))
+        .map(|k| (sizes[k], k as u32))
+        .collect();
+    rest.sort_unstable();
+    offered.extend(rest.into_iter().map(|(_, k)| k));
+    for (i, k) in offered.into_iter().enumerate() {
+        let done = if interface_cuts && i < small {
             relabel::dissolve_with_cuts(ed, colour, &witnesses, k)?
         } else {
             relabel::dissolve(ed, colour, &witnesses, k)?.map(|changed| relabel::CutDissolve {
