@@ -11,6 +11,7 @@
 //!   `TetMesh::adjacency()` over the same mesh measured in the same run.
 //!
 //! Run: `cargo bench --bench cut` (`STARDEC_BENCH_QUICK=1`: 3 guards per mesh;
+//! `STARDEC_BENCH_MODES_ONLY=1`: only the decomposition modes table;
 //! `STARDEC_BENCH_ONLY=spot.node,fandisk.vtk`: those meshes only; `STARDEC_FULLY_VISIBLE=1`:
 //! cut behind silhouette edges with both ends visible only; `STARDEC_KEEP_BOUNDARY=1`: never
 //! split a boundary edge). `STARDEC_DIAG=1` also prints, per guard, why the tets whose four
@@ -91,8 +92,11 @@ fn main() {
     let mut table = String::from(
         "| mesh | guard | visible | reach before | reach after | tets before → after | planes | splits | straddling left | cut / adjacency |\n|---|---|---|---|---|---|---|---|---|---|\n",
     );
-    print!("{table}");
-    for &f in &files {
+    let modes_only = std::env::var("STARDEC_BENCH_MODES_ONLY").is_ok();
+    if !modes_only {
+        print!("{table}");
+    }
+    for &f in files.iter().filter(|_| !modes_only) {
         let path = Path::new(dir).join(f);
         if !path.exists() {
             eprintln!(
@@ -157,11 +161,11 @@ fn main() {
             "cut-decompose",
             "cut: decomposition modes (`cargo bench --bench cut`)",
             &format!(
-                "Paper Table 2 in three modes, same stand-in guards as above: `keep-mesh` (no plane cuts, `Options::interface_cuts = false`), the default (interface cuts of small parts), and shadow cuts of every guard first (`shadow_cut`, within `max_tet_growth` 2). Small: parts under 0.5 % of the solid's volume; target: parts ≤ ⌈1.25 × guards⌉; s / adjacency: the decomposition's time over one `TetMesh::adjacency()` of the same mesh in the same run.\n\n{modes}"
+                "Paper Table 2 in three modes, same stand-in guards as above: `keep-mesh` (no plane cuts and no cone cells: `Options::interface_cuts = false`, `cone_cells = false`), the default (interface cuts of small parts, cone cells), and shadow cuts of every guard first (`shadow_cut`, within `max_tet_growth` 2). Small: parts under 0.5 % of the solid's volume; target: parts ≤ ⌈1.25 × guards⌉; s / adjacency: the decomposition's time over one `TetMesh::adjacency()` of the same mesh in the same run.\n\n{modes}"
             ),
         );
     }
-    if only.is_none() {
+    if only.is_none() && !modes_only {
         let what = if quick {
             "3 guards per mesh (`STARDEC_BENCH_QUICK=1`)"
         } else {
@@ -203,6 +207,7 @@ fn decompose_modes(dir: &str, files: &[&str]) -> String {
                 "keep-mesh",
                 Options {
                     interface_cuts: false,
+                    cone_cells: false,
                     ..Options::default()
                 },
             ),
