@@ -7,6 +7,10 @@
 //! written to `benches/RESULTS.md` (the param section). `STARDEC_BENCH_FRAME_ONLY=1` stops
 //! after (0).
 //!
+//! (0b) the same for the whole pipeline: the ellipsoid as a surface, tetrahedralized, guarded
+//! and decomposed per copy (untimed; tets, guards and parts reported), then the ball maps of
+//! all its parts timed. `STARDEC_BENCH_QUICK=1` uses a coarser TetGen volume bound.
+//!
 //! (c) comes first and is the real case: the shared models rocker-arm (125k tets) and bunny
 //! (146k tets) run through the pipeline up to the decomposition (untimed), then the ball maps
 //! of all their parts are timed, against a baseline measured in the same run (one exact
@@ -36,7 +40,7 @@ fn time<T>(f: impl FnOnce() -> T) -> (T, f64) {
 }
 
 /// (c) Every part of a shared model, mapped as `stardec run` maps them.
-fn real_model(name: &str, opt: &Options) {
+fn real_model(name: &str, opt: &Options) -> String {
     use stardec::geometry::predicates::{orient3d, Sign};
     use stardec::pipeline::{self, RunOptions, Stage};
     let path = format!("{}/../shared/models/{name}.obj", env!("CARGO_MANIFEST_DIR"));
@@ -64,10 +68,37 @@ fn real_model(name: &str, opt: &Options) {
             .count()
     });
     assert_eq!(positive, d.mesh.tets.len());
+    let unsmoothed = Options {
+        smooth: false,
+        ..opt.clone()
+    };
+    let (plain, t_plain) = time(|| {
+        pipeline::ball_maps(
+            &d.mesh,
+            &d.part_of_tet,
+            &guard_vertex,
+            &unsmoothed,
+            &progress,
+        )
+        .expect("ball maps")
+    });
     let (maps, t_maps) = time(|| {
         pipeline::ball_maps(&d.mesh, &d.part_of_tet, &guard_vertex, opt, &progress)
             .expect("ball maps")
     });
+    let min_sj = |m: &[pipeline::PartMap]| {
+        m.iter()
+            .map(|m| m.map.distortion.scaled_jacobian.min)
+            .fold(f64::INFINITY, f64::min)
+    };
+    let row = format!(
+        "| {name} | {} | {} | {:.2e} | {:.2e} | {t_plain:.2} | {t_maps:.2} | {:.2} |\n",
+        d.mesh.tets.len(),
+        maps.len(),
+        min_sj(&plain),
+        min_sj(&maps),
+        t_maps / t_plain
+    );
     let ok = maps.iter().filter(|m| m.map.success).count();
     let inv0: usize = maps.iter().map(|m| m.map.initial_inverted).sum();
     let splits: usize = maps.iter().map(|m| m.map.splits.len()).sum();
@@ -87,6 +118,7 @@ fn real_model(name: &str, opt: &Options) {
         if t_maps <= 5.0 { "met" } else { "NOT met" }
     );
     assert_eq!(ok, maps.len(), "{name}: a part map failed");
+    row
 }
 
 /// (0) The same solid at the origin, translated and scaled: repaired tets and time as ratios
@@ -149,6 +181,87 @@ fn frame_invariance(opt: &Options) -> String {
     out
 }
 
+/// (0b) The whole pipeline on the issue-24 ellipsoid surface (icosphere 3, 1 × 0.5 × 0.3) and
+/// its translated and scaled copies: tets, guards and parts (untimed stages), then the ball
+/// maps of all parts timed (median of 3), as ratios to the origin copy's in the same run.
+fn pipeline_frame_invariance(opt: &Options) -> String {
+    use stardec::pipeline::{self, RunOptions, Stage};
+    use stardec::tetrahedralize::{MaxVolume, Options as TetOptions};
+    let quick = std::env::var_os("STARDEC_BENCH_QUICK").is_some();
+    let fraction = if quick { 1.0 / 8_000.0 } else { 1.0 / 60_000.0 };
+    let cases: [(&str, Frame); 5] = [
+        ("origin", Box::new(|x| x)),
+        ("translated by 1e3", Box::new(|x| x + 1e3)),
+        ("translated by 1e6", Box::new(|x| x + 1e6)),
+        ("scaled by 1e-3", Box::new(|x| x * 1e-3)),
+        ("scaled by 1e3", Box::new(|x| x * 1e3)),
+    ];
+    let progress = stardec::progress::Progress::hidden();
+    let mut rows = Vec::new();
+    for (name, f) in &cases {
+        let mut s = stardec::shapes::ellipsoid(3, [1.0, 0.5, 0.3]);
+        for p in &mut s.positions {
+            *p = [f(p[0]), f(p[1]), f(p[2])];
+        }
+        let run_opts = RunOptions {
+            tetrahedralize: TetOptions {
+                max_volume: MaxVolume::FractionOfSolid(fraction),
+                ..TetOptions::default()
+            },
+            until: Some(Stage::Decompose),
+            ..RunOptions::default()
+        };
+        let run =
+            pipeline::run(stardec::io::Input::Surface(s), &run_opts, &progress).expect("pipeline");
+        let d = run.decomposition.as_ref().expect("decomposition");
+        let guard_vertex: Vec<u32> = d.parts.iter().map(|p| p.guard_vertex).collect();
+        let mut times = Vec::new();
+        let mut last = None;
+        for _ in 0..3 {
+            let (m, t) = time(|| {
+                pipeline::ball_maps(&d.mesh, &d.part_of_tet, &guard_vertex, opt, &progress)
+                    .expect("ball maps")
+            });
+            times.push(t);
+            last = Some(m);
+        }
+        times.sort_by(|a, b| a.total_cmp(b));
+        let maps = last.expect("three runs");
+        let repaired: usize = maps
+            .iter()
+            .map(|m| m.map.initial_inverted + m.map.initial_flat)
+            .sum();
+        let ok = maps.iter().filter(|m| m.map.success).count();
+        rows.push((
+            *name,
+            d.mesh.tets.len(),
+            run.guards.as_ref().map_or(0, |g| g.guards.len()),
+            maps.len(),
+            repaired,
+            times[1],
+            ok == maps.len(),
+        ));
+    }
+    let (r0, t0) = (rows[0].4.max(1) as f64, rows[0].5);
+    let mut out = format!(
+        "Pipeline frame invariance: ellipsoid surface (icosphere 3, 1 × 0.5 × 0.3, 1,280 triangles), TetGen volume bound 1/{:.0} of the solid, whole pipeline; ball maps of all parts timed (median of 3), {} threads; ratios to the origin copy of the same run.\n\n| copy | tets | guards | parts | repaired tets | ratio | ball-map time (s) | ratio | bijective |\n|---|---|---|---|---|---|---|---|---|\n",
+        1.0 / fraction,
+        rayon::current_num_threads()
+    );
+    for (name, tets, guards, parts, n, t, ok) in &rows {
+        out += &format!(
+            "| {name} | {tets} | {guards} | {parts} | {n} | {:.2} | {t:.3} | {:.2} | {ok} |\n",
+            *n as f64 / r0,
+            t / t0
+        );
+    }
+    print!("{out}");
+    for (name, .., ok) in &rows {
+        assert!(ok, "{name}: a part is not bijective");
+    }
+    out
+}
+
 /// Replace the param section of `benches/RESULTS.md` with `body`.
 fn write_results(body: &str) {
     results::write_section("param", "param (`cargo bench --bench param`)", body);
@@ -160,15 +273,20 @@ fn main() {
 
     // (0) frame invariance.
     let frame = frame_invariance(&opt);
-    write_results(&frame);
+    let pipeline_frame = pipeline_frame_invariance(&opt);
+    write_results(&format!("{frame}\n{pipeline_frame}"));
     if std::env::var_os("STARDEC_BENCH_FRAME_ONLY").is_some() {
         return;
     }
 
-    // (c) real models.
+    // (c) real models, with and without smoothing in the same run.
+    let mut smoothing = String::from(
+        "Smoothing of the worst tets (shared models through the pipeline; ball maps of all parts without, then with smoothing, same run).\n\n| model | tets | parts | min scaled Jacobian, unsmoothed | smoothed | time unsmoothed (s) | smoothed (s) | ratio |\n|---|---|---|---|---|---|---|---|\n",
+    );
     for name in ["rocker-arm", "bunny"] {
-        real_model(name, &opt);
+        smoothing += &real_model(name, &opt);
     }
+    write_results(&format!("{frame}\n{pipeline_frame}\n{smoothing}"));
 
     // (a) one 130k-tet star part.
     let (part, g) = grid::star_blob(28, 0.15).expect("blob");

@@ -1,7 +1,7 @@
 //! Vector math and small plain-data types every module speaks: [`Point`], [`Aabb`], the vector
 //! operations on points ([`sub`], [`cross`], [`dot`], [`tri_normal`], ...), floating-point
 //! measurements ([`tet_volume`], [`triangle_area`], [`pairwise_sum`]), the tet-face convention
-//! [`TET_FACES`] and compressed sparse rows ([`Csr`]).
+//! [`TET_FACES`], compressed sparse rows ([`Csr`]) and the local unit [`Frame`] of a point set.
 //!
 //! This module sits below both `mesh` and `geometry` and imports neither (nor anything else of
 //! the crate), so those two never import each other; `mesh` re-exports its items, so
@@ -89,6 +89,70 @@ impl Aabb {
             0.5 * (self.min[0] + self.max[0]),
             0.5 * (self.min[1] + self.max[1]),
             0.5 * (self.min[2] + self.max[2]),
+        ]
+    }
+}
+
+/// The local frame of a point set: `local = (p − centre) · scale`, with `centre` the bounding
+/// box's centre and `scale` the power of two that brings the box's largest extent into
+/// `[1, 2)`. Stages whose floating-point result depends on where the solid sits or on its unit
+/// (TetGen's refinement, the skeleton's flow) run in this frame, so a translated or scaled copy
+/// of a solid gives the same result up to the rounding of the translation. Scaling by a power
+/// of two is exact; only the translation rounds, so [`Frame::to_world`] of
+/// [`Frame::to_local`] is within an ulp of the centre's magnitude of the original point, not
+/// equal to it — keep the original coordinates where they exist.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Frame {
+    pub centre: Point,
+    pub scale: f64,
+}
+
+impl Frame {
+    /// The identity frame.
+    pub const IDENTITY: Frame = Frame {
+        centre: [0.0; 3],
+        scale: 1.0,
+    };
+
+    /// The frame of `points` (the identity for an empty, single-point or non-finite set).
+    pub fn of_points<'a>(points: impl IntoIterator<Item = &'a Point>) -> Frame {
+        let b = Aabb::of_points(points);
+        let Some(e) = b.extent() else {
+            return Frame::IDENTITY;
+        };
+        let m = e[0].max(e[1]).max(e[2]);
+        if !(m > 0.0 && m.is_finite() && b.center().iter().all(|c| c.is_finite())) {
+            return Frame::IDENTITY;
+        }
+        let k = m.log2().floor();
+        if !(-1000.0..=1000.0).contains(&k) {
+            return Frame::IDENTITY;
+        }
+        Frame {
+            centre: b.center(),
+            scale: 2f64.powi(-(k as i32)),
+        }
+    }
+
+    /// Whether this is the identity.
+    pub fn is_identity(&self) -> bool {
+        *self == Frame::IDENTITY
+    }
+
+    /// `(p − centre) · scale`.
+    #[inline]
+    pub fn to_local(&self, p: &Point) -> Point {
+        let d = sub(p, &self.centre);
+        [d[0] * self.scale, d[1] * self.scale, d[2] * self.scale]
+    }
+
+    /// `centre + q / scale`.
+    #[inline]
+    pub fn to_world(&self, q: &Point) -> Point {
+        [
+            self.centre[0] + q[0] / self.scale,
+            self.centre[1] + q[1] / self.scale,
+            self.centre[2] + q[2] / self.scale,
         ]
     }
 }

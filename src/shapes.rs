@@ -251,6 +251,86 @@ pub fn torus_cone(resolution: u32) -> Surface {
     marching_tets(f, lo, hi, resolution.max(8))
 }
 
+/// Ellipsoid with semi-axes `radii` centred at the origin: an icosahedron whose triangles are
+/// each split into 4 `subdivisions` times, vertices projected onto the unit sphere, then
+/// scaled per axis (`20 · 4^subdivisions` triangles). Convex: **1 guard**, genus 0. The
+/// issue-24 solid (`radii = [1, 0.5, 0.3]`) is the frame-invariance case of the param bench
+/// and of `tests/pipeline_frame.rs`.
+pub fn ellipsoid(subdivisions: u32, radii: [f64; 3]) -> Surface {
+    let t = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut positions: Vec<Point> = [
+        [-1.0, t, 0.0],
+        [1.0, t, 0.0],
+        [-1.0, -t, 0.0],
+        [1.0, -t, 0.0],
+        [0.0, -1.0, t],
+        [0.0, 1.0, t],
+        [0.0, -1.0, -t],
+        [0.0, 1.0, -t],
+        [t, 0.0, -1.0],
+        [t, 0.0, 1.0],
+        [-t, 0.0, -1.0],
+        [-t, 0.0, 1.0],
+    ]
+    .to_vec();
+    let mut triangles: Vec<[u32; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..subdivisions.min(8) {
+        let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
+        let mut midpoint = |a: u32, b: u32, positions: &mut Vec<Point>| -> u32 {
+            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                let (p, q) = (positions[a as usize], positions[b as usize]);
+                positions.push([
+                    0.5 * (p[0] + q[0]),
+                    0.5 * (p[1] + q[1]),
+                    0.5 * (p[2] + q[2]),
+                ]);
+                (positions.len() - 1) as u32
+            })
+        };
+        let mut next = Vec::with_capacity(4 * triangles.len());
+        for &[a, b, c] in &triangles {
+            let ab = midpoint(a, b, &mut positions);
+            let bc = midpoint(b, c, &mut positions);
+            let ca = midpoint(c, a, &mut positions);
+            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        triangles = next;
+    }
+    for p in &mut positions {
+        let n = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+        *p = [
+            radii[0] * p[0] / n,
+            radii[1] * p[1] / n,
+            radii[2] * p[2] / n,
+        ];
+    }
+    Surface {
+        positions,
+        triangles,
+    }
+}
+
 /// One size of the scale family: a torus-cone surface and the tetrahedralization options
 /// that give it about `target_tets` tets.
 #[derive(Clone, Debug)]

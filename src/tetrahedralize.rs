@@ -4,6 +4,14 @@
 //! vertex-manifold, consistently outward-oriented, not self-intersecting; see
 //! [`crate::mesh::validate::surface`]) with positively oriented tets.
 //!
+//! Frame: TetGen runs on the surface translated to its bounding box's centre and scaled by a
+//! power of two to unit size ([`Frame`]), so a translated or rescaled copy of a solid gets
+//! the same mesh up to rounding (TetGen's refinement decisions are floating point on absolute
+//! coordinates). The input vertices are then restored exactly as given and the Steiner points
+//! mapped back (rounded); every check below is made on the coordinates returned, and if one
+//! fails there (a tet that rounding made non-positive), TetGen is re-run on the coordinates
+//! as given.
+//!
 //! Guarantees of a successful [`tetrahedralize`] (each one is *checked* before returning):
 //! - With [`Options::preserve_boundary`] (the default, TetGen `-Y`) the boundary of the result
 //!   is exactly the input surface: the same triangles with the same orientation (up to a
@@ -47,7 +55,7 @@
 
 use crate::error::{Error, Result};
 use crate::geometry::predicates::{orient3d, Sign};
-use crate::math::Point;
+use crate::math::{Frame, Point};
 use crate::mesh::{validate, Surface, TetMesh, NONE};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -199,9 +207,56 @@ pub fn tetrahedralize(surface: &Surface, options: &Options) -> Result<TetMesh> {
                 .into(),
         ));
     }
+    let frame = Frame::of_points(&surface.positions);
+    if !frame.is_identity() {
+        // Any failure in the local frame (TetGen's, a check's, or a tet that rounding back
+        // made non-positive) falls back to TetGen on the coordinates as given.
+        if let Ok(Some(mesh)) = tetrahedralize_in_frame(surface, options, &frame) {
+            return Ok(mesh);
+        }
+    }
     let switches = options.switches(volume)?;
     let raw = backend::run(&switches, &surface.positions, &surface.triangles)?;
     finish_plc(surface, raw, options.preserve_boundary)
+}
+
+/// TetGen on the surface moved to `frame` (centred, scaled by a power of two), every check of
+/// [`finish_plc`] there, then the input vertices restored exactly as given and the Steiner
+/// points mapped back (rounded); `None` when a tet is not positive (exact) on the coordinates
+/// returned.
+fn tetrahedralize_in_frame(
+    surface: &Surface,
+    options: &Options,
+    frame: &Frame,
+) -> Result<Option<TetMesh>> {
+    let local = Surface {
+        positions: surface
+            .positions
+            .iter()
+            .map(|p| frame.to_local(p))
+            .collect(),
+        triangles: surface.triangles.clone(),
+    };
+    let mut opts = options.clone();
+    if let MaxVolume::Absolute(a) = opts.max_volume {
+        opts.max_volume = MaxVolume::Absolute(a * frame.scale.powi(3));
+    }
+    let switches = opts.switches(local.signed_volume())?;
+    let raw = backend::run(&switches, &local.positions, &local.triangles)?;
+    let mut mesh = finish_plc(&local, raw, options.preserve_boundary)?;
+    let n = surface.positions.len();
+    for (v, p) in mesh.positions.iter_mut().enumerate() {
+        *p = if v < n {
+            surface.positions[v]
+        } else {
+            frame.to_world(p)
+        };
+    }
+    let positive = (0..mesh.tets.len()).all(|t| {
+        let c = mesh.corners(t);
+        orient3d(c[0], c[1], c[2], c[3]) == Sign::Positive
+    });
+    Ok(positive.then_some(mesh))
 }
 
 /// Delaunay tetrahedralization of `points` (at least 4, not all coplanar), as positively

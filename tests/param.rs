@@ -125,7 +125,14 @@ fn cube_guard_at_centre() {
 #[test]
 fn ball_map_is_close_to_identity() {
     let (part, g) = grid::ball(10).unwrap();
-    let m = check_shape("ball", &part, g, 1.5e-2);
+    check_shape("ball", &part, g, 1.5e-2);
+    // The harmonic map itself: smoothing (on by default) moves the vertices of the worst tets
+    // off it.
+    let unsmoothed = Options {
+        smooth: false,
+        ..Options::default()
+    };
+    let m = ball_map(&part, g, &unsmoothed).unwrap();
     // The exact map of a ball about its centre is p ↦ p/ρ (w = r/ρ, ρ = 1 up to the
     // polyhedral boundary): compare interior vertices.
     let rho = m.field.as_ref().unwrap().rho;
@@ -427,13 +434,14 @@ fn json_round_trip_reverifies() {
     assert!(rep.ok, "{rep:?}");
 }
 
-/// The hard part of the shared tet mesh `cheburashka.msh` (part 8): decomposed by the
-/// default pipeline with recentring to Chebyshev centres only (`unblock: false`, the
-/// decomposition this part was found in), the part whose guard is nearest to where that
-/// part's guard is. Read from `../shared/` (never copied into the repository); panics when it
-/// is missing.
+/// The hard part of the shared tet mesh `cheburashka.msh` (part 8): decomposed with
+/// recentring to Chebyshev centres only (`unblock: false`, the decomposition this part was
+/// found in) from the guards the default pipeline chose for it then
+/// ([`CHEBURASHKA_MSH_GUARDS`], pinned so that skeleton and guarding changes do not move it),
+/// the part whose guard is nearest to where that part's guard is. Read from `../shared/`
+/// (never copied into the repository); panics when it is missing.
 fn cheburashka_msh_part() -> (TetMesh, u32) {
-    use stardec::pipeline::{self, RunOptions, Stage};
+    use stardec::pipeline;
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../shared/tetmeshes/cheburashka.msh"
@@ -445,22 +453,21 @@ fn cheburashka_msh_part() -> (TetMesh, u32) {
         path.display()
     );
     let mesh = stardec::io::read_tet_mesh(path).unwrap();
-    let mut opts = RunOptions {
-        until: Some(Stage::Decompose),
-        column_generation: None,
+    let prepared = pipeline::prepare(stardec::io::Input::Tets(mesh), &Default::default()).unwrap();
+    // The fixture is the part that this decomposition (the guards as seeds, no unblocking)
+    // has.
+    let opts = stardec::decompose::Options {
+        unblock: false,
+        seed_candidates: 0,
         ..Default::default()
     };
-    // The fixture is the part that this decomposition (the skeleton candidates' guards as
-    // seeds, no unblocking) has.
-    opts.decompose.unblock = false;
-    opts.decompose.seed_candidates = 0;
-    let run = pipeline::run(
-        stardec::io::Input::Tets(mesh),
+    let d = stardec::decompose::decompose(
+        &prepared.mesh,
+        &CHEBURASHKA_MSH_GUARDS,
         &opts,
         &stardec::progress::Progress::hidden(),
     )
     .unwrap();
-    let d = run.decomposition.unwrap();
     let want = [0.3495, 0.3346, 0.4944];
     let dist = |p: &Point| (0..3).map(|k| (p[k] - want[k]).powi(2)).sum::<f64>();
     let k = (0..d.parts.len())
@@ -475,6 +482,20 @@ fn cheburashka_msh_part() -> (TetMesh, u32) {
         .unwrap() as u32;
     (part, g)
 }
+
+/// The guards of `cheburashka.msh` by the default pipeline at 3dbbac9.
+const CHEBURASHKA_MSH_GUARDS: [Point; 10] = [
+    [0.70160737948741, 0.3249755275203031, 0.4806845903972457],
+    [0.28300710466881757, 0.33880782042888063, 0.4714343200261817],
+    [0.8897133217634786, 0.7565485388555391, 0.4889559791333304],
+    [0.5595670296146802, 0.7583729544198032, 0.46457816389032935],
+    [0.7513314787767211, 0.6719759049013293, 0.4895755900994443],
+    [0.19578586938513481, 0.739738766378436, 0.5019488967002443],
+    [0.48288192005051644, 0.7235601103400445, 0.6479673919058477],
+    [0.5366047692779996, 0.17193437108593335, 0.5598003831964941],
+    [0.34827278398625783, 0.36311270432467363, 0.4791040943677683],
+    [0.48620570201270064, 0.14730191182996502, 0.4312056578172218],
+];
 
 #[test]
 fn coarse_thin_part_is_bijective_with_firm_lp() {

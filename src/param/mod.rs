@@ -51,8 +51,16 @@
 //! predicate on the part's own coordinates, which are never altered (tested on copies
 //! translated by 1e3, 1e6 and scaled by 1e±3).
 //!
-//! Distortion ([`BallMap::distortion`], measurement only): minimum, 1st percentile and median
-//! of the scaled Jacobian and of the volume ratio, and the symmetric Dirichlet energy.
+//! Distortion ([`BallMap::distortion`]): minimum, 1st percentile and median of the scaled
+//! Jacobian and of the volume ratio, and the symmetric Dirichlet energy, of the final map.
+//! Once a map has every tet positive, its worst tets are smoothed ([`Options::smooth`],
+//! recorded as [`Fix::Smooth`]): free ball-side vertices (not on the sphere, not the guard)
+//! move one at a time, each move kept only when every tet around it stays positive by the
+//! exact `orient3d` on the rounded coordinates. It does not reach a scaled Jacobian of 1e-3
+//! everywhere: the joint LP leaves clusters of near-flat tets at its margin whose vertices are
+//! locked (on armadillo.obj's worst part every move of a worst-tet vertex longer than ~1e-9
+//! inverts a neighbouring tet), and the innermost tets of a cone are bounded by the squared
+//! angular size of the boundary triangles.
 //!
 //! Nothing is dropped or hidden: the
 //! result counts the tets still inverted or flat ([`BallMap::inverted`], [`BallMap::flat`]) and
@@ -73,6 +81,7 @@ pub mod fem;
 pub mod grid;
 pub mod mfs;
 mod repair;
+mod smooth;
 pub mod verify;
 
 pub use mfs::{MfsField, Residuals};
@@ -142,6 +151,10 @@ pub struct Options {
     /// parallel and a part's wall time includes the work its thread steals from others.
     #[serde(default = "default_repair_seconds")]
     pub repair_seconds: f64,
+    /// Once the map is bijective, move the free vertices of its worst tets to raise their
+    /// scaled Jacobian, keeping every tet positive (exact; see `smooth`). Default on.
+    #[serde(default = "yes")]
+    pub smooth: bool,
 }
 
 /// Default of [`Options::repair_seconds`].
@@ -158,8 +171,11 @@ fn default_repair_budget() -> u64 {
     DEFAULT_REPAIR_BUDGET
 }
 
-/// Default of [`Options::repair_budget_per_tet`].
-pub const DEFAULT_REPAIR_BUDGET_PER_TET: u64 = 200;
+/// Default of [`Options::repair_budget_per_tet`]: about 10 s of repairs for a part of 30k
+/// tets, from the rate of fandisk.obj's part 0 (84k tets), which spent its whole budget of
+/// 400k + 200 per tet = 17.1M units in 63 s of param (one part alone in its stage): 3.7 µs
+/// per unit, so 10 s is 2.7M units = 400k + 75 × 30k.
+pub const DEFAULT_REPAIR_BUDGET_PER_TET: u64 = 75;
 
 fn default_repair_budget_per_tet() -> u64 {
     DEFAULT_REPAIR_BUDGET_PER_TET
@@ -190,6 +206,7 @@ impl Default for Options {
             repair_budget: DEFAULT_REPAIR_BUDGET,
             repair_budget_per_tet: default_repair_budget_per_tet(),
             repair_seconds: DEFAULT_REPAIR_SECONDS,
+            smooth: true,
         }
     }
 }
@@ -252,6 +269,13 @@ pub enum Fix {
     ConeFallback { bad_left: usize, layers: usize },
     /// The repair budget ([`Options::repair_budget`]) was spent; the portfolio stopped there.
     BudgetSpent { units: u64 },
+    /// The free vertices of the worst tets of the bijective map moved to raise the smallest
+    /// scaled Jacobian from `min_before` to `min_after` (every tet kept positive, exactly).
+    Smooth {
+        vertices_moved: usize,
+        min_before: f64,
+        min_after: f64,
+    },
     /// Conforming edge bisection of tets no radius could fix, then re-mapping (followed by
     /// radial repairs).
     Refine {
@@ -654,7 +678,7 @@ fn run(part: &TetMesh, guard: u32, options: &Options, method: Method) -> Result<
     if harmonic.is_err() && star_certificate(&prep).is_err() {
         return harmonic;
     }
-    let Some(mut m) = cone_fallback(&prep, harmonic.as_ref().ok()) else {
+    let Some(mut m) = cone_fallback(&prep, harmonic.as_ref().ok(), options.smooth) else {
         return harmonic;
     };
     m.seconds = start.elapsed().as_secs_f64();
@@ -664,7 +688,11 @@ fn run(part: &TetMesh, guard: u32, options: &Options, method: Method) -> Result<
 /// The best cone map of a part (apex at the kernel's Chebyshev centre, else at the guard;
 /// layered, else a plain cone), if one has every tet positive; `harmonic` is the defective
 /// map it replaces (its fit and fixes are kept for the record).
-pub(crate) fn cone_fallback(prep: &Prepared<'_>, harmonic: Option<&BallMap>) -> Option<BallMap> {
+pub(crate) fn cone_fallback(
+    prep: &Prepared<'_>,
+    harmonic: Option<&BallMap>,
+    smooth: bool,
+) -> Option<BallMap> {
     let mut apexes = Vec::new();
     if let Some((c, _)) =
         kernel::guard_region_centre(prep.part, prep.guard, &prep.boundary_triangles)
@@ -693,7 +721,7 @@ pub(crate) fn cone_fallback(prep: &Prepared<'_>, harmonic: Option<&BallMap>) -> 
             ) else {
                 continue;
             };
-            let m = cone_ball_map(prep, harmonic, apex, c, l, r);
+            let m = cone_ball_map(prep, harmonic, apex, c, l, r, smooth);
             if m.success {
                 return Some(m);
             }
@@ -710,14 +738,26 @@ fn cone_ball_map(
     cone: cone::Cone,
     layers: usize,
     ratio: f64,
+    smooth: bool,
 ) -> BallMap {
     let tets = cone.mesh.tets;
-    let (inverted, flat, bad_tets) = classify(&cone.ball, &tets);
-    let stats = distortion(&cone.mesh.positions, &cone.ball, &tets);
+    let mut ball = cone.ball;
+    let n_boundary = (ball.len() - 1) / layers;
+    let mut fixes = harmonic.map_or_else(Vec::new, |h| h.fixes.clone());
+    fixes.push(Fix::ConeFallback {
+        bad_left: harmonic.map_or(0, |h| h.inverted + h.flat),
+        layers,
+    });
+    if smooth && classify(&ball, &tets).2.is_empty() {
+        // The apex and the outermost layer (the part's boundary, on the sphere) stay.
+        let free: Vec<bool> = (0..ball.len()).map(|v| v > n_boundary).collect();
+        fixes.extend(smoothed(&mut ball, &tets, &free));
+    }
+    let (inverted, flat, bad_tets) = classify(&ball, &tets);
+    let stats = distortion(&cone.mesh.positions, &ball, &tets);
     let mut sphere_error = 0.0f64;
     let mut max_radius = 0.0f64;
-    let n_boundary = (cone.ball.len() - 1) / layers;
-    for (v, p) in cone.ball.iter().enumerate() {
+    for (v, p) in ball.iter().enumerate() {
         let r = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
         max_radius = max_radius.max(r);
         if (1..=n_boundary).contains(&v) {
@@ -728,16 +768,11 @@ fn cone_ball_map(
         && flat == 0
         && sphere_error <= SPHERE_TOLERANCE
         && max_radius <= 1.0 + SPHERE_TOLERANCE;
-    let mut fixes = harmonic.map_or_else(Vec::new, |h| h.fixes.clone());
-    fixes.push(Fix::ConeFallback {
-        bad_left: harmonic.map_or(0, |h| h.inverted + h.flat),
-        layers,
-    });
     BallMap {
         method: harmonic.map_or(Method::Mfs, |h| h.method),
         guard_vertex: prep.guard,
         guard_position: apex,
-        positions: cone.ball,
+        positions: ball,
         splits: Vec::new(),
         tets,
         parent: Vec::new(),
@@ -1205,6 +1240,12 @@ fn finish(
             }
         }
     }
+    if options.smooth && classify(&state.mapped, &state.mesh.tets).2.is_empty() {
+        let free: Vec<bool> = (0..state.mapped.len())
+            .map(|v| v as u32 != prep.guard && !state.mesh.is_boundary[v])
+            .collect();
+        fixes.extend(smoothed(&mut state.mapped, &state.mesh.tets, &free));
+    }
     let (inverted, flat, bad_tets) = classify(&state.mapped, &state.mesh.tets);
     let stats = distortion(state.orig(), &state.mapped, &state.mesh.tets);
     let mut sphere_error = 0.0f64;
@@ -1250,6 +1291,17 @@ fn finish(
         mesh_positions: Vec::new(),
         distortion: stats.2,
     }
+}
+
+/// [`smooth::smooth`] of a map with every tet positive, as the [`Fix`] it records (`None`
+/// when no vertex moved).
+fn smoothed(ball: &mut [Point], tets: &[[u32; 4]], free: &[bool]) -> Option<Fix> {
+    let s = smooth::smooth(ball, tets, free);
+    (s.vertices_moved > 0).then_some(Fix::Smooth {
+        vertices_moved: s.vertices_moved,
+        min_before: s.min_before,
+        min_after: s.min_after,
+    })
 }
 
 /// Volume ratio and scaled Jacobian statistics, and their distribution with the symmetric
@@ -1350,14 +1402,25 @@ pub fn symmetric_dirichlet(orig: &[Point], mapped: &[Point], t: &[u32; 4], k: f6
 /// Scaled Jacobian of a tet: min over corners of `det(e₁, e₂, e₃)/(|e₁||e₂||e₃|)`, times √2
 /// (1 for a regular tet, negative when inverted).
 pub fn scaled_jacobian(pos: &[Point], t: &[u32; 4]) -> f64 {
+    scaled_jacobian_of(
+        &pos[t[0] as usize],
+        &pos[t[1] as usize],
+        &pos[t[2] as usize],
+        &pos[t[3] as usize],
+    )
+}
+
+/// [`scaled_jacobian`] of the tet with corners `a, b, c, d`.
+pub(crate) fn scaled_jacobian_of(a: &Point, b: &Point, c: &Point, d: &Point) -> f64 {
     // Even permutations: each corner with its three edges in positive order.
     const CORNERS: [[usize; 4]; 4] = [[0, 1, 2, 3], [1, 0, 3, 2], [2, 3, 0, 1], [3, 2, 1, 0]];
+    let pos = [a, b, c, d];
     let mut best = f64::INFINITY;
     for c in CORNERS {
-        let o = &pos[t[c[0]] as usize];
-        let e1 = sub(&pos[t[c[1]] as usize], o);
-        let e2 = sub(&pos[t[c[2]] as usize], o);
-        let e3 = sub(&pos[t[c[3]] as usize], o);
+        let o = pos[c[0]];
+        let e1 = sub(pos[c[1]], o);
+        let e2 = sub(pos[c[2]], o);
+        let e3 = sub(pos[c[3]], o);
         let det = crate::mesh::dot(&e1, &crate::mesh::cross(&e2, &e3));
         let l =
             (crate::mesh::dot(&e1, &e1) * crate::mesh::dot(&e2, &e2) * crate::mesh::dot(&e3, &e3))

@@ -1072,9 +1072,11 @@ mod tests {
         assert!((lhs - f).abs() < 1e-12 * f.abs().max(1.0), "{lhs} vs {f}");
     }
 
-    /// The hard part of the shared tet mesh `cheburashka.msh` (part 8 today): decomposed by
-    /// the default pipeline, the part whose guard is nearest to where that part's guard is.
-    /// Read from `../shared/` (never copied into the repository); panics when it is missing.
+    /// The hard part of the shared tet mesh `cheburashka.msh` (part 8): decomposed from the
+    /// guards the default pipeline chose for it when this part was found
+    /// ([`CHEBURASHKA_MSH_GUARDS`], pinned so that skeleton and guarding changes do not move
+    /// it), the part whose guard is nearest to where that part's guard is. Read from
+    /// `../shared/` (never copied into the repository); panics when it is missing.
     fn cheburashka_msh_part() -> (TetMesh, u32) {
         let path = concat!(
             env!("CARGO_MANIFEST_DIR"),
@@ -1087,20 +1089,15 @@ mod tests {
             path.display()
         );
         let mesh = crate::io::read_tet_mesh(path).unwrap();
-        // The part is found by its guard: pin the fixed skeleton candidates (the guards they
-        // give), so that guarding changes elsewhere do not move it.
-        let opts = crate::pipeline::RunOptions {
-            until: Some(crate::pipeline::Stage::Decompose),
-            column_generation: None,
-            ..Default::default()
-        };
-        let run = crate::pipeline::run(
-            crate::io::Input::Tets(mesh),
-            &opts,
+        let prepared =
+            crate::pipeline::prepare(crate::io::Input::Tets(mesh), &Default::default()).unwrap();
+        let d = crate::decompose::decompose(
+            &prepared.mesh,
+            &CHEBURASHKA_MSH_GUARDS,
+            &Default::default(),
             &crate::progress::Progress::hidden(),
         )
         .unwrap();
-        let d = run.decomposition.unwrap();
         let want = [0.3495, 0.3346, 0.4944];
         let dist = |p: &Point| (0..3).map(|k| (p[k] - want[k]).powi(2)).sum::<f64>();
         let k = (0..d.parts.len())
@@ -1115,6 +1112,20 @@ mod tests {
             .unwrap() as u32;
         (part, g)
     }
+
+    /// The guards of `cheburashka.msh` by the default pipeline at 3dbbac9.
+    const CHEBURASHKA_MSH_GUARDS: [Point; 10] = [
+        [0.70160737948741, 0.3249755275203031, 0.4806845903972457],
+        [0.28300710466881757, 0.33880782042888063, 0.4714343200261817],
+        [0.8897133217634786, 0.7565485388555391, 0.4889559791333304],
+        [0.5595670296146802, 0.7583729544198032, 0.46457816389032935],
+        [0.7513314787767211, 0.6719759049013293, 0.4895755900994443],
+        [0.19578586938513481, 0.739738766378436, 0.5019488967002443],
+        [0.48288192005051644, 0.7235601103400445, 0.6479673919058477],
+        [0.5366047692779996, 0.17193437108593335, 0.5598003831964941],
+        [0.34827278398625783, 0.36311270432467363, 0.4791040943677683],
+        [0.48620570201270064, 0.14730191182996502, 0.4312056578172218],
+    ];
 
     #[test]
     fn firm_lp_fixes_near_flat_tets_that_the_default_penalty_leaves_inverted() {

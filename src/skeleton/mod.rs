@@ -47,7 +47,7 @@ pub use candidates::{
 
 use crate::error::{Error, Result};
 use crate::geometry::locate::{Location, SolidLocator};
-use crate::math::{dot, lerp, sub, Csr, Point};
+use crate::math::{dot, lerp, sub, Csr, Frame, Point};
 use crate::mesh::Surface;
 use crate::progress::Progress;
 use rayon::prelude::*;
@@ -286,9 +286,58 @@ fn surface_components(surface: &Surface) -> Vec<Vec<u32>> {
 }
 
 /// Curve skeleton of the solid bounded by `surface` (closed, outward, edge-manifold).
+///
+/// Frame: the poles and the contraction are computed on the surface moved to its local unit
+/// frame ([`Frame`]), so a translated or rescaled copy gets the same skeleton up to rounding;
+/// the poles and nodes are mapped back and every placement is decided on the surface as given
+/// (poles that are not strictly inside it after rounding are dropped).
 pub fn skeletonize(surface: &Surface, opts: &Options, progress: &Progress) -> Result<Skeleton> {
     check_options(opts)?;
     check_surface(surface)?;
+    let frame = Frame::of_points(&surface.positions);
+    let local = Surface {
+        positions: surface
+            .positions
+            .iter()
+            .map(|p| frame.to_local(p))
+            .collect(),
+        triangles: surface.triangles.clone(),
+    };
+    let (poles, mut graphs, mut stats) = contract(&local, opts, progress)?;
+    let locator = SolidLocator::new(surface);
+    let poles: Vec<Option<Point>> = poles
+        .par_iter()
+        .map(|p| {
+            p.map(|p| frame.to_world(&p))
+                .filter(|q| strictly_inside(&locator, q))
+        })
+        .collect();
+    stats.vertices_with_pole = poles.iter().filter(|p| p.is_some()).count();
+    for g in &mut graphs {
+        for p in &mut g.nodes {
+            *p = frame.to_world(p);
+        }
+    }
+    // Areas back in the input's units (the scale is a power of two: exact).
+    let s2 = frame.scale * frame.scale;
+    for c in &mut stats.contraction {
+        c.original_area /= s2;
+        c.final_area /= s2;
+        for h in &mut c.history {
+            h.area /= s2;
+        }
+    }
+    Ok(place_nodes(&locator, &poles, graphs, opts, stats))
+}
+
+/// The inner poles and the contracted graph of every outer shell of `surface`, in its own
+/// coordinates.
+#[allow(clippy::type_complexity)]
+fn contract(
+    surface: &Surface,
+    opts: &Options,
+    progress: &Progress,
+) -> Result<(Vec<Option<Point>>, Vec<graph::Graph>, SkeletonStats)> {
     let locator = SolidLocator::new(surface);
     let mut stats = SkeletonStats::default();
     let poles = if opts.medially_centered || opts.snap_to_poles {
@@ -371,7 +420,7 @@ pub fn skeletonize(surface: &Surface, opts: &Options, progress: &Progress) -> Re
         stats.contraction.push(st);
         graphs.push(g);
     }
-    Ok(place_nodes(&locator, &poles, graphs, opts, stats))
+    Ok((poles, graphs, stats))
 }
 
 fn check_options(o: &Options) -> Result<()> {

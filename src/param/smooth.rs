@@ -1,0 +1,213 @@
+//! Smoothing of the worst tets of a bijective ball map.
+//!
+//! What it does: after the map has every tet positive, the free vertices (neither on the
+//! sphere nor the guard) of the tets whose scaled Jacobian is below a target are moved, one
+//! at a time in a fixed order, to the best of a few candidate positions — the average of the
+//! points that would make each incident tet regular over its opposite face, the centroid of
+//! the neighbours, the point that makes the worst incident tet regular, each also at ½, ¼
+//! and ⅛ of the way — keeping the move that most lowers `Σ 1/q` over the vertex's tets
+//! (`q` the scaled Jacobian: a barrier the worst tets dominate; each kept move lowers the
+//! same sum over the whole mesh) if it stays strictly inside the unit ball. Boundary vertices and the guard do
+//! not move, so the sphere, the guard at the origin and the boundary cone test are untouched.
+//!
+//! Guarantee: every tet stays positive — a move is kept only if each tet around the vertex
+//! is positive by the exact `orient3d` on the rounded coordinates it will have, and only
+//! those tets change. The result is the same for any thread count (sequential, fixed order).
+//!
+//! Cost: O(n) to rank the tets, then O(k·d) per pass for `k` vertices of bad tets of degree
+//! `d`, at most [`MAX_PASSES`] passes and a number of vertex visits proportional to the tets.
+
+use super::scaled_jacobian_of;
+use crate::geometry::predicates::{orient3d, Sign};
+use crate::math::{cross, dot, sub, Csr, Point, TET_FACES};
+use rayon::prelude::*;
+
+/// Tets of scaled Jacobian below this are improved.
+pub(crate) const TARGET: f64 = 0.05;
+
+/// At most this many passes over the vertices of the tets still below [`TARGET`].
+pub(crate) const MAX_PASSES: usize = 8;
+
+/// What smoothing did.
+pub(crate) struct Smoothed {
+    pub vertices_moved: usize,
+    pub min_before: f64,
+    pub min_after: f64,
+}
+
+fn quality(pos: &[Point], t: &[u32; 4]) -> f64 {
+    scaled_jacobian_of(
+        &pos[t[0] as usize],
+        &pos[t[1] as usize],
+        &pos[t[2] as usize],
+        &pos[t[3] as usize],
+    )
+}
+
+/// Smooth `pos` (ball coordinates of `tets`, all positive) moving only vertices with
+/// `free[v]`. See the module doc.
+pub(crate) fn smooth(pos: &mut [Point], tets: &[[u32; 4]], free: &[bool]) -> Smoothed {
+    let mut q: Vec<f64> = tets.par_iter().map(|t| quality(pos, t)).collect();
+    let min_before = q.iter().copied().fold(f64::INFINITY, f64::min);
+    let mut moved = vec![false; pos.len()];
+    if min_before.is_nan() || min_before >= TARGET {
+        return Smoothed {
+            vertices_moved: 0,
+            min_before,
+            min_after: min_before,
+        };
+    }
+    let mut rows = vec![Vec::new(); pos.len()];
+    for (t, tet) in tets.iter().enumerate() {
+        for &v in tet {
+            rows[v as usize].push(t as u32);
+        }
+    }
+    let vertex_tets = Csr::from_rows(rows);
+    let mut visits_left = 2 * pos.len() * MAX_PASSES + 1000;
+    for _ in 0..MAX_PASSES {
+        // The free vertices of the tets below the target, worst tet first (ties by id).
+        let mut bad: Vec<u32> = (0..tets.len() as u32)
+            .filter(|&t| q[t as usize] < TARGET)
+            .collect();
+        if bad.is_empty() {
+            break;
+        }
+        bad.sort_by(|&a, &b| q[a as usize].total_cmp(&q[b as usize]).then(a.cmp(&b)));
+        let mut seen = vec![false; pos.len()];
+        let mut order = Vec::new();
+        for &t in &bad {
+            for &v in &tets[t as usize] {
+                if free[v as usize] && !seen[v as usize] {
+                    seen[v as usize] = true;
+                    order.push(v);
+                }
+            }
+        }
+        let mut improved = false;
+        for v in order {
+            if visits_left == 0 {
+                break;
+            }
+            visits_left -= 1;
+            if improve_vertex(pos, tets, vertex_tets.row(v as usize), v, &mut q) {
+                moved[v as usize] = true;
+                improved = true;
+            }
+        }
+        if !improved || visits_left == 0 {
+            break;
+        }
+    }
+    Smoothed {
+        vertices_moved: moved.iter().filter(|&&m| m).count(),
+        min_before,
+        min_after: q.iter().copied().fold(f64::INFINITY, f64::min),
+    }
+}
+
+/// The point that makes tet `tet` regular over the face opposite `v`, on `v`'s side.
+fn ideal(pos: &[Point], tet: &[u32; 4], v: u32) -> Option<Point> {
+    let i = tet.iter().position(|&w| w == v)?;
+    let f = TET_FACES[i].map(|k| &pos[tet[k] as usize]);
+    let n = cross(&sub(f[1], f[0]), &sub(f[2], f[0]));
+    let len = dot(&n, &n).sqrt();
+    if !(len > 0.0 && len.is_finite()) {
+        return None;
+    }
+    let edge = |a: &Point, b: &Point| {
+        let d = sub(a, b);
+        dot(&d, &d).sqrt()
+    };
+    let mean = (edge(f[0], f[1]) + edge(f[1], f[2]) + edge(f[2], f[0])) / 3.0;
+    // The outward normal of the face points away from `v`.
+    let h = -(2.0f64 / 3.0).sqrt() * mean / len;
+    Some(std::array::from_fn(|k| {
+        (f[0][k] + f[1][k] + f[2][k]) / 3.0 + h * n[k]
+    }))
+}
+
+/// Try the candidate positions of `v` (tets `around`); keep the one of least energy
+/// (`Σ 1/q` over the tets around `v`) if it is below the current energy and every tet there
+/// is positive (exact). Updates `q`.
+fn improve_vertex(
+    pos: &mut [Point],
+    tets: &[[u32; 4]],
+    around: &[u32],
+    v: u32,
+    q: &mut [f64],
+) -> bool {
+    let cur = pos[v as usize];
+    // Σ 1/q over the tets around `v`: a barrier that the worst tets dominate, so moves that
+    // lower it raise the worst tets first while still letting improvements spread.
+    let energy_of = |q: &mut dyn Iterator<Item = f64>| {
+        q.map(|x| if x > 0.0 { 1.0 / x } else { f64::INFINITY })
+            .sum::<f64>()
+    };
+    let energy_at =
+        |pos: &[Point]| energy_of(&mut around.iter().map(|&t| quality(pos, &tets[t as usize])));
+    let current = energy_of(&mut around.iter().map(|&t| q[t as usize]));
+    let mut targets: Vec<Point> = Vec::with_capacity(3);
+    let ideals: Vec<Point> = around
+        .iter()
+        .filter_map(|&t| ideal(pos, &tets[t as usize], v))
+        .collect();
+    if !ideals.is_empty() {
+        let k = ideals.len() as f64;
+        targets.push(std::array::from_fn(|c| {
+            ideals.iter().map(|p| p[c]).sum::<f64>() / k
+        }));
+    }
+    let mut nb: Vec<u32> = around
+        .iter()
+        .flat_map(|&t| tets[t as usize])
+        .filter(|&w| w != v)
+        .collect();
+    nb.sort_unstable();
+    nb.dedup();
+    if !nb.is_empty() {
+        let k = nb.len() as f64;
+        targets.push(std::array::from_fn(|c| {
+            nb.iter().map(|&w| pos[w as usize][c]).sum::<f64>() / k
+        }));
+    }
+    if let Some(&worst) = around
+        .iter()
+        .min_by(|&&a, &&b| q[a as usize].total_cmp(&q[b as usize]).then(a.cmp(&b)))
+    {
+        if let Some(p) = ideal(pos, &tets[worst as usize], v) {
+            targets.push(p);
+        }
+    }
+    let mut best: Option<(f64, Point)> = None;
+    for t in &targets {
+        for a in [1.0, 0.5, 0.25, 0.125] {
+            let p: Point = std::array::from_fn(|c| cur[c] + a * (t[c] - cur[c]));
+            if !(p.iter().all(|x| x.is_finite()) && dot(&p, &p) < 1.0) {
+                continue;
+            }
+            pos[v as usize] = p;
+            let e = energy_at(pos);
+            if e < best.map_or(current, |b| b.0) {
+                best = Some((e, p));
+            }
+        }
+    }
+    pos[v as usize] = cur;
+    let Some((_, p)) = best else {
+        return false;
+    };
+    pos[v as usize] = p;
+    let positive = around.iter().all(|&t| {
+        let c = tets[t as usize].map(|w| &pos[w as usize]);
+        orient3d(c[0], c[1], c[2], c[3]) == Sign::Positive
+    });
+    if !positive {
+        pos[v as usize] = cur;
+        return false;
+    }
+    for &t in around {
+        q[t as usize] = quality(pos, &tets[t as usize]);
+    }
+    true
+}
