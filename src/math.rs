@@ -83,6 +83,20 @@ impl Aabb {
         (0..3).all(|k| self.min[k] <= other.max[k] && other.min[k] <= self.max[k])
     }
 
+    /// Squared distance from `p` to the closed box (0 inside; +inf for the empty box).
+    #[inline]
+    pub fn distance_sq(&self, p: &Point) -> f64 {
+        if self.min[0] > self.max[0] {
+            return f64::INFINITY;
+        }
+        (0..3)
+            .map(|k| {
+                let d = (self.min[k] - p[k]).max(p[k] - self.max[k]).max(0.0);
+                d * d
+            })
+            .sum()
+    }
+
     /// Centre of the box.
     pub fn center(&self) -> Point {
         [
@@ -184,6 +198,43 @@ pub fn dot(a: &Point, b: &Point) -> f64 {
 #[inline]
 pub fn tri_normal(a: &Point, b: &Point, c: &Point) -> Point {
     cross(&sub(b, a), &sub(c, a))
+}
+
+/// Squared distance from `p` to the closed triangle `a b c` (floating point; the closest
+/// point by its region: vertex, edge or interior). A degenerate triangle gives the distance to
+/// its nearest edge.
+pub fn point_triangle_distance_sq(p: &Point, a: &Point, b: &Point, c: &Point) -> f64 {
+    let d2 = |q: &Point| {
+        let d = sub(p, q);
+        dot(&d, &d)
+    };
+    let on_segment = |u: &Point, v: &Point| {
+        let e = sub(v, u);
+        let l = dot(&e, &e);
+        let t = if l > 0.0 {
+            (dot(&sub(p, u), &e) / l).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        d2(&lerp(u, v, t))
+    };
+    let edges = || on_segment(a, b).min(on_segment(b, c)).min(on_segment(c, a));
+    let n = cross(&sub(b, a), &sub(c, a));
+    let nn = dot(&n, &n);
+    if !(nn > 0.0 && nn.is_finite()) {
+        return edges();
+    }
+    // Inside the prism over the triangle: the distance to its plane.
+    let ap = sub(p, a);
+    let inside = [(a, b), (b, c), (c, a)]
+        .iter()
+        .all(|(u, v)| dot(&cross(&sub(v, u), &sub(p, u)), &n) >= 0.0);
+    if inside {
+        let h = dot(&ap, &n);
+        h * h / nn
+    } else {
+        edges()
+    }
 }
 
 /// The Euclidean length `|a|`.

@@ -1,11 +1,10 @@
 //! The whole pipeline computes in the solid's local frame: the issue-24 ellipsoid and its
 //! copies translated by 1e3 and 1e6 and scaled by 1e-3 and 1e3 get the same number of guards
 //! and parts, tet meshes of the same size within 3 % (TetGen's refinement still reacts to the
-//! rounding of a moved copy's coordinates, so the meshes are not identical: 13,298 tets at
-//! the origin, 13,328 at +1e3, 13,123 at +1e6), and
-//! every ball map is bijective (re-verified). The repaired tets are printed, not asserted: they
-//! follow the guard, which lands at a different skeleton candidate (see the param bench's
-//! pipeline table). No timing here: the ratios are the bench's.
+//! rounding of a moved copy's coordinates, so the meshes are not identical), the guard at the
+//! same place (the deepest candidate, not the lowest id: `guard::central`), and so the same
+//! number of repaired ball-map tets within 10 % (plus 10 tets of rounding), and every ball map
+//! is bijective (re-verified). No timing here: the ratios are the param bench's.
 
 use stardec::io::Input;
 use stardec::param::verify;
@@ -20,9 +19,11 @@ struct Summary {
     tets: usize,
     guards: usize,
     part_tets: Vec<usize>,
-    /// Printed (through `Debug`), not compared.
-    #[allow(dead_code)]
     repaired: usize,
+    /// Printed (through `Debug`), not compared: the guard's place relative to the bounding
+    /// box (a fraction of its diagonal from its centre).
+    #[allow(dead_code)]
+    guard_offset: f64,
 }
 
 fn run(f: &dyn Fn(f64) -> f64) -> Summary {
@@ -44,6 +45,9 @@ fn run(f: &dyn Fn(f64) -> f64) -> Summary {
         assert!(m.map.success, "part {}: not bijective", m.part);
         assert!(verify(&m.mesh, &m.map).ok, "part {}: verify", m.part);
     }
+    let b = stardec::math::Aabb::of_points(&d.mesh.positions);
+    let g = run.guard_points();
+    let guard_offset = stardec::math::norm(&stardec::math::sub(&g[0], &b.center())) / b.diagonal();
     let mut part_tets: Vec<usize> = maps.iter().map(|m| m.mesh.tets.len()).collect();
     part_tets.sort_unstable();
     Summary {
@@ -54,6 +58,7 @@ fn run(f: &dyn Fn(f64) -> f64) -> Summary {
             .iter()
             .map(|m| m.map.initial_inverted + m.map.initial_flat)
             .sum(),
+        guard_offset,
     }
 }
 
@@ -75,6 +80,13 @@ fn translated_and_scaled_solids_give_the_same_parts() {
         assert!(dt <= 0.03 * base.tets as f64, "{name}: {} tets", s.tets);
         assert_eq!(s.guards, base.guards, "{name}: guards");
         assert_eq!(s.part_tets.len(), base.part_tets.len(), "{name}: parts");
+        let dr = (s.repaired as f64 - base.repaired as f64).abs();
+        assert!(
+            dr <= 0.1 * base.repaired as f64 + 10.0,
+            "{name}: {} repaired tets against {}",
+            s.repaired,
+            base.repaired
+        );
         for (a, b) in s.part_tets.iter().zip(&base.part_tets) {
             let d = (*a as f64 - *b as f64).abs();
             assert!(

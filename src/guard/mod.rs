@@ -29,6 +29,7 @@
 //! practice on reduced visibility blocks.
 
 pub mod block;
+pub mod central;
 pub mod colgen;
 pub mod greedy;
 pub mod hilp;
@@ -115,6 +116,10 @@ pub struct Options {
     pub local_search_steps: usize,
     /// HILP hierarchy.
     pub hilp: HilpOptions,
+    /// With geometry ([`guard_with_geometry`]): among covers of the size found, move each
+    /// guard to the deepest candidate that keeps the cover ([`central::prefer_deep`]), so the
+    /// choice does not follow candidate ids (nor where the solid sits).
+    pub prefer_deep: bool,
 }
 
 impl Default for Options {
@@ -129,6 +134,7 @@ impl Default for Options {
             bound_time_limit: Some(2.0),
             local_search_steps: 20_000,
             hilp: HilpOptions::default(),
+            prefer_deep: true,
         }
     }
 }
@@ -576,6 +582,17 @@ fn guard_impl(
         guards.sort_unstable();
         timings.push(Phase {
             name: "redundancy".into(),
+            seconds: t.elapsed().as_secs_f64(),
+        });
+    }
+    if let (true, Some(geo)) = (options.prefer_deep, geometry) {
+        let t = Instant::now();
+        if geo.candidates.len() == matrix.n_candidates {
+            let depth = central::depths(geo.surface, geo.candidates);
+            central::prefer_deep(&matrix.by_candidate, &matrix.by_vertex, &depth, &mut guards);
+        }
+        timings.push(Phase {
+            name: "deep guards".into(),
             seconds: t.elapsed().as_secs_f64(),
         });
     }
