@@ -61,7 +61,7 @@ pub fn prefer_deep(
     by_candidate: &Csr,
     by_vertex: &Csr,
     depth: &[f64],
-    guards: &mut Vec<u32>,
+    guards: &mut [u32],
 ) -> usize {
     let n_vertices = by_vertex.rows();
     let mut count = vec![0u32; n_vertices];
@@ -91,7 +91,7 @@ pub fn prefer_deep(
                     unique += 1;
                     let fewer =
                         |r: u32| by_vertex.row(v as usize).len() < by_vertex.row(r as usize).len();
-                    if rarest.is_none_or(fewer) {
+                    if rarest.map_or(true, fewer) {
                         rarest = Some(v);
                     }
                 }
