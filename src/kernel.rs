@@ -7,7 +7,8 @@
 //! interior of the part and of its kernel (the argument is in [`crate::decompose::certify`]).
 //! And proposals by linear programs ([`crate::lp`]): the Chebyshev centre
 //! ([`chebyshev_centre`]: maximise `r` subject to `n̂_f · x + r ≤ n̂_f · a_f` for every face
-//! `f`, unit outward normal `n̂_f`), the centre of the region where a guard can move inside
+//! `f`, unit outward normal `n̂_f`; for the few faces of a vertex star, [`star_centre`], by
+//! [`crate::lp::dense_simplex`]), the centre of the region where a guard can move inside
 //! its own vertex star ([`guard_region_centre`]), and a deep kernel point that clears
 //! *blocker* faces ([`unblocking_point`], an L1 program with one slack column per blocker).
 //!
@@ -216,6 +217,62 @@ pub(crate) fn chebyshev_centre(mesh: &TetMesh, faces: &[[u32; 3]]) -> Option<(Po
     Some((c, fr.s * sol[3]))
 }
 
+/// Proposed Chebyshev centre and radius of the kernel of a small closed polyhedron, given by
+/// its outward faces `faces` over `positions` — the star of an interior vertex (the faces
+/// opposite it), for [`crate::param`]'s smoothing: `max r` subject to `n̂_f · x + r ≤ n̂_f ·
+/// a_f`, solved through its dual (`min Σ λ_f n̂_f · a_f` subject to `Σ λ_f n̂_f = 0`,
+/// `Σ λ_f = 1`, `λ ≥ 0`: four rows) by [`crate::lp::dense_simplex`], whose row multipliers are
+/// `(x, r)`. In coordinates centred at `origin` and scaled by the largest distance from it to
+/// a face vertex. `None` when the radius is unbounded or not positive (an empty kernel), or
+/// the solve fails; a bounded polyhedron such as a vertex star has one. A proposal: the
+/// caller checks what it does with it exactly. Cost: O(f) per pivot, a few dozen pivots.
+pub(crate) fn star_centre(
+    positions: &[Point],
+    faces: &[[u32; 3]],
+    origin: &Point,
+) -> Option<(Point, f64)> {
+    let s = faces
+        .iter()
+        .flatten()
+        .map(|&v| crate::math::norm(&sub(&positions[v as usize], origin)))
+        .fold(0.0f64, f64::max);
+    if !(s > 0.0 && s.is_finite()) {
+        return None;
+    }
+    let local = |v: u32| {
+        let d = sub(&positions[v as usize], origin);
+        [d[0] / s, d[1] / s, d[2] / s]
+    };
+    let m = faces.len();
+    let mut a = vec![0.0; 4 * m];
+    let mut c = Vec::with_capacity(m);
+    for (j, f) in faces.iter().enumerate() {
+        let (p, q, r) = (local(f[0]), local(f[1]), local(f[2]));
+        let u = normalize(&tri_normal(&p, &q, &r))?;
+        let centroid = [
+            (p[0] + q[0] + r[0]) / 3.0,
+            (p[1] + q[1] + r[1]) / 3.0,
+            (p[2] + q[2] + r[2]) / 3.0,
+        ];
+        for k in 0..3 {
+            a[k * m + j] = u[k];
+        }
+        a[3 * m + j] = 1.0;
+        c.push(dot(&u, &centroid));
+    }
+    let sol = crate::lp::dense_simplex(&a, &[0.0, 0.0, 0.0, 1.0], &c)?;
+    let y = &sol.duals;
+    if !y.iter().all(|v| v.is_finite()) || y[3] <= 0.0 {
+        return None;
+    }
+    let x = [
+        origin[0] + s * y[0],
+        origin[1] + s * y[1],
+        origin[2] + s * y[2],
+    ];
+    Some((x, s * y[3]))
+}
+
 /// Depth of the kernel points [`unblocking_point`] may use, as a fraction of the Chebyshev
 /// radius: they keep at least this distance from every kernel plane (a guard near its
 /// kernel's boundary casts long shadows, the reason for recentring at all).
@@ -367,6 +424,47 @@ pub(crate) fn guard_region_centre(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn star_centre_agrees_with_the_chebyshev_centre() {
+        // The unit cube's outward triangles, seen from a corner-near origin and from far
+        // away (the frame is the function's own), and its HiGHS Chebyshev centre.
+        let crate::mesh::Surface {
+            positions,
+            triangles,
+        } = crate::shapes::cube(1);
+        for (shift, scale) in [(0.0, 1.0), (1e6, 1.0), (0.0, 1e-3), (-1e3, 1e3)] {
+            let pos: Vec<Point> = positions
+                .iter()
+                .map(|p| p.map(|x| shift + scale * x))
+                .collect();
+            let origin = [shift + 0.1 * scale; 3];
+            let (c, r) = star_centre(&pos, &triangles, &origin).unwrap();
+            let m = TetMesh {
+                positions: pos.clone(),
+                tets: Vec::new(),
+                labels: None,
+            };
+            let (h, hr) = chebyshev_centre(&m, &triangles).unwrap();
+            assert!((r - 0.5 * scale).abs() <= 1e-9 * scale, "{r} {hr}");
+            for k in 0..3 {
+                assert!(
+                    (c[k] - (shift + 0.5 * scale)).abs() <= 1e-9 * scale,
+                    "{c:?}"
+                );
+                assert!((c[k] - h[k]).abs() <= 1e-6 * scale, "{c:?} {h:?}");
+            }
+            assert!(strictly_inside(&pos, &triangles, &c));
+        }
+        // The faces of one side only: the radius is unbounded.
+        let side: Vec<[u32; 3]> = triangles
+            .iter()
+            .copied()
+            .filter(|f| f.iter().all(|&v| positions[v as usize][0] == 0.0))
+            .collect();
+        assert_eq!(side.len(), 2);
+        assert!(star_centre(&positions, &side, &[0.1; 3]).is_none());
+    }
 
     #[test]
     fn unblocking_point_clears_the_blockers_it_can_and_stays_deep_in_the_kernel() {

@@ -13,6 +13,12 @@
 //! as `Err`/`None`, never as a panic.
 //!
 //! Cost: none beyond HiGHS's own; a failed solve is retried at most once per thread.
+//!
+//! For programs with a handful of equality rows that are solved thousands of times (the
+//! kernel centre of one vertex star, [`crate::kernel::star_centre`]), HiGHS's set-up per
+//! model costs far more than the solve: [`dense_simplex`] is a plain two-phase simplex on a
+//! dense tableau (Bland's rule: finite and deterministic), O(k·(n + k)) per pivot for `k` rows
+//! and `n` columns.
 
 use crate::error::{Error, Result};
 use highs::{HighsModelStatus, Model, RowProblem, Sense, SolvedModel};
@@ -128,6 +134,128 @@ pub(crate) fn optimal_columns(
     Some(solved.get_solution().columns().to_vec())
 }
 
+/// Pivot tolerance of [`dense_simplex`] (its data are expected normalized to unit size).
+const DENSE_PIVOT: f64 = 1e-12;
+
+/// Largest phase-1 residual that [`dense_simplex`] accepts as feasible.
+const DENSE_FEASIBLE: f64 = 1e-9;
+
+/// An optimal basic solution of a [`dense_simplex`] program.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct DenseSolution {
+    /// The columns' values.
+    pub values: Vec<f64>,
+    /// The row multipliers `y = c_B B⁻¹`: an optimal solution of the dual program,
+    /// maximise `b · y` subject to `Aᵀ y ≤ c`.
+    pub duals: Vec<f64>,
+}
+
+/// Minimise `c · x` subject to `A x = b`, `x ≥ 0`, for a dense `A` of `b.len()` rows and
+/// `c.len()` columns (row-major) with `b ≥ 0` and full row rank: the two-phase simplex on the
+/// tableau `[A | I | b]` with Bland's rule (lowest-index entering column, ties of the ratio
+/// test to the lowest basic column), so it terminates and its answer depends on the data
+/// only. `None` when the program is infeasible or unbounded, when `A` is rank-deficient (an
+/// artificial column that cannot leave the basis), or on a non-finite pivot. Floating point
+/// with fixed tolerances for data of unit size: callers treat the answer as a proposal.
+pub(crate) fn dense_simplex(a: &[f64], b: &[f64], c: &[f64]) -> Option<DenseSolution> {
+    let (k, n) = (b.len(), c.len());
+    if a.len() != k * n || !b.iter().all(|&x| x >= 0.0) {
+        return None;
+    }
+    // Tableau rows: n real columns, k artificial columns, the right-hand side.
+    let w = n + k + 1;
+    let mut t = vec![0.0; k * w];
+    for i in 0..k {
+        t[i * w..i * w + n].copy_from_slice(&a[i * n..(i + 1) * n]);
+        t[i * w + n + i] = 1.0;
+        t[i * w + w - 1] = b[i];
+    }
+    let mut basis: Vec<usize> = (n..n + k).collect();
+    // Phase 1 minimises the sum of the artificial columns; phase 2 `c`, artificials barred.
+    let phase1: Vec<f64> = (0..n + k).map(|j| if j < n { 0.0 } else { 1.0 }).collect();
+    let phase2: Vec<f64> = (0..n + k).map(|j| if j < n { c[j] } else { 0.0 }).collect();
+    let max_pivots = 50 * (n + k) + 100;
+    for (cost, entering_below) in [(&phase1, n + k), (&phase2, n)] {
+        let mut pivots = 0;
+        loop {
+            let reduced = |j: usize| -> f64 {
+                cost[j] - (0..k).map(|i| cost[basis[i]] * t[i * w + j]).sum::<f64>()
+            };
+            let Some(e) = (0..entering_below).find(|&j| reduced(j) < -DENSE_PIVOT) else {
+                break;
+            };
+            let mut leave: Option<(f64, usize, usize)> = None;
+            for i in 0..k {
+                let p = t[i * w + e];
+                if p > DENSE_PIVOT {
+                    let ratio = t[i * w + w - 1] / p;
+                    let better = leave.map_or(true, |(r, _, bi)| {
+                        ratio < r || (ratio == r && basis[i] < bi)
+                    });
+                    if better {
+                        leave = Some((ratio, i, basis[i]));
+                    }
+                }
+            }
+            let (_, r, _) = leave?;
+            pivot(&mut t, w, k, r, e)?;
+            basis[r] = e;
+            pivots += 1;
+            if pivots > max_pivots {
+                return None;
+            }
+        }
+        if entering_below == n + k {
+            let residual: f64 = (0..k)
+                .filter(|&i| basis[i] >= n)
+                .map(|i| t[i * w + w - 1])
+                .sum();
+            if residual.is_nan() || residual > DENSE_FEASIBLE {
+                return None;
+            }
+            // Artificials left basic at zero leave on any real column of their row.
+            for r in 0..k {
+                if basis[r] >= n {
+                    let e = (0..n).find(|&j| t[r * w + j].abs() > DENSE_PIVOT)?;
+                    pivot(&mut t, w, k, r, e)?;
+                    basis[r] = e;
+                }
+            }
+        }
+    }
+    let mut values = vec![0.0; n];
+    for i in 0..k {
+        values[basis[i]] = t[i * w + w - 1].max(0.0);
+    }
+    // B⁻¹ sits in the artificial columns.
+    let duals = (0..k)
+        .map(|col| (0..k).map(|i| c[basis[i]] * t[i * w + n + col]).sum())
+        .collect();
+    Some(DenseSolution { values, duals })
+}
+
+/// Pivot the tableau `t` (`k` rows of width `w`) on row `r`, column `e`.
+fn pivot(t: &mut [f64], w: usize, k: usize, r: usize, e: usize) -> Option<()> {
+    let p = t[r * w + e];
+    if !(p.is_finite() && p != 0.0) {
+        return None;
+    }
+    for j in 0..w {
+        t[r * w + j] /= p;
+    }
+    for i in 0..k {
+        if i != r {
+            let f = t[i * w + e];
+            if f != 0.0 {
+                for j in 0..w {
+                    t[i * w + j] -= f * t[r * w + j];
+                }
+            }
+        }
+    }
+    Some(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -154,5 +282,24 @@ mod tests {
         );
         // A configuration that fails abandons the solve.
         assert!(optimal_columns(&pb, Sense::Maximise, |_| None).is_none());
+    }
+
+    #[test]
+    fn dense_simplex_agrees_with_highs() {
+        // The LP above in standard form: min −x − y s.t. x + 2y + s = 4, 3x + y + t = 6.
+        let a = [1.0, 2.0, 1.0, 0.0, 3.0, 1.0, 0.0, 1.0];
+        let s = dense_simplex(&a, &[4.0, 6.0], &[-1.0, -1.0, 0.0, 0.0]).unwrap();
+        assert!((s.values[0] - 1.6).abs() < 1e-12, "{s:?}");
+        assert!((s.values[1] - 1.2).abs() < 1e-12, "{s:?}");
+        assert_eq!(&s.values[2..], &[0.0, 0.0]);
+        // Dual: max 4u + 6v s.t. u + 3v ≤ −1, 2u + v ≤ −1, u, v ≤ 0: (−0.4, −0.2), value −2.8.
+        assert!((s.duals[0] + 0.4).abs() < 1e-12 && (s.duals[1] + 0.2).abs() < 1e-12);
+        // Infeasible (x + y = −1 has no x, y ≥ 0: b < 0 is refused), infeasible (x + y = 1,
+        // x + y = 2) and unbounded (min −x s.t. x − y = 1).
+        assert!(dense_simplex(&[1.0, 1.0], &[-1.0], &[0.0, 0.0]).is_none());
+        assert!(dense_simplex(&[1.0, 1.0, 1.0, 1.0], &[1.0, 2.0], &[0.0, 0.0]).is_none());
+        assert!(dense_simplex(&[1.0, -1.0], &[1.0], &[-1.0, 0.0]).is_none());
+        // Rank-deficient (the same row twice).
+        assert!(dense_simplex(&[1.0, 1.0, 1.0, 1.0], &[1.0, 1.0], &[1.0, 2.0]).is_none());
     }
 }

@@ -56,11 +56,10 @@
 //! Once a map has every tet positive, its worst tets are smoothed ([`Options::smooth`],
 //! recorded as [`Fix::Smooth`]): free ball-side vertices (not on the sphere, not the guard)
 //! move one at a time, each move kept only when every tet around it stays positive by the
-//! exact `orient3d` on the rounded coordinates. It does not reach a scaled Jacobian of 1e-3
-//! everywhere: the joint LP leaves clusters of near-flat tets at its margin whose vertices are
-//! locked (on armadillo.obj's worst part every move of a worst-tet vertex longer than ~1e-9
-//! inverts a neighbouring tet), and the innermost tets of a cone are bounded by the squared
-//! angular size of the boundary triangles.
+//! exact `orient3d` on the rounded coordinates. It guarantees no bound on the scaled
+//! Jacobian: the repairs leave small clusters of near-flat tets next to the sphere, mostly
+//! around vertices added by refinement, whose free vertices can only move together (the
+//! param bench writes the minimum before and after smoothing to `benches/RESULTS.md`).
 //!
 //! Nothing is dropped or hidden: the
 //! result counts the tets still inverted or flat ([`BallMap::inverted`], [`BallMap::flat`]) and
@@ -171,10 +170,8 @@ fn default_repair_budget() -> u64 {
     DEFAULT_REPAIR_BUDGET
 }
 
-/// Default of [`Options::repair_budget_per_tet`]: about 10 s of repairs for a part of 30k
-/// tets, from the rate of fandisk.obj's part 0 (84k tets), which spent its whole budget of
-/// 400k + 200 per tet = 17.1M units in 63 s of param (one part alone in its stage): 3.7 µs
-/// per unit, so 10 s is 2.7M units = 400k + 75 × 30k.
+/// Default of [`Options::repair_budget_per_tet`]: sized so that a part of 30k tets spends at
+/// most about 10 s in repairs (measured in the param bench).
 pub const DEFAULT_REPAIR_BUDGET_PER_TET: u64 = 75;
 
 fn default_repair_budget_per_tet() -> u64 {

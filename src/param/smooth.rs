@@ -4,18 +4,23 @@
 //! sphere nor the guard) of the tets whose scaled Jacobian is below a target are moved, one
 //! at a time in a fixed order, to the best of a few candidate positions — the average of the
 //! points that would make each incident tet regular over its opposite face, the centroid of
-//! the neighbours, the point that makes the worst incident tet regular, each also at ½, ¼
-//! and ⅛ of the way — keeping the move that most lowers `Σ 1/q` over the vertex's tets
+//! the neighbours, the point that makes the worst incident tet regular, and, when these leave a
+//! tet around the vertex below [`LP_BELOW`], the Chebyshev centre of the kernel of its star
+//! (the point of largest smallest distance to the planes of the faces opposite it,
+//! [`crate::kernel::star_centre`]), each also at ½, ¼ and ⅛ of the way — keeping the move
+//! that most lowers `Σ 1/q` over the vertex's tets
 //! (`q` the scaled Jacobian: a barrier the worst tets dominate; each kept move lowers the
-//! same sum over the whole mesh) if it stays strictly inside the unit ball. Boundary vertices and the guard do
-//! not move, so the sphere, the guard at the origin and the boundary cone test are untouched.
+//! same sum over the whole mesh) if it stays strictly inside the unit ball. Boundary vertices
+//! and the guard do not move, so the sphere, the guard at the origin and the boundary cone
+//! test are untouched.
 //!
 //! Guarantee: every tet stays positive — a move is kept only if each tet around the vertex
 //! is positive by the exact `orient3d` on the rounded coordinates it will have, and only
 //! those tets change. The result is the same for any thread count (sequential, fixed order).
 //!
 //! Cost: O(n) to rank the tets, then O(k·d) per pass for `k` vertices of bad tets of degree
-//! `d`, at most [`MAX_PASSES`] passes and a number of vertex visits proportional to the tets.
+//! `d` (plus, for at most `n/8 + 200` visits, a dense simplex of 4 rows and `d` columns), at
+//! most [`MAX_PASSES`] passes and a number of vertex visits proportional to the tets.
 
 use super::scaled_jacobian_of;
 use crate::geometry::predicates::{orient3d, Sign};
@@ -26,7 +31,11 @@ use rayon::prelude::*;
 pub(crate) const TARGET: f64 = 0.05;
 
 /// At most this many passes over the vertices of the tets still below [`TARGET`].
-pub(crate) const MAX_PASSES: usize = 8;
+pub(crate) const MAX_PASSES: usize = 12;
+
+/// The kernel-centre candidate (an LP) is tried only when the other candidates leave a tet
+/// around the vertex below this, and at most `tets / 8 + 200` times per map.
+pub(crate) const LP_BELOW: f64 = 1e-3;
 
 /// What smoothing did.
 pub(crate) struct Smoothed {
@@ -65,6 +74,7 @@ pub(crate) fn smooth(pos: &mut [Point], tets: &[[u32; 4]], free: &[bool]) -> Smo
     }
     let vertex_tets = Csr::from_rows(rows);
     let mut visits_left = 2 * pos.len() * MAX_PASSES + 1000;
+    let mut lps_left = tets.len() / 8 + 200;
     for _ in 0..MAX_PASSES {
         // The free vertices of the tets below the target, worst tet first (ties by id).
         let mut bad: Vec<u32> = (0..tets.len() as u32)
@@ -90,7 +100,14 @@ pub(crate) fn smooth(pos: &mut [Point], tets: &[[u32; 4]], free: &[bool]) -> Smo
                 break;
             }
             visits_left -= 1;
-            if improve_vertex(pos, tets, vertex_tets.row(v as usize), v, &mut q) {
+            if improve_vertex(
+                pos,
+                tets,
+                vertex_tets.row(v as usize),
+                v,
+                &mut q,
+                &mut lps_left,
+            ) {
                 moved[v as usize] = true;
                 improved = true;
             }
@@ -127,6 +144,21 @@ fn ideal(pos: &[Point], tet: &[u32; 4], v: u32) -> Option<Point> {
     }))
 }
 
+/// The Chebyshev centre of the kernel of `v`'s star (the tets `around`): the point farthest
+/// from the planes of the faces opposite `v`, so the one that maximises the smallest height
+/// of the tets around `v` ([`crate::kernel::star_centre`]; a proposal, checked by the caller).
+fn link_kernel_centre(pos: &[Point], tets: &[[u32; 4]], around: &[u32], v: u32) -> Option<Point> {
+    let faces = around
+        .iter()
+        .map(|&t| {
+            let tet = &tets[t as usize];
+            let i = tet.iter().position(|&w| w == v)?;
+            Some(TET_FACES[i].map(|k| tet[k]))
+        })
+        .collect::<Option<Vec<[u32; 3]>>>()?;
+    crate::kernel::star_centre(pos, &faces, &pos[v as usize]).map(|(c, _)| c)
+}
+
 /// Try the candidate positions of `v` (tets `around`); keep the one of least energy
 /// (`Σ 1/q` over the tets around `v`) if it is below the current energy and every tet there
 /// is positive (exact). Updates `q`.
@@ -136,6 +168,7 @@ fn improve_vertex(
     around: &[u32],
     v: u32,
     q: &mut [f64],
+    lps_left: &mut usize,
 ) -> bool {
     let cur = pos[v as usize];
     // Σ 1/q over the tets around `v`: a barrier that the worst tets dominate, so moves that
@@ -179,22 +212,44 @@ fn improve_vertex(
             targets.push(p);
         }
     }
-    let mut best: Option<(f64, Point)> = None;
-    for t in &targets {
-        for a in [1.0, 0.5, 0.25, 0.125] {
-            let p: Point = std::array::from_fn(|c| cur[c] + a * (t[c] - cur[c]));
-            if !(p.iter().all(|x| x.is_finite()) && dot(&p, &p) < 1.0) {
-                continue;
+    // The best (energy, position, worst q there) among the targets, each at 1, ½, ¼, ⅛ of
+    // the way.
+    let mut best: Option<(f64, Point, f64)> = None;
+    let try_targets =
+        |pos: &mut [Point], targets: &[Point], best: &mut Option<(f64, Point, f64)>| {
+            for t in targets {
+                for a in [1.0, 0.5, 0.25, 0.125] {
+                    let p: Point = std::array::from_fn(|c| cur[c] + a * (t[c] - cur[c]));
+                    if !(p.iter().all(|x| x.is_finite()) && dot(&p, &p) < 1.0) {
+                        continue;
+                    }
+                    pos[v as usize] = p;
+                    let e = energy_at(pos);
+                    if e < best.map_or(current, |b| b.0) {
+                        let worst = around
+                            .iter()
+                            .map(|&t| quality(pos, &tets[t as usize]))
+                            .fold(f64::INFINITY, f64::min);
+                        *best = Some((e, p, worst));
+                    }
+                }
             }
-            pos[v as usize] = p;
-            let e = energy_at(pos);
-            if e < best.map_or(current, |b| b.0) {
-                best = Some((e, p));
-            }
+            pos[v as usize] = cur;
+        };
+    try_targets(pos, &targets, &mut best);
+    // The kernel centre of the star (an LP) only when the cheap targets leave a tet around
+    // `v` below `LP_BELOW`.
+    let worst_now = around
+        .iter()
+        .map(|&t| q[t as usize])
+        .fold(f64::INFINITY, f64::min);
+    if best.map_or(worst_now, |b| b.2) < LP_BELOW && *lps_left > 0 {
+        *lps_left -= 1;
+        if let Some(c) = link_kernel_centre(pos, tets, around, v) {
+            try_targets(pos, &[c], &mut best);
         }
     }
-    pos[v as usize] = cur;
-    let Some((_, p)) = best else {
+    let Some((_, p, _)) = best else {
         return false;
     };
     pos[v as usize] = p;
