@@ -40,18 +40,27 @@ pub(crate) fn layer_params(layers: usize, ratio: f64) -> Vec<f64> {
         .collect()
 }
 
+/// Fewest layers of [`default_layers`]: the plain cone has no vertex between the apex and
+/// the sphere, so smoothing cannot touch its needles; with inner layers it can.
+const MIN_LAYERS: usize = 3;
+
+/// Most layers of [`default_layers`].
+const MAX_LAYERS: usize = 8;
+
 /// Number of layers and their ratio for a part of `tets` tets with `faces` boundary
 /// triangles: geometric layers whose thickness near the sphere is about the mean edge length
 /// of the mapped boundary, as many as keep the cone mesh at most about as large as the part
-/// (every layer but the innermost costs 3 tets per face), at most 8. The innermost cone is
-/// homothetic to the plain cone, so layers refine the interior, not the worst tet.
+/// (every layer but the innermost costs 3 tets per face), within [`MIN_LAYERS`] ..=
+/// [`MAX_LAYERS`] (so at least 7 tets per boundary face, more than the part has when it is
+/// thin). The innermost cone is homothetic to the plain cone; the smoothing of the map then
+/// moves the inner layers' vertices.
 pub(crate) fn default_layers(tets: usize, faces: usize) -> (usize, f64) {
     // A unit sphere cut into `faces` triangles has edges of about sqrt(16π/(√3·faces)).
     let f = faces.max(1) as f64;
     let h = (16.0 * std::f64::consts::PI / (3f64.sqrt() * f)).sqrt();
     let ratio = (1.0 / (1.0 + h)).clamp(0.5, 0.98);
     let cap = ((tets as f64 / f + 2.0) / 3.0).floor().max(1.0) as usize;
-    (cap.min(8), ratio)
+    (cap.clamp(MIN_LAYERS, MAX_LAYERS), ratio)
 }
 
 /// The cone over `triangles` (outward, over `positions`) from `apex` with layers at
