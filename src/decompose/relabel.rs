@@ -231,6 +231,9 @@ pub(crate) fn dissolve_with_cuts(
     let saved = ed.snapshot();
     let saved_colour = colour.clone();
     let mut done = CutDissolve::default();
+    // Every tet a cut changed or made, inside the region or not (conforming splits reach
+    // past it, with rounded vertices).
+    let mut touched: Vec<usize> = Vec::new();
     for h in &planes {
         let (r, from) = ed.cut(h, &region);
         if r.splits == 0 {
@@ -240,6 +243,8 @@ pub(crate) fn dissolve_with_cuts(
         done.splits += r.splits;
         let first = colour.len();
         for (i, &f) in from.iter().enumerate() {
+            touched.push(f as usize);
+            touched.push(first + i);
             colour.push(colour[f as usize]);
             in_region.push(in_region[f as usize]);
             if in_region[f as usize] {
@@ -249,8 +254,15 @@ pub(crate) fn dissolve_with_cuts(
     }
     if done.planes > 0 {
         if let Some(changed) = dissolve(ed, colour, witnesses, part)? {
-            done.changed = changed;
-            return Ok(Some(done));
+            // The labelling was verified on its window; the split tets of other parts
+            // outside it are verified here, exactly, on their rounded vertices.
+            touched.sort_unstable();
+            touched.dedup();
+            let labels: Vec<u32> = touched.iter().map(|&t| colour[t]).collect();
+            if verify(ed, colour, witnesses, &touched, &labels) {
+                done.changed = changed;
+                return Ok(Some(done));
+            }
         }
     }
     ed.restore(saved);
