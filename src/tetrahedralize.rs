@@ -229,14 +229,7 @@ fn tetrahedralize_in_frame(
     options: &Options,
     frame: &Frame,
 ) -> Result<Option<TetMesh>> {
-    let local = Surface {
-        positions: surface
-            .positions
-            .iter()
-            .map(|p| frame.to_local(p))
-            .collect(),
-        triangles: surface.triangles.clone(),
-    };
+    let local = surface.mapped(|p| frame.to_local(p));
     let mut opts = options.clone();
     if let MaxVolume::Absolute(a) = opts.max_volume {
         opts.max_volume = MaxVolume::Absolute(a * frame.scale.powi(3));

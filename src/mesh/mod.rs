@@ -62,6 +62,14 @@ pub struct TetMesh {
 }
 
 impl Surface {
+    /// The same triangles over the positions mapped by `f` (e.g. into a local frame).
+    pub fn mapped(&self, f: impl Fn(&Point) -> Point) -> Surface {
+        Surface {
+            positions: self.positions.iter().map(f).collect(),
+            triangles: self.triangles.clone(),
+        }
+    }
+
     /// Enclosed signed volume (positive for an outward-oriented closed surface), by the
     /// divergence theorem with pairwise-summed terms. Measurement only.
     pub fn signed_volume(&self) -> f64 {

@@ -747,78 +747,10 @@ fn solve(
 mod tests {
     use super::*;
 
-    /// Octahedron-like closed surface approximating a sphere (icosphere, subdivided).
+    /// The unit icosphere (`shapes::ellipsoid` with unit radii), `level` times subdivided.
     fn icosphere(level: usize) -> (Vec<Point>, Vec<[u32; 3]>) {
-        let t = (1.0 + 5f64.sqrt()) / 2.0;
-        let mut v: Vec<Point> = vec![
-            [-1.0, t, 0.0],
-            [1.0, t, 0.0],
-            [-1.0, -t, 0.0],
-            [1.0, -t, 0.0],
-            [0.0, -1.0, t],
-            [0.0, 1.0, t],
-            [0.0, -1.0, -t],
-            [0.0, 1.0, -t],
-            [t, 0.0, -1.0],
-            [t, 0.0, 1.0],
-            [-t, 0.0, -1.0],
-            [-t, 0.0, 1.0],
-        ];
-        let mut f: Vec<[u32; 3]> = vec![
-            [0, 11, 5],
-            [0, 5, 1],
-            [0, 1, 7],
-            [0, 7, 10],
-            [0, 10, 11],
-            [1, 5, 9],
-            [5, 11, 4],
-            [11, 10, 2],
-            [10, 7, 6],
-            [7, 1, 8],
-            [3, 9, 4],
-            [3, 4, 2],
-            [3, 2, 6],
-            [3, 6, 8],
-            [3, 8, 9],
-            [4, 9, 5],
-            [2, 4, 11],
-            [6, 2, 10],
-            [8, 6, 7],
-            [9, 8, 1],
-        ];
-        for p in &mut v {
-            let r = math::norm(p);
-            *p = [p[0] / r, p[1] / r, p[2] / r];
-        }
-        for _ in 0..level {
-            let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
-            let mut nf = Vec::new();
-            for tri in &f {
-                let mut m = [0u32; 3];
-                for e in 0..3 {
-                    let (a, b) = (tri[e], tri[(e + 1) % 3]);
-                    let key = (a.min(b), a.max(b));
-                    m[e] = *mid.entry(key).or_insert_with(|| {
-                        let pa = v[a as usize];
-                        let pb = v[b as usize];
-                        let c = [
-                            (pa[0] + pb[0]) / 2.0,
-                            (pa[1] + pb[1]) / 2.0,
-                            (pa[2] + pb[2]) / 2.0,
-                        ];
-                        let r = math::norm(&c);
-                        v.push([c[0] / r, c[1] / r, c[2] / r]);
-                        (v.len() - 1) as u32
-                    });
-                }
-                nf.push([tri[0], m[0], m[2]]);
-                nf.push([tri[1], m[1], m[0]]);
-                nf.push([tri[2], m[2], m[1]]);
-                nf.push(m);
-            }
-            f = nf;
-        }
-        (v, f)
+        let s = crate::shapes::ellipsoid(level as u32, [1.0; 3]);
+        (s.positions, s.triangles)
     }
 
     fn settings() -> FitSettings {

@@ -295,14 +295,7 @@ pub fn skeletonize(surface: &Surface, opts: &Options, progress: &Progress) -> Re
     check_options(opts)?;
     check_surface(surface)?;
     let frame = Frame::of_points(&surface.positions);
-    let local = Surface {
-        positions: surface
-            .positions
-            .iter()
-            .map(|p| frame.to_local(p))
-            .collect(),
-        triangles: surface.triangles.clone(),
-    };
+    let local = surface.mapped(|p| frame.to_local(p));
     let (poles, mut graphs, mut stats) = contract(&local, opts, progress)?;
     let locator = SolidLocator::new(surface);
     let poles: Vec<Option<Point>> = poles
