@@ -174,9 +174,9 @@ struct PipelineArgs {
     /// Time limit for the exact guard solver, in seconds.
     #[arg(long, default_value_t = defaults().guard.time_limit.unwrap_or_default())]
     time_limit: f64,
-    /// Guard candidates: a fixed set, skeleton (default), tet-vertices or both; or generated
-    /// (the skeleton's, then interior points priced in by column generation over the LP's
-    /// duals: fewer guards, but not yet fewer parts everywhere, at 2-10x the guarding time).
+    /// Guard candidates: generated (default: the skeleton's, then interior points priced in
+    /// by column generation over the LP's duals), or a fixed set only: skeleton, tet-vertices
+    /// or both.
     #[arg(long, value_enum, default_value_t = CandidatesArg::of(&defaults()))]
     candidates: CandidatesArg,
     /// Wanted number of skeleton candidates.

@@ -222,8 +222,9 @@ impl std::str::FromStr for GuardMethod {
     }
 }
 
-/// Options of every stage of [`run`]; the defaults are every stage's own.
-#[derive(Clone, Debug, Default)]
+/// Options of every stage of [`run`]; the defaults are every stage's own, with column
+/// generation on.
+#[derive(Clone, Debug)]
 pub struct RunOptions {
     pub tetrahedralize: tetrahedralize::Options,
     pub skeleton: skeleton::Options,
@@ -233,15 +234,32 @@ pub struct RunOptions {
     pub guard_method: GuardMethod,
     /// Options of the guard solver; `method` is set from `guard_method`.
     pub guard: guard::Options,
-    /// Column generation before the guard solver (new candidates priced by the LP's duals,
-    /// [`guard::colgen`]; the CLI's `--candidates generated`); default `None`: the fixed
-    /// candidate set only (fewer guards do not yet grow into fewer parts everywhere: the
-    /// torus-cone demo goes from 6 guards and 26 parts to 5 and 62).
+    /// Column generation after the fixed candidates (new interior candidates priced by the
+    /// LP's duals, [`guard::colgen`]; the CLI's `--candidates generated`, the default);
+    /// `None`: the fixed candidate set only.
     pub column_generation: Option<guard::ColgenOptions>,
     pub decompose: decompose::Options,
     pub param: param::Options,
     /// Last stage to run (`None`: all).
     pub until: Option<Stage>,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions {
+            tetrahedralize: Default::default(),
+            skeleton: Default::default(),
+            candidates: Default::default(),
+            repair: Default::default(),
+            visibility: Default::default(),
+            guard_method: Default::default(),
+            guard: Default::default(),
+            column_generation: Some(guard::ColgenOptions::default()),
+            decompose: Default::default(),
+            param: Default::default(),
+            until: None,
+        }
+    }
 }
 
 /// The ball map of one part, with the part's own mesh (local vertex order).

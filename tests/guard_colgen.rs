@@ -169,3 +169,76 @@ fn mismatched_inputs_are_an_error_not_a_panic() {
     assert_eq!(g.report.generated_columns, 0);
     assert_eq!(g.report.stopped, "no column prices out");
 }
+
+#[test]
+fn grown_patches_find_one_guard_for_a_star_shaped_solid() {
+    // A 3D cross: the unit cube with a unit-cube arm on each face. Its kernel is the open
+    // central cube, so one point sees everything; the six arm midpoints each see their own
+    // bar whole and need three. Only the grown-patch generator is on: the kernel of the
+    // patch grown from a weighted vertex over the whole surface is the central cube.
+    let mut boxes = vec![[[0, 0, 0], [1, 1, 1]]];
+    for k in 0..3 {
+        for s in [-1, 1] {
+            let mut lo = [0, 0, 0];
+            let mut hi = [1, 1, 1];
+            lo[k] = if s < 0 { -1 } else { 1 };
+            hi[k] = lo[k] + 1;
+            boxes.push([lo, hi]);
+        }
+    }
+    let surface = shapes::voxel_union(&boxes, 1);
+    let fixed: Vec<Point> = (0..3)
+        .flat_map(|k| {
+            [-0.5, 1.5].map(|c| {
+                let mut p = [0.5; 3];
+                p[k] = c;
+                p
+            })
+        })
+        .collect();
+    let vis = visibility::Options::default();
+    let m = visibility::compute(&surface, &fixed, &vis, &Progress::hidden());
+    let opts = Options {
+        time_limit: None,
+        ..Default::default()
+    };
+    assert_eq!(
+        guard::guard(&m, &opts, &Progress::hidden())
+            .unwrap()
+            .objective,
+        3
+    );
+    let scene = Scene::new(&surface);
+    let only_grown = |grown: usize| ColgenOptions {
+        move_starts: 0,
+        merge_columns: 0,
+        patch_seeds: 0,
+        grown_patch_seeds: grown,
+        ..Default::default()
+    };
+    let none = guard::colgen::generate(
+        &surface,
+        &scene,
+        &fixed,
+        &m,
+        &only_grown(0),
+        &Progress::hidden(),
+    )
+    .unwrap();
+    assert_eq!(none.report.generated_columns, 0, "no generator, no column");
+    let g = guard::colgen::generate(
+        &surface,
+        &scene,
+        &fixed,
+        &m,
+        &only_grown(4),
+        &Progress::hidden(),
+    )
+    .unwrap();
+    let after = guard::guard(&g.matrix, &opts, &Progress::hidden()).unwrap();
+    assert_eq!(after.objective, 1, "{:?}", g.report);
+    let mut all = fixed.clone();
+    all.extend(g.points.iter().copied());
+    let guards: Vec<Point> = after.guards.iter().map(|&c| all[c as usize]).collect();
+    assert_guards_see_everything("3D cross", &surface, &guards);
+}

@@ -18,7 +18,10 @@
 //! - *patch kernels*: the Chebyshev centre of the inner half-spaces of the boundary faces
 //!   around the most weighted vertices (rings of several sizes), by the decomposition's kernel
 //!   LP ([`crate::kernel::chebyshev_centre`]); pulled toward a column that sees
-//!   the vertex when it falls outside.
+//!   the vertex when it falls outside; and *grown patches*: from the few heaviest vertices,
+//!   rings doubled from 8 while the kernel stays non-empty (a larger patch only shrinks it),
+//!   up to the whole component — a point deep in a large patch's kernel sees all of it (one
+//!   point for a star-shaped solid).
 //!
 //! Rounds stop when nothing prices out, at `rounds`, or when the evaluation budget (a count
 //! of exact visibility evaluations, never a time, so results do not depend on machine speed
@@ -70,6 +73,9 @@ pub struct ColgenOptions {
     pub merge_columns: usize,
     /// Most weighted vertices whose patches' kernels are proposed, per round.
     pub patch_seeds: usize,
+    /// Most weighted vertices whose patches are grown (rings doubled from 8) while their
+    /// kernel stays non-empty, each level's centre proposed, per round.
+    pub grown_patch_seeds: usize,
     /// Seconds each LP may take (it stays a valid bound when stopped; `None`: no limit).
     pub lp_time_limit: Option<f64>,
 }
@@ -85,6 +91,7 @@ impl Default for ColgenOptions {
             move_starts: 16,
             merge_columns: 8,
             patch_seeds: 16,
+            grown_patch_seeds: 4,
             lp_time_limit: Some(10.0),
         }
     }
@@ -465,6 +472,26 @@ fn propose(inp: &ProposalInput, opts: &ColgenOptions, cap: usize) -> Vec<(Point,
                 let q = [0, 1, 2].map(|k| if mask >> k & 1 == 1 { b[k] } else { a[k] });
                 push(q, Gen::Merge, &mut out);
             }
+        }
+    }
+    // Grown patches around the few heaviest vertices: rings doubled while the kernel stays
+    // non-empty (a larger patch only shrinks it), up to the vertex's whole component — a
+    // point deep in the kernel of a large patch sees all of it, e.g. one guard for a
+    // star-shaped solid.
+    for &v in heavy.iter().take(opts.grown_patch_seeds) {
+        let mut depth = 8usize;
+        let mut last = 0usize;
+        loop {
+            let faces = patch(inp.surface, inp.vertex_faces, v, depth);
+            if faces.len() == last {
+                break;
+            }
+            last = faces.len();
+            let Some((c, _)) = chebyshev_centre(inp.kernel_mesh, &faces) else {
+                break;
+            };
+            push(c, Gen::Patch, &mut out);
+            depth *= 2;
         }
     }
     // Patch kernels around the heaviest vertices.
