@@ -251,7 +251,7 @@ def guard(
     ``T_or_F``: tets (m, 4) or, for a surface, triangles (m, 3) (tetrahedralized first with
     ``tet_opts``, see :func:`tetrahedralize`). ``method``: ``"auto"`` (the exact ILP within
     ``time_limit`` seconds; HILP too when it is not proven optimal), ``"greedy"``,
-    ``"ilp"`` or ``"hilp"``. ``candidates``: ``"generated"`` (skeleton + column generation), ``"skeleton"``, ``"tet-vertices"`` or
+    ``"ilp"`` or ``"hilp"``. ``candidates``: ``"generated"`` (the default: skeleton + column generation), or a fixed set: ``"skeleton"``, ``"tet-vertices"`` or
     ``"both"``; ``candidate_count``: wanted number of skeleton candidates.
     """
     V, C = _arrays(V, T_or_F)

@@ -48,6 +48,7 @@ use crate::math::{sub, Aabb, Point};
 use crate::mesh::{Surface, TetMesh};
 use crate::progress::Progress;
 use crate::visibility::{self, Scene, VisibilityMatrix};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::HashSet;
 use std::time::Instant;
@@ -245,22 +246,40 @@ pub fn generate(
         }
         report.evaluations += props.len();
         let ppts: Vec<Point> = props.iter().map(|p| p.0).collect();
-        let m = visibility::compute_with_scene(scene, &ppts, &vis_opts, &Progress::hidden());
-        round_report.step_seconds[2] = te.elapsed().as_secs_f64();
-        let mut priced: Vec<(f64, usize)> = (0..ppts.len())
-            .filter_map(|i| {
-                let w: f64 = m.seen_by(i).iter().map(|&v| y[v as usize]).sum();
+        // The reduced cost depends only on the priced vertices (y > 0): exact single queries
+        // to those price every proposal; only the columns that price out get their full
+        // visible set. (Summing y over the seen priced vertices in ascending order gives the
+        // same float as summing over every seen vertex: the others add +0.)
+        let priced_vertices: Vec<u32> = (0..nv as u32).filter(|&v| y[v as usize] > 0.0).collect();
+        let weights: Vec<f64> = ppts
+            .par_iter()
+            .with_max_len(1)
+            .map(|p| {
+                priced_vertices
+                    .iter()
+                    .filter(|&&v| scene.sees_vertex(p, v))
+                    .map(|&v| y[v as usize])
+                    .sum()
+            })
+            .collect();
+        let mut priced: Vec<(f64, usize)> = weights
+            .iter()
+            .enumerate()
+            .filter_map(|(i, &w)| {
                 let rc = 1.0 - w;
                 (rc < -REDUCED_COST_TOLERANCE).then_some((rc, i))
             })
             .collect();
         priced.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let priced_pts: Vec<Point> = priced.iter().map(|&(_, i)| ppts[i]).collect();
+        let m = visibility::compute_with_scene(scene, &priced_pts, &vis_opts, &Progress::hidden());
+        round_report.step_seconds[2] = te.elapsed().as_secs_f64();
         let mut added = 0;
-        for &(rc, i) in &priced {
+        for (k, &(rc, i)) in priced.iter().enumerate() {
             if added >= opts.add_per_round {
                 break;
             }
-            let row = m.seen_by(i);
+            let row = m.seen_by(k);
             if !known.insert(row.to_vec()) {
                 continue;
             }
