@@ -35,10 +35,11 @@
 //! with negative reduced cost may exist that it did not find. Deterministic: proposals are
 //! made sequentially and evaluated in parallel in a fixed order.
 //!
-//! Cost per round: one LP (row generation) plus at most `per_round` proposals, each one exact
-//! visibility evaluation (O(n + v) with direction bins), one point location and, for patch
-//! kernels, one small LP; the budget caps the evaluations at `budget_per_candidate` × the
-//! initial column count.
+//! Cost per round: one LP (row generation) plus at most `per_round` proposals, each priced by
+//! one exact segment query (BVH) per vertex with a positive price — the reduced cost depends
+//! on no other vertex — plus one point location and, for patch kernels, one small LP; only
+//! the columns that price out get their full visible set (O(n + v) with direction bins).
+//! The budget caps the proposals at `budget_per_candidate` × the initial column count.
 
 use crate::error::{Error, Result};
 use crate::geometry::locate::Location;
