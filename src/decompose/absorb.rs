@@ -36,11 +36,13 @@
 
 use super::certify::face_sign;
 use super::insert::MeshEditor;
+use super::run::Run;
 use crate::error::Result;
 use crate::geometry::predicates::{orient3d, Sign};
 use crate::kernel;
 use crate::math::tet_det;
 use crate::mesh::{Point, NONE, TET_FACES};
+use std::time::Instant;
 
 /// LPs tried per leftover tet and pass (labellings beyond the first few rarely succeed).
 pub(crate) const MAX_LPS: usize = 24;
@@ -350,6 +352,46 @@ fn split_point(
         }
     }
     None
+}
+
+/// Parts of non-input guards with at most this many tets are offered to their neighbours
+/// before merging ([`Run::dissolve_small_parts`]).
+const DISSOLVE_MAX_TETS: usize = 64;
+
+/// Step 6 of [`decompose`](super::decompose()), and the first offer of step 8.
+impl Run<'_> {
+    /// Offer every leftover tet to the parts around it, whole or split ([`absorb`]).
+    pub(super) fn absorb_leftovers(&mut self) -> Result<()> {
+        let t = Instant::now();
+        let witnesses = self.witnesses();
+        let done = absorb(&mut self.ed, &mut self.colour, &witnesses)?;
+        self.count_absorbed(&done);
+        self.timings.leftovers += t.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    /// Share the tets of each small part of a non-input guard (at most
+    /// [`DISSOLVE_MAX_TETS`] tets), smallest first, among its neighbours ([`dissolve`]).
+    pub(super) fn dissolve_small_parts(&mut self) -> Result<()> {
+        let t = Instant::now();
+        let sizes = self.part_sizes();
+        let witnesses = self.witnesses();
+        let mut done = Absorbed::default();
+        for k in self.small_parts(&sizes, DISSOLVE_MAX_TETS) {
+            if dissolve(&mut self.ed, &mut self.colour, &witnesses, k, &mut done)? {
+                self.stats.dissolved_parts += 1;
+            }
+        }
+        self.count_absorbed(&done);
+        self.timings.leftovers += t.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    fn count_absorbed(&mut self, done: &Absorbed) {
+        self.stats.absorbed_whole += done.whole;
+        self.stats.absorbed_split += done.split;
+        self.stats.inserted_vertices += done.split;
+    }
 }
 
 #[cfg(test)]

@@ -20,12 +20,16 @@
 //! exact tests over the n tets, parallel over tets and deterministic (counts are sums, the
 //! first violation is the smallest).
 
+use super::run::Run;
+use super::CentreSource;
 use crate::error::{Error, Result};
 use crate::geometry::predicates::Sign;
 use crate::kernel::{self, point_in_tets};
 use crate::mesh::{validate, Point, TetMesh, NONE};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::time::Instant;
 
 /// The star-shapedness certificate of one part.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -336,4 +340,55 @@ pub(crate) fn strict_closure(
     }
     removed.sort_unstable();
     removed
+}
+
+/// Step 5 of [`decompose`](super::decompose()).
+impl Run<'_> {
+    /// Certify the parts of the guards `parts` (ascending) exactly; a part that fails, or is
+    /// not strict and has no verified point strictly inside its kernel, is reduced to its
+    /// largest subset closed under the strict face rule ([`strict_closure`]) and the removed
+    /// tets return to the leftovers. A strict kernel point found on the way becomes the
+    /// guard's centre. Counts the repairs in `stats`.
+    pub(super) fn certify_and_repair(&mut self, parts: &[u32]) {
+        let t = Instant::now();
+        let (ed, colour, metas) = (&self.ed, &mut self.colour, &mut self.metas);
+        let positions: Vec<Point> = metas.iter().map(|m| m.position).collect();
+        let certs = audit(&ed.mesh, &ed.neighbors, colour, &positions, None);
+        let mut tets_of: BTreeMap<u32, Vec<u32>> = BTreeMap::new();
+        for (t, &p) in colour.iter().enumerate() {
+            if p != NONE && parts.binary_search(&p).is_ok() {
+                tets_of.entry(p).or_default().push(t as u32);
+            }
+        }
+        for (p, tets) in tets_of {
+            let c = &certs[p as usize];
+            let mut ok = c.certified;
+            if ok && !c.strict {
+                // The guard is on some boundary planes: the part needs a verified interior
+                // point.
+                let col: &[u32] = colour;
+                let faces =
+                    boundary_faces(&ed.mesh, &ed.neighbors, &tets, |t| col[t as usize] == p);
+                let found = if self.opts.chebyshev {
+                    kernel::verified_centre(&ed.mesh, &faces, &tets)
+                } else {
+                    None
+                };
+                match found {
+                    Some((x, r)) => {
+                        metas[p as usize].centre = Some((x, CentreSource::Chebyshev, r))
+                    }
+                    None => ok = false,
+                }
+            }
+            if !ok {
+                let g = metas[p as usize].position;
+                let gone = strict_closure(&ed.mesh, &ed.neighbors, colour, p, &tets, &g);
+                self.stats.repaired_parts += 1;
+                self.stats.repaired_tets += gone.len();
+                metas[p as usize].centre = None;
+            }
+        }
+        self.timings.certify += t.elapsed().as_secs_f64();
+    }
 }

@@ -32,12 +32,14 @@ use super::absorb;
 use super::certify;
 use super::insert::MeshEditor;
 use super::relabel;
+use super::run::Run;
 use crate::error::Result;
 use crate::kernel;
 use crate::math::{cross, dot, normalize, sub, TET_FACES};
 use crate::mesh::{Point, NONE};
 use highs::{HighsModelStatus, RowProblem, Sense};
 use std::collections::HashMap;
+use std::time::Instant;
 
 /// What [`dissolve_by_cone`] did when it dissolved a part.
 #[derive(Clone, Copy, Debug, Default)]
@@ -242,4 +244,46 @@ fn separating_apex(
     }
     let c = fr.unscaled(&cols[..3]);
     c.iter().all(|v| v.is_finite()).then_some(c)
+}
+
+/// Passes of [`Run::cone_pass`] at most (each after one that dissolved a part).
+const CONE_PASSES: usize = 4;
+
+/// Step 10 of [`decompose`](super::decompose()).
+impl Run<'_> {
+    /// Cone passes while parts dissolve: a part that took a neighbour's tets has new faces.
+    pub(super) fn cone_cells(&mut self) -> Result<()> {
+        let t = Instant::now();
+        for _ in 0..CONE_PASSES {
+            let before = self.stats.cone_parts;
+            self.cone_pass()?;
+            if self.stats.cone_parts == before {
+                break;
+            }
+        }
+        self.timings.relabel += t.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    /// Re-mesh every part (of any guard), smallest first, as a cone, and share it among its
+    /// neighbours when it can be ([`dissolve_by_cone`]; parts too large for a labelling
+    /// window are skipped there); then drop the tet slots the re-meshes freed.
+    fn cone_pass(&mut self) -> Result<()> {
+        let sizes = self.part_sizes();
+        let mut offered: Vec<(usize, u32)> = (0..self.metas.len())
+            .filter(|&k| sizes[k] > 0)
+            .map(|k| (sizes[k], k as u32))
+            .collect();
+        offered.sort_unstable();
+        let witnesses = self.witnesses();
+        for (_, k) in offered {
+            if let Some(d) = dissolve_by_cone(&mut self.ed, &mut self.colour, &witnesses, k)? {
+                self.stats.cone_parts += 1;
+                self.stats.cone_input_tets += d.tets_before;
+                self.stats.cone_tets += d.cone_tets;
+            }
+        }
+        self.ed.compact(&mut self.colour);
+        Ok(())
+    }
 }

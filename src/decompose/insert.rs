@@ -18,11 +18,14 @@
 //! Cost: location O(log n + k) (k = tets whose box contains `p`, a handful); a split
 //! O(ring size). No global rebuild.
 
+use super::run::{GuardMeta, Run};
+use super::GuardOrigin;
 use crate::error::{Error, Result};
 use crate::geometry::locate::{point_in_tet, InTet, TetLocator};
 use crate::geometry::predicates::{orient3d, Sign};
 use crate::mesh::{Point, TetMesh, NONE, TET_FACES};
 use std::collections::HashMap;
+use std::time::Instant;
 
 /// Where a point lies relative to a tet mesh (decided exactly).
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -559,6 +562,74 @@ impl<'a> MeshEditor<'a> {
             created: true,
             children,
         })
+    }
+}
+
+/// Step 1 of [`decompose`](super::decompose()), and the later insertions of guards found by
+/// the steps.
+impl Run<'_> {
+    /// Insert every input guard as a mesh vertex; a guard at the vertex of an earlier one is
+    /// a duplicate and shares its entry of `metas`.
+    pub(super) fn insert_input_guards(&mut self, guards: &[Point]) -> Result<()> {
+        let t0 = Instant::now();
+        let bar = self.progress.stage("insert guards", guards.len() as u64);
+        for (i, g) in guards.iter().enumerate() {
+            let ins = self.ed.insert(g, &format!("guard {i}"))?;
+            if ins.created {
+                self.stats.inserted_vertices += 1;
+            }
+            if let Some(k) = self.metas.iter().position(|m| m.vertex == ins.vertex) {
+                self.stats.duplicate_guards += 1;
+                self.input_meta.push(Some(k as u32));
+            } else {
+                self.input_meta.push(Some(self.metas.len() as u32));
+                let origin = GuardOrigin::Input { index: i as u32 };
+                self.metas.push(GuardMeta::new(ins.vertex, *g, origin));
+            }
+            bar.inc(1);
+        }
+        bar.finish();
+        self.timings.insert = t0.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    /// Insert guard `k` if it is not a mesh vertex yet, keeping `colour` per tet.
+    pub(super) fn insert_guard(&mut self, k: usize) -> Result<()> {
+        if self.metas[k].vertex != NONE {
+            return Ok(());
+        }
+        let ins = self.ed.insert(&self.metas[k].position, "leftover guard")?;
+        if ins.created {
+            self.stats.inserted_vertices += 1;
+        }
+        self.colour.resize(self.ed.mesh.tets.len(), NONE);
+        for &(child, parent) in &ins.children {
+            self.colour[child as usize] = self.colour[parent as usize];
+        }
+        self.metas[k].vertex = ins.vertex;
+        Ok(())
+    }
+
+    /// After the global rounds: insert the guards that won a part (their home tet, strictly
+    /// containing them, is in their part: one-rings are merged first). Returns those guards,
+    /// ascending.
+    pub(super) fn insert_winners(&mut self) -> Result<Vec<u32>> {
+        let t = Instant::now();
+        let mut has_part = vec![false; self.metas.len()];
+        for &c in &self.colour {
+            if c != NONE {
+                has_part[c as usize] = true;
+            }
+        }
+        for k in 0..self.metas.len() {
+            if has_part[k] {
+                self.insert_guard(k)?;
+            }
+        }
+        self.timings.insert += t.elapsed().as_secs_f64();
+        Ok((0..self.metas.len() as u32)
+            .filter(|&k| has_part[k as usize])
+            .collect())
     }
 }
 

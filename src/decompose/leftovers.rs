@@ -22,9 +22,15 @@
 //! graph per candidate, evaluated in parallel).
 
 use super::dependency::{self, Context, Region, Rule};
+use super::grow;
+use super::insert::MeshEditor;
+use super::run::{context, GuardMeta, Run};
+use super::GuardOrigin;
+use crate::error::{Error, Result};
 use crate::geometry::predicates::{orient3d, Sign};
 use crate::mesh::{Csr, Point, NONE};
 use rayon::prelude::*;
+use std::time::Instant;
 
 /// What guard picking reads: the mesh, its vertex → tets map, the solid's boundary vertices,
 /// the growth rule and how many candidates to evaluate per pick.
@@ -320,4 +326,233 @@ pub(crate) fn choose(pk: &Picker, comp: &[u32], local: &[u32], max_picks: usize)
         choices.push(cands[best].clone());
     }
     choices
+}
+
+/// Step 7 of [`decompose`](super::decompose()) (with step 6 before each round), and the
+/// leftover components the global rounds of step 4 read.
+impl Run<'_> {
+    /// Local leftover rounds: each leftover component gets its own guards (a greedy cover of
+    /// its tets, inserted at once), grown inside it only and certified, until every tet has
+    /// a part. Before each round, with [`Options::absorb`](super::Options::absorb), the
+    /// leftover tets are offered to the parts around them. Errors after
+    /// [`Options::max_rounds`](super::Options::max_rounds) rounds, or when no guard can be
+    /// placed.
+    pub(super) fn local_rounds(&mut self) -> Result<()> {
+        let first_left = self.left();
+        let bar = self.progress.stage("leftovers", first_left as u64);
+        loop {
+            if self.opts.absorb && self.colour.contains(&NONE) {
+                self.absorb_leftovers()?;
+            }
+            let left = self.left();
+            bar.set(first_left.saturating_sub(left) as u64);
+            if left == 0 {
+                break;
+            }
+            self.stats.local_rounds += 1;
+            if self.stats.local_rounds > self.opts.max_rounds {
+                return Err(Error::stage(
+                    "decompose",
+                    format!(
+                        "{left} tets still have no part after {} leftover rounds",
+                        self.opts.max_rounds
+                    ),
+                ));
+            }
+            self.local_round(left)?;
+        }
+        bar.finish();
+        Ok(())
+    }
+
+    /// Round `stats.local_rounds` of [`Run::local_rounds`], with `left` tets without a part.
+    fn local_round(&mut self, left: usize) -> Result<()> {
+        let round = self.stats.local_rounds;
+        let t = Instant::now();
+        let choices = self.choose_leftover_guards(1, usize::MAX);
+        let first_new = self.metas.len();
+        for ch in &choices {
+            let vertex = ch.vertex.unwrap_or(NONE);
+            let origin = GuardOrigin::Leftover {
+                round: round as u32,
+            };
+            self.metas.push(GuardMeta::new(vertex, ch.point, origin));
+            self.insert_guard(self.metas.len() - 1)?;
+        }
+        self.stats.leftover_guards += self.metas.len() - first_new;
+        if self.metas.len() == first_new {
+            return Err(Error::stage(
+                "decompose",
+                format!("no leftover guard could be placed for {left} tets in round {round}"),
+            ));
+        }
+        let vt = self.ed.mesh.vertex_tets();
+        let regions = self.regions_of(first_new, &vt)?;
+        self.timings.leftovers += t.elapsed().as_secs_f64();
+        let vt = (self.opts.rule != Rule::Face).then_some(&vt);
+        let (td, tg) = self.grow_regions(vt, &regions);
+        self.timings.dependency += td;
+        self.timings.grow += tg;
+        let ids: Vec<u32> = (first_new as u32..self.metas.len() as u32).collect();
+        self.certify_and_repair(&ids);
+        Ok(())
+    }
+
+    /// The leftover components (after the new guards' splits) that hold a guard
+    /// `first_new..`, in [`components`] order, and the guards of each (`vt`: the vertex →
+    /// tets map of the current mesh).
+    fn regions_of(&self, first_new: usize, vt: &Csr) -> Result<Regions> {
+        let comps = components(&self.ed.neighbors, &self.colour);
+        let mut comp_of = vec![NONE; self.ed.mesh.tets.len()];
+        for (ci, c) in comps.iter().enumerate() {
+            for &tt in c {
+                comp_of[tt as usize] = ci as u32;
+            }
+        }
+        let mut guards_of: Vec<Vec<u32>> = vec![Vec::new(); comps.len()];
+        for k in first_new..self.metas.len() {
+            let star = vt.row(self.metas[k].vertex as usize);
+            let ci = star
+                .iter()
+                .map(|&tt| comp_of[tt as usize])
+                .find(|&c| c != NONE)
+                .ok_or_else(|| {
+                    Error::stage(
+                        "decompose",
+                        "internal: a leftover guard lies in no leftover",
+                    )
+                })?;
+            guards_of[ci as usize].push(k as u32);
+        }
+        let keep: Vec<usize> = (0..comps.len())
+            .filter(|&i| !guards_of[i].is_empty())
+            .collect();
+        Ok(Regions {
+            tets: keep.iter().map(|&i| comps[i].clone()).collect(),
+            guards: keep.iter().map(|&i| guards_of[i].clone()).collect(),
+        })
+    }
+
+    /// Grow the guards of every region over its tets, all regions in parallel, starting from
+    /// the guards' one-rings; write the winners into `colour`. `vertex_tets` is needed by
+    /// the vertex rules only. Returns (dependency, grow) seconds.
+    fn grow_regions(&mut self, vertex_tets: Option<&Csr>, regions: &Regions) -> (f64, f64) {
+        let (ed, opts) = (&self.ed, self.opts);
+        let (guards, regions) = (&regions.guards, &regions.tets);
+        let n = ed.mesh.tets.len();
+        let mut local = vec![NONE; n];
+        for r in regions {
+            for (i, &t) in r.iter().enumerate() {
+                local[t as usize] = i as u32;
+            }
+        }
+        let ctx = context(ed, vertex_tets);
+        let t0 = Instant::now();
+        let graphs: Vec<Vec<dependency::Graph>> = regions
+            .par_iter()
+            .zip(guards.par_iter())
+            .map(|(r, gs)| {
+                let region = Region {
+                    tets: r,
+                    local: &local,
+                    allowed: None,
+                };
+                gs.par_iter()
+                    .map(|&k| {
+                        let g = &self.metas[k as usize].position;
+                        let roots = ed.tets_containing(g);
+                        dependency::build(&ctx, &region, g, &roots, opts.rule, opts.strict)
+                    })
+                    .collect()
+            })
+            .collect();
+        let t_dep = t0.elapsed().as_secs_f64();
+        let t1 = Instant::now();
+        let results: Vec<Vec<u32>> = regions
+            .par_iter()
+            .zip(graphs.par_iter())
+            .map(|(r, gr)| {
+                let region = Region {
+                    tets: r,
+                    local: &local,
+                    allowed: None,
+                };
+                grow::grow(&region, gr, opts.priority)
+            })
+            .collect();
+        for ((r, gs), res) in regions.iter().zip(guards).zip(&results) {
+            for (i, &c) in res.iter().enumerate() {
+                if c != NONE {
+                    self.colour[r[i] as usize] = gs[c as usize];
+                }
+            }
+        }
+        (t_dep, t1.elapsed().as_secs_f64())
+    }
+
+    /// `f` applied to a guard picker over the mesh, the leftover components of `colour` with
+    /// at least `min_tets` tets (ascending tets, in [`components`] order), and each tet's
+    /// position in its component (`NONE` outside them).
+    pub(super) fn with_leftovers<R>(
+        &self,
+        min_tets: usize,
+        f: impl FnOnce(&Picker, &[Vec<u32>], &[u32]) -> R,
+    ) -> R {
+        let ed = &self.ed;
+        let vt = ed.mesh.vertex_tets();
+        let on_boundary = boundary_vertex_flags(ed);
+        let comps: Vec<Vec<u32>> = components(&ed.neighbors, &self.colour)
+            .into_iter()
+            .filter(|c| c.len() >= min_tets)
+            .collect();
+        let mut local = vec![NONE; ed.mesh.tets.len()];
+        for c in &comps {
+            for (i, &t) in c.iter().enumerate() {
+                local[t as usize] = i as u32;
+            }
+        }
+        let picker = Picker {
+            ctx: context(ed, Some(&vt)),
+            vertex_tets: &vt,
+            on_boundary: &on_boundary,
+            rule: self.opts.rule,
+            strict: self.opts.strict,
+            max_candidates: self.opts.leftover_candidates,
+        };
+        f(&picker, &comps, &local)
+    }
+
+    /// Leftover components (at least `min_tets` tets) and, for each, a greedy cover of its
+    /// tets by guards inside it (at most `max_picks`). Choices are in component order.
+    fn choose_leftover_guards(&self, min_tets: usize, max_picks: usize) -> Vec<Choice> {
+        self.with_leftovers(min_tets, |picker, comps, local| {
+            let choices: Vec<Vec<Choice>> = comps
+                .par_iter()
+                .map(|c| choose(picker, c, local, max_picks))
+                .collect();
+            choices.into_iter().flatten().collect()
+        })
+    }
+}
+
+/// The regions of a local round: `tets[r]` (ascending) and the guards grown there,
+/// `guards[r]` (indices into `metas`).
+struct Regions {
+    tets: Vec<Vec<u32>>,
+    guards: Vec<Vec<u32>>,
+}
+
+/// Which vertices of `ed`'s mesh lie on the solid's boundary.
+fn boundary_vertex_flags(ed: &MeshEditor) -> Vec<bool> {
+    let mut on = vec![false; ed.mesh.positions.len()];
+    for (t, nb) in ed.neighbors.iter().enumerate() {
+        for i in 0..4 {
+            if nb[i] == NONE {
+                for v in ed.mesh.face(t, i) {
+                    on[v as usize] = true;
+                }
+            }
+        }
+    }
+    on
 }

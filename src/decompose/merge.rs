@@ -15,11 +15,14 @@
 
 use super::certify::boundary_faces;
 use super::insert::MeshEditor;
+use super::run::Run;
+use super::{CentreSource, GuardOrigin};
 use crate::error::Result;
 use crate::kernel::{strictly_inside, verified_centre};
 use crate::mesh::{Point, NONE};
 use rayon::prelude::*;
 use std::collections::{BTreeMap, HashSet};
+use std::time::Instant;
 
 /// What the merge decided for a pair.
 pub(crate) enum NewGuard {
@@ -178,4 +181,40 @@ pub(crate) fn merge_parts(
         });
     }
     Ok(merges)
+}
+
+/// Step 9 of [`decompose`](super::decompose()).
+impl Run<'_> {
+    /// Merge adjacent parts whose union is star-shaped ([`merge_parts`]); the kept part
+    /// takes the new guard when one was inserted. Parts merged have new witnesses and shapes:
+    /// with [`Options::relabel`](super::Options::relabel), relabelling gets a second chance.
+    pub(super) fn merge(&mut self) -> Result<()> {
+        let t = Instant::now();
+        let mut positions: Vec<Point> = self.metas.iter().map(|m| m.position).collect();
+        let merges = merge_parts(
+            &mut self.ed,
+            &mut self.colour,
+            &mut positions,
+            self.opts.chebyshev,
+        )?;
+        self.stats.merges = merges.len();
+        for m in &merges {
+            self.metas[m.absorbed as usize].merged_into = Some(m.kept);
+            if let (NewGuard::Insert(c, r), Some(v)) = (&m.guard, m.vertex) {
+                self.stats.inserted_vertices += 1;
+                let k = &mut self.metas[m.kept as usize];
+                k.vertex = v;
+                k.position = *c;
+                k.origin = GuardOrigin::Merge;
+                k.centre = Some((*c, CentreSource::Chebyshev, *r));
+            } else {
+                self.metas[m.kept as usize].centre = None;
+            }
+        }
+        self.timings.merge = t.elapsed().as_secs_f64();
+        if self.opts.relabel && !merges.is_empty() {
+            self.relabel_small_parts()?;
+        }
+        Ok(())
+    }
 }

@@ -69,12 +69,14 @@
 use super::absorb::face_ok;
 use super::cut::Plane;
 use super::insert::MeshEditor;
+use super::run::Run;
 use crate::error::{Error, Result};
 use crate::geometry::predicates::Sign;
 use crate::math::{cross, dot, sub};
 use crate::mesh::{Point, NONE};
 use highs::{HighsModelStatus, RowProblem, Sense};
 use std::collections::{BTreeMap, HashMap, HashSet, VecDeque};
+use std::time::Instant;
 
 /// Window sizes tried in turn: face rings of neighbour tets around the part.
 pub(crate) const RINGS: [usize; 3] = [4, 8, 12];
@@ -806,6 +808,81 @@ fn connected(ed: &MeshEditor, colour: &[u32], window: &[usize], new: &[u32]) -> 
         }
         missing.is_empty()
     })
+}
+
+/// Parts of non-input guards with at most this many tets are offered to relabelling with
+/// interface cuts ([`Run::relabel_small_parts`]).
+const RELABEL_MAX_TETS: usize = 256;
+
+/// Parts of non-input guards under this share of the solid's volume are offered too, up to
+/// [`RELABEL_MAX_SLIVER_TETS`] tets (slivers of many small tets).
+const RELABEL_SLIVER_VOLUME: f64 = 0.005;
+const RELABEL_MAX_SLIVER_TETS: usize = 2048;
+
+/// Relabelling in step 8 of [`decompose`](super::decompose()) (and again after merges,
+/// step 9).
+impl Run<'_> {
+    /// Dissolve, smallest first, the parts of non-input guards with at most
+    /// [`RELABEL_MAX_TETS`] tets (or slivers) by relabelling a window around each, with
+    /// interface cuts when [`Options::interface_cuts`](super::Options::interface_cuts) asks
+    /// ([`dissolve_with_cuts`]); then every other part, smallest first, by relabelling alone
+    /// ([`dissolve`]).
+    pub(super) fn relabel_small_parts(&mut self) -> Result<()> {
+        let t0 = Instant::now();
+        let sizes = self.part_sizes();
+        let witnesses = self.witnesses();
+        let np = self.metas.len();
+        let mut volume = vec![0.0f64; np];
+        for (t, &c) in self.colour.iter().enumerate() {
+            if c != NONE {
+                let q = self.ed.mesh.corners(t);
+                volume[c as usize] += crate::mesh::tet_volume(q[0], q[1], q[2], q[3]);
+            }
+        }
+        let total: f64 = volume.iter().sum();
+        let mut offered = self.small_parts(&sizes, RELABEL_MAX_TETS);
+        let slivers: Vec<u32> = self
+            .small_parts(&sizes, RELABEL_MAX_SLIVER_TETS)
+            .into_iter()
+            .filter(|&k| {
+                sizes[k as usize] > RELABEL_MAX_TETS
+                    && volume[k as usize] < RELABEL_SLIVER_VOLUME * total
+            })
+            .collect();
+        offered.extend(slivers);
+        // Then every other part (of any guard), smallest first, by relabelling alone:
+        // interface cuts copy the mesh per attempt, too dear for every part.
+        let small = offered.len();
+        let mut rest: Vec<(usize, u32)> = (0..np)
+            .filter(|&k| sizes[k] > 0 && !offered.contains(&(k as u32)))
+            .map(|k| (sizes[k], k as u32))
+            .collect();
+        rest.sort_unstable();
+        offered.extend(rest.into_iter().map(|(_, k)| k));
+        let (ed, colour) = (&mut self.ed, &mut self.colour);
+        for (i, k) in offered.into_iter().enumerate() {
+            let done = if self.opts.interface_cuts && i < small {
+                dissolve_with_cuts(ed, colour, &witnesses, k)?
+            } else {
+                dissolve(ed, colour, &witnesses, k)?.map(|changed| CutDissolve {
+                    changed,
+                    ..Default::default()
+                })
+            };
+            if let Some(d) = done {
+                let stats = &mut self.stats;
+                stats.relabelled_parts += 1;
+                stats.relabelled_tets += d.changed;
+                if d.planes > 0 {
+                    stats.interface_cut_parts += 1;
+                    stats.interface_planes += d.planes;
+                    stats.interface_splits += d.splits;
+                }
+            }
+        }
+        self.timings.relabel += t0.elapsed().as_secs_f64();
+        Ok(())
+    }
 }
 
 #[cfg(test)]

@@ -44,9 +44,12 @@
 //! the row merging.
 
 use super::dependency::{self, Context, Region, Rule};
+use super::rounds::Whole;
+use super::run::{GuardMeta, Run};
+use super::GuardOrigin;
 use crate::error::Result;
 use crate::guard::{self, Status};
-use crate::mesh::Point;
+use crate::mesh::{Point, NONE};
 use crate::progress::Progress;
 use crate::visibility::VisibilityMatrix;
 use rayon::prelude::*;
@@ -267,6 +270,69 @@ impl Classes {
             self.size[k2 as usize] += 1;
             self.class_of[t as usize] = k2;
         }
+    }
+}
+
+/// Seeding by cover in step 2 of [`decompose`](super::decompose()).
+impl Run<'_> {
+    /// Replace the seeds of the first growth by the cover of [`cover`]: the input guards it
+    /// does not choose keep their metadata but get an empty DAG (they take no part), the pool
+    /// candidates it chooses are appended (not inserted yet, like global guards). Nothing
+    /// changes when no tet is coverable.
+    pub(super) fn seed_by_cover(&mut self, whole: &Whole) -> Result<()> {
+        let opts = self.opts;
+        let (ctx, region) = (whole.context(&self.ed), whole.region());
+        let input_reaches: Vec<Vec<u32>> = self
+            .graphs
+            .iter()
+            .map(|g| {
+                let mut reach = g.members.indices.clone();
+                reach.sort_unstable();
+                reach
+            })
+            .collect();
+        let n_inputs = input_reaches.len();
+        let Some(cover) = cover(
+            &ctx,
+            &region,
+            &input_reaches,
+            opts.seed_candidates,
+            opts.seed_work,
+            opts.rule,
+            opts.strict,
+        )?
+        else {
+            return Ok(());
+        };
+        let stats = &mut self.stats;
+        stats.seed_candidates = cover.candidates;
+        stats.seeds = cover.chosen.len();
+        stats.input_seeds = cover.chosen.iter().filter(|&&c| c < n_inputs).count();
+        stats.seed_lower_bound = cover.lower_bound;
+        stats.seed_cover_optimal = cover.status == Status::Optimal;
+        stats.seed_uncoverable_tets = cover.uncoverable;
+        let n = region.tets.len();
+        for (k, g) in self.graphs.iter_mut().enumerate() {
+            if cover.chosen.binary_search(&k).is_err() {
+                *g = dependency::Graph::empty(n);
+            }
+        }
+        let fresh: Vec<&Candidate> = cover
+            .chosen
+            .iter()
+            .filter(|&&c| c >= n_inputs)
+            .map(|&c| &cover.pool[c - n_inputs])
+            .collect();
+        let built: Vec<dependency::Graph> = fresh
+            .par_iter()
+            .map(|c| dependency::build(&ctx, &region, &c.point, &c.roots, opts.rule, opts.strict))
+            .collect();
+        for (c, g) in fresh.into_iter().zip(built) {
+            self.metas
+                .push(GuardMeta::new(NONE, c.point, GuardOrigin::Cover));
+            self.graphs.push(g);
+        }
+        Ok(())
     }
 }
 

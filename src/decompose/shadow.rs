@@ -29,11 +29,16 @@
 //! behind its edge plus the splits.
 
 use super::cut::{CutReport, Cutter, Plane};
+use super::options::Options;
+use super::run::Run;
 use crate::geometry::predicates::{orient3d, Sign};
 use crate::math::{dot, sub, tri_normal};
-use crate::mesh::{Point, NONE};
+use crate::mesh::{Point, TetAdjacency, TetMesh, NONE};
+use crate::progress::Progress;
 use crate::visibility::Scene;
+use rayon::prelude::*;
 use std::collections::{BTreeMap, HashMap, VecDeque};
+use std::time::Instant;
 
 /// Options of [`cut_shadows`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -126,21 +131,32 @@ pub fn cut_shadows(
     g: &Point,
     options: &ShadowOptions,
 ) -> ShadowReport {
-    cut_shadows_within(cutter, scene, face_tets, g, options, &|_| true, usize::MAX)
+    let everywhere = Budget {
+        allowed: &|_| true,
+        max_tets: usize::MAX,
+    };
+    cut_shadows_within(cutter, scene, face_tets, g, options, &everywhere)
 }
 
-/// [`cut_shadows`] restricted to the tets cut from the input tets `allowed` accepts, stopping
-/// before a cut once the mesh has `max_tets` tets or more ([`ShadowReport::budget_reached`]).
-#[allow(clippy::too_many_arguments)]
-pub fn cut_shadows_within(
+/// Where [`cut_shadows_within`] may cut, and until when.
+pub(crate) struct Budget<'a> {
+    /// Accepts the input tets whose pieces may be cut.
+    pub allowed: &'a dyn Fn(u32) -> bool,
+    /// No cut once the mesh has this many tets or more ([`ShadowReport::budget_reached`]).
+    pub max_tets: usize,
+}
+
+/// [`cut_shadows`] within `budget`: only the tets cut from the input tets it allows, and no
+/// cut once the mesh has its `max_tets`.
+pub(crate) fn cut_shadows_within(
     cutter: &mut Cutter,
     scene: &Scene,
     face_tets: &[u32],
     g: &Point,
     options: &ShadowOptions,
-    allowed: &dyn Fn(u32) -> bool,
-    max_tets: usize,
+    budget: &Budget,
 ) -> ShadowReport {
+    let (allowed, max_tets) = (budget.allowed, budget.max_tets);
     let mut report = ShadowReport::default();
     let edges = boundary_edges(cutter);
     let pos = |c: &Cutter, v: u32| c.mesh.positions[v as usize];
@@ -377,6 +393,89 @@ fn wedge_region(
     let mut all: Vec<u32> = inputs.iter().flat_map(|&i| c.pieces(i)).collect();
     all.sort_unstable();
     all
+}
+
+/// Step 0 of [`decompose`](super::decompose()) ([`Options::shadow_cut`]): the input mesh cut
+/// along the shadow planes of every input guard.
+pub(super) struct GuardCuts {
+    /// The cut mesh (the input vertices first) and the input tet of each of its tets.
+    pub mesh: TetMesh,
+    pub parent: Vec<u32>,
+    /// Planes cut and edges split in all, and whether the tet budget stopped the cuts.
+    planes: usize,
+    splits: usize,
+    budget_reached: bool,
+    seconds: f64,
+}
+
+impl GuardCuts {
+    /// Cut `mesh` (face adjacency `adj`) along the shadow planes of every guard of `guards`,
+    /// each guard within the input tets nearest to it among the guards, and stop once the
+    /// mesh has [`Options::max_tet_growth`] times the input's tets. Returns the cuts and the
+    /// cut mesh's face adjacency (the cutter keeps it current: no rebuild).
+    pub fn new(
+        mesh: &TetMesh,
+        adj: TetAdjacency,
+        guards: &[Point],
+        opts: &Options,
+        progress: &Progress,
+    ) -> (GuardCuts, Vec<[u32; 4]>) {
+        let t0 = Instant::now();
+        let bar = progress.stage("shadow cuts", guards.len() as u64);
+        let boundary = mesh.boundary(&adj);
+        let scene = Scene::new(&boundary.surface);
+        let face_tets: Vec<u32> = boundary.faces.iter().map(|f| f.0).collect();
+        // Nearest by centroid distance: it only selects where to cut.
+        let nearest: Vec<u32> = (0..mesh.tets.len())
+            .into_par_iter()
+            .map(|t| {
+                let q = mesh.corners(t);
+                let c: Point =
+                    std::array::from_fn(|k| 0.25 * (q[0][k] + q[1][k] + q[2][k] + q[3][k]));
+                let d2 = |g: &Point| (0..3).map(|k| (g[k] - c[k]) * (g[k] - c[k])).sum::<f64>();
+                (0..guards.len())
+                    .min_by(|&a, &b| d2(&guards[a]).total_cmp(&d2(&guards[b])).then(a.cmp(&b)))
+                    .unwrap_or(0) as u32
+            })
+            .collect();
+        let max_tets = (opts.max_tet_growth * mesh.tets.len() as f64) as usize;
+        let mut cutter = Cutter::new(mesh.clone(), adj.neighbors);
+        let (mut planes, mut splits, mut budget_reached) = (0, 0, false);
+        for (i, g) in guards.iter().enumerate() {
+            let mine = |t: u32| nearest[t as usize] == i as u32;
+            let budget = Budget {
+                allowed: &mine,
+                max_tets,
+            };
+            let options = ShadowOptions::default();
+            let r = cut_shadows_within(&mut cutter, &scene, &face_tets, g, &options, &budget);
+            planes += r.planes;
+            splits += r.cut.splits;
+            budget_reached |= r.budget_reached;
+            bar.inc(1);
+        }
+        bar.finish();
+        let cuts = GuardCuts {
+            mesh: cutter.mesh,
+            parent: cutter.parent,
+            planes,
+            splits,
+            budget_reached,
+            seconds: t0.elapsed().as_secs_f64(),
+        };
+        (cuts, cutter.neighbors)
+    }
+}
+
+impl Run<'_> {
+    /// Count the cuts of step 0 in `stats` and `timings`.
+    pub(super) fn record_shadow_cuts(&mut self, cuts: &GuardCuts) {
+        self.stats.shadow_planes += cuts.planes;
+        self.stats.shadow_splits += cuts.splits;
+        self.stats.shadow_budget_reached |= cuts.budget_reached;
+        self.stats.cut_tets = cuts.mesh.tets.len();
+        self.timings.shadow_cut = cuts.seconds;
+    }
 }
 
 #[cfg(test)]
