@@ -317,12 +317,13 @@ impl Cutter {
     }
 
     /// The current tets cut from input tet `input` (including the one at its own index).
-    pub fn pieces(&self, input: u32) -> impl Iterator<Item = u32> + '_ {
+    pub(crate) fn pieces(&self, input: u32) -> impl Iterator<Item = u32> + '_ {
         std::iter::once(input).chain(self.children.get(&input).into_iter().flatten().copied())
     }
 
     /// Whether tet `t` has vertices strictly on both sides of `plane` (exact).
-    pub fn straddles(&self, plane: &Plane, t: usize) -> bool {
+    #[cfg(test)]
+    pub(crate) fn straddles(&self, plane: &Plane, t: usize) -> bool {
         let mut pos = false;
         let mut neg = false;
         for &x in &self.mesh.tets[t] {

@@ -176,7 +176,6 @@ fn cone_tets(ctx: &Context, vt: &Csr, v: u32, g: &Point, out: &mut Vec<u32>) {
     }
 }
 
-/// Predecessors (region positions) of region position `l`, or `None` when blocked.
 /// Per vertex (through `row_of`, `NONE` when not computed): the tets of its cone towards
 /// the guard ([`cone_tets`]), computed once per guard.
 struct Cones {
@@ -219,17 +218,30 @@ impl Cones {
     }
 }
 
-#[allow(clippy::too_many_arguments)]
+/// What decides the predecessors of a tet: the guard, the rule, strictness, and the guard's
+/// vertex cones (needed by the vertex rules; without them those rules block every tet).
+struct Query<'a> {
+    g: &'a Point,
+    rule: Rule,
+    strict: bool,
+    cones: Option<&'a Cones>,
+}
+
+/// Predecessors (region positions) of region position `l` into `deps`; `false` when `l` is
+/// blocked.
 fn predecessors(
     ctx: &Context,
     region: &Region,
+    query: &Query,
     l: usize,
-    g: &Point,
-    rule: Rule,
-    strict: bool,
-    cones: Option<&Cones>,
     deps: &mut Vec<u32>,
 ) -> bool {
+    let Query {
+        g,
+        rule,
+        strict,
+        cones,
+    } = *query;
     deps.clear();
     let t = region.tets[l] as usize;
     if rule != Rule::Vertex {
@@ -500,6 +512,12 @@ fn general(ctx: &Context, region: &Region, g: &Point, rule: Rule, strict: bool) 
         (Rule::Face, _) | (_, None) => None,
         (_, Some(vt)) => Some(Cones::new(ctx, vt, region, g)),
     };
+    let query = Query {
+        g,
+        rule,
+        strict,
+        cones: cones.as_ref(),
+    };
     let chunks: Vec<(Vec<u32>, Vec<u32>, Vec<bool>)> = (0..n.div_ceil(CHUNK))
         .into_par_iter()
         .map(|c| {
@@ -511,8 +529,7 @@ fn general(ctx: &Context, region: &Region, g: &Point, rule: Rule, strict: bool) 
             let mut deps = Vec::new();
             for l in lo..hi {
                 let allowed = region.allowed.map_or(true, |a| a[l]);
-                let ok = allowed
-                    && predecessors(ctx, region, l, g, rule, strict, cones.as_ref(), &mut deps);
+                let ok = allowed && predecessors(ctx, region, &query, l, &mut deps);
                 if ok {
                     counts.push(deps.len() as u32);
                     flat.extend_from_slice(&deps);

@@ -29,7 +29,7 @@ use std::time::Instant;
 
 /// Where a point lies relative to a tet mesh (decided exactly).
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub enum Located {
+pub(crate) enum Located {
     /// In no closed tet: outside the solid.
     Outside,
     /// On the boundary surface of the solid (a boundary face, edge or vertex).

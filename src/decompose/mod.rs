@@ -4,7 +4,7 @@
 //! star-shaped parts (paper Fig. 2). [`decompose`] splits the tets into face-connected parts,
 //! each star-shaped w.r.t. its own guard, and proves it. It runs these steps in order, each a
 //! method of the run state (`run::Run`: mesh editor, colour per tet, guards, DAGs, counters)
-//! in the module named after it:
+//! in the module its step names (`rounds` runs steps 2–4):
 //!
 //! 0. **Shadow cuts** (opt-in, [`Options::shadow_cut`]; modules `shadow`, `cut`): cut the
 //!    tets along the shadow planes of each guard first, within [`Options::max_tet_growth`].
@@ -292,6 +292,8 @@ pub fn decompose(
     Ok(d)
 }
 
+/// The input [`decompose`] needs: valid indices, at least one tet, finite coordinates, every
+/// tet positively oriented (exact `orient3d`).
 fn check_input(mesh: &TetMesh) -> Result<()> {
     validate::check_tet_indices(mesh)?;
     if mesh.tets.is_empty() {
