@@ -11,6 +11,9 @@
 //! and decomposed per copy (untimed; tets, guards and parts reported), then the ball maps of
 //! all its parts timed. `STARDEC_BENCH_QUICK=1` uses a coarser TetGen volume bound.
 //!
+//! (0c) the same with copies exact in binary (coordinates on a 2⁻²⁰ grid, translations by
+//! 1e3 and 1e6, scalings by 2^∓10): every copy gives TetGen the same local-frame input.
+//!
 //! (c) comes first and is the real case: the shared models rocker-arm (125k tets) and bunny
 //! (146k tets) run through the pipeline up to the decomposition (untimed), then the ball maps
 //! of all their parts are timed, against a baseline measured in the same run (one exact
@@ -185,10 +188,6 @@ fn frame_invariance(opt: &Options) -> String {
 /// its translated and scaled copies: tets, guards and parts (untimed stages), then the ball
 /// maps of all parts timed (median of 3), as ratios to the origin copy's in the same run.
 fn pipeline_frame_invariance(opt: &Options) -> String {
-    use stardec::pipeline::{self, RunOptions, Stage};
-    use stardec::tetrahedralize::{MaxVolume, Options as TetOptions};
-    let quick = std::env::var_os("STARDEC_BENCH_QUICK").is_some();
-    let fraction = if quick { 1.0 / 8_000.0 } else { 1.0 / 60_000.0 };
     let cases: [(&str, Frame); 5] = [
         ("origin", Box::new(|x| x)),
         ("translated by 1e3", Box::new(|x| x + 1e3)),
@@ -196,12 +195,56 @@ fn pipeline_frame_invariance(opt: &Options) -> String {
         ("scaled by 1e-3", Box::new(|x| x * 1e-3)),
         ("scaled by 1e3", Box::new(|x| x * 1e3)),
     ];
+    pipeline_copies(
+        opt,
+        &|x| x,
+        &cases,
+        "Pipeline frame invariance: ellipsoid surface (icosphere 3, 1 × 0.5 × 0.3, 1,280 triangles)",
+    )
+}
+
+/// (0c) As (0b), with copies that are exact in binary: the ellipsoid's coordinates rounded
+/// to multiples of 2⁻²⁰, translated by 1e3 and 1e6 (exact: at most 40 significant bits) and
+/// scaled by 2⁻¹⁰ and 2¹⁰ (the powers of two nearest 1e∓3). Every copy then has the same
+/// coordinates in its local frame (centred, scaled by a power of two), so TetGen meshes the
+/// same input; what differs is only the rounding of the Steiner points mapped back to each
+/// copy's place. A decimal scaling (1e-3) cannot be exact in binary, which is why (0b)'s
+/// copies get TetGen meshes that differ by up to 0.5 % in tets.
+fn pipeline_exact_copies(opt: &Options) -> String {
+    let q = 2f64.powi(20);
+    let cases: [(&str, Frame); 5] = [
+        ("origin", Box::new(|x| x)),
+        ("translated by 1e3", Box::new(|x| x + 1e3)),
+        ("translated by 1e6", Box::new(|x| x + 1e6)),
+        ("scaled by 2^-10", Box::new(|x| x * 2f64.powi(-10))),
+        ("scaled by 2^10", Box::new(|x| x * 2f64.powi(10))),
+    ];
+    pipeline_copies(
+        opt,
+        &move |x: f64| (x * q).round() / q,
+        &cases,
+        "Pipeline frame invariance, copies exact in binary: the same ellipsoid, coordinates rounded to multiples of 2^-20",
+    )
+}
+
+/// The pipeline on the issue-24 ellipsoid surface with `snap` applied to its coordinates, and
+/// on its copies `cases` (the first the origin): see (0b).
+fn pipeline_copies(
+    opt: &Options,
+    snap: &dyn Fn(f64) -> f64,
+    cases: &[(&str, Frame)],
+    title: &str,
+) -> String {
+    use stardec::pipeline::{self, RunOptions, Stage};
+    use stardec::tetrahedralize::{MaxVolume, Options as TetOptions};
+    let quick = std::env::var_os("STARDEC_BENCH_QUICK").is_some();
+    let fraction = if quick { 1.0 / 8_000.0 } else { 1.0 / 60_000.0 };
     let progress = stardec::progress::Progress::hidden();
     let mut rows = Vec::new();
-    for (name, f) in &cases {
+    for (name, f) in cases {
         let mut s = stardec::shapes::ellipsoid(3, [1.0, 0.5, 0.3]);
         for p in &mut s.positions {
-            *p = [f(p[0]), f(p[1]), f(p[2])];
+            *p = p.map(snap).map(f.as_ref());
         }
         let run_opts = RunOptions {
             tetrahedralize: TetOptions {
@@ -244,7 +287,7 @@ fn pipeline_frame_invariance(opt: &Options) -> String {
     }
     let (r0, t0) = (rows[0].4.max(1) as f64, rows[0].5);
     let mut out = format!(
-        "Pipeline frame invariance: ellipsoid surface (icosphere 3, 1 × 0.5 × 0.3, 1,280 triangles), TetGen volume bound 1/{:.0} of the solid, whole pipeline; ball maps of all parts timed (median of 3), {} threads; ratios to the origin copy of the same run.\n\n| copy | tets | guards | parts | repaired tets | ratio | ball-map time (s) | ratio | bijective |\n|---|---|---|---|---|---|---|---|---|\n",
+        "{title}; TetGen volume bound 1/{:.0} of the solid, whole pipeline; ball maps of all parts timed (median of 3), {} threads; ratios to the origin copy of the same run.\n\n| copy | tets | guards | parts | repaired tets | ratio | ball-map time (s) | ratio | bijective |\n|---|---|---|---|---|---|---|---|---|\n",
         1.0 / fraction,
         rayon::current_num_threads()
     );
@@ -274,6 +317,8 @@ fn main() {
     // (0) frame invariance.
     let frame = frame_invariance(&opt);
     let pipeline_frame = pipeline_frame_invariance(&opt);
+    let exact = pipeline_exact_copies(&opt);
+    let pipeline_frame = format!("{pipeline_frame}\n{exact}");
     write_results(&format!("{frame}\n{pipeline_frame}"));
     if std::env::var_os("STARDEC_BENCH_FRAME_ONLY").is_some() {
         return;

@@ -11,7 +11,8 @@
 //!   Cholesky; [`fem`]), for comparison.
 //!
 //! Guarantees (checked, never assumed): boundary vertices land on the unit sphere
-//! (normalized directions, `||F| − 1| ≤ 1e-9`), interior vertices strictly inside, and every
+//! (normalized directions, `||F| − 1| ≤ 1e-9`; smoothing may slide them along it), interior
+//! vertices strictly inside, and every
 //! mapped tet is tested with the exact [`orient3d`]. When tets are inverted or flat they are
 //! fixed for real ([`Fix`]): with directions fixed, the signed volume of a mapped tet is
 //! linear in the inverse radii (see `repair`), so the radii of the offending vertices are moved
@@ -54,11 +55,10 @@
 //! Distortion ([`BallMap::distortion`]): minimum, 1st percentile and median of the scaled
 //! Jacobian and of the volume ratio, and the symmetric Dirichlet energy, of the final map.
 //! Once a map has every tet positive, its worst tets are smoothed ([`Options::smooth`],
-//! recorded as [`Fix::Smooth`]): free ball-side vertices (not on the sphere, not the guard)
-//! move one at a time, each move kept only when every tet around it stays positive by the
-//! exact `orient3d` on the rounded coordinates. It guarantees no bound on the scaled
-//! Jacobian: the repairs leave small clusters of near-flat tets next to the sphere, mostly
-//! around vertices added by refinement, whose free vertices can only move together (the
+//! recorded as [`Fix::Smooth`]): ball-side vertices other than the guard move one at a time
+//! (those on the sphere sliding along it), each move kept only when every tet around it stays
+//! positive and every boundary face around it keeps the origin strictly inside, by the exact
+//! `orient3d` on the rounded coordinates. It guarantees no bound on the scaled Jacobian (the
 //! param bench writes the minimum before and after smoothing to `benches/RESULTS.md`).
 //!
 //! Nothing is dropped or hidden: the
@@ -748,7 +748,10 @@ fn cone_ball_map(
     if smooth && classify(&ball, &tets).2.is_empty() {
         // The apex and the outermost layer (the part's boundary, on the sphere) stay.
         let free: Vec<bool> = (0..ball.len()).map(|v| v > n_boundary).collect();
-        fixes.extend(smoothed(&mut ball, &tets, &free));
+        let sphere: Vec<bool> = (0..ball.len())
+            .map(|v| (1..=n_boundary).contains(&v))
+            .collect();
+        fixes.extend(smoothed(&mut ball, &tets, &free, &sphere));
     }
     let (inverted, flat, bad_tets) = classify(&ball, &tets);
     let stats = distortion(&cone.mesh.positions, &ball, &tets);
@@ -1241,7 +1244,12 @@ fn finish(
         let free: Vec<bool> = (0..state.mapped.len())
             .map(|v| v as u32 != prep.guard && !state.mesh.is_boundary[v])
             .collect();
-        fixes.extend(smoothed(&mut state.mapped, &state.mesh.tets, &free));
+        fixes.extend(smoothed(
+            &mut state.mapped,
+            &state.mesh.tets,
+            &free,
+            &state.mesh.is_boundary,
+        ));
     }
     let (inverted, flat, bad_tets) = classify(&state.mapped, &state.mesh.tets);
     let stats = distortion(state.orig(), &state.mapped, &state.mesh.tets);
@@ -1292,8 +1300,8 @@ fn finish(
 
 /// [`smooth::smooth`] of a map with every tet positive, as the [`Fix`] it records (`None`
 /// when no vertex moved).
-fn smoothed(ball: &mut [Point], tets: &[[u32; 4]], free: &[bool]) -> Option<Fix> {
-    let s = smooth::smooth(ball, tets, free);
+fn smoothed(ball: &mut [Point], tets: &[[u32; 4]], free: &[bool], sphere: &[bool]) -> Option<Fix> {
+    let s = smooth::smooth(ball, tets, free, sphere);
     (s.vertices_moved > 0).then_some(Fix::Smooth {
         vertices_moved: s.vertices_moved,
         min_before: s.min_before,

@@ -1,22 +1,28 @@
 //! Smoothing of the worst tets of a bijective ball map.
 //!
-//! What it does: after the map has every tet positive, the free vertices (neither on the
-//! sphere nor the guard) of the tets whose scaled Jacobian is below a target are moved, one
-//! at a time in a fixed order, to the best of a few candidate positions — the average of the
+//! What it does: after the map has every tet positive, the vertices of the tets whose scaled
+//! Jacobian is below a target are moved, one at a time in a fixed order, to the best of a few
+//! candidate positions — the average of the
 //! points that would make each incident tet regular over its opposite face, the centroid of
-//! the neighbours, the point that makes the worst incident tet regular, and, when these leave a
+//! the neighbours (for a vertex on the sphere also that of its neighbours on the sphere), the
+//! point that makes the worst incident tet regular, and, when these leave a
 //! tet around the vertex below [`LP_BELOW`], the Chebyshev centre of the kernel of its star
 //! (the point of largest smallest distance to the planes of the faces opposite it,
 //! [`crate::kernel::star_centre`]), each also at ½, ¼ and ⅛ of the way — keeping the move
 //! that most lowers `Σ 1/q` over the vertex's tets
 //! (`q` the scaled Jacobian: a barrier the worst tets dominate; each kept move lowers the
-//! same sum over the whole mesh) if it stays strictly inside the unit ball. Boundary vertices
-//! and the guard do not move, so the sphere, the guard at the origin and the boundary cone
-//! test are untouched.
+//! same sum over the whole mesh). Free vertices (inside) must stay strictly inside the unit
+//! ball; vertices on the sphere slide along it (each candidate projected back onto it), and
+//! only while every boundary face around them keeps the origin strictly on its inner side. The
+//! guard does not move.
 //!
 //! Guarantee: every tet stays positive — a move is kept only if each tet around the vertex
 //! is positive by the exact `orient3d` on the rounded coordinates it will have, and only
-//! those tets change. The result is the same for any thread count (sequential, fixed order).
+//! those tets change. The mapped boundary keeps winding once around the origin: a sliding
+//! vertex's boundary faces have the origin strictly inside before and after (exact), and the
+//! orientation of a face with one corner moving on a segment is linear along it, so no face
+//! crosses the origin. Sphere vertices stay on the sphere within rounding (a normalized
+//! vector). The result is the same for any thread count (sequential, fixed order).
 //!
 //! Cost: O(n) to rank the tets, then O(k·d) per pass for `k` vertices of bad tets of degree
 //! `d` (plus, for at most `n/8 + 200` visits, a dense simplex of 4 rows and `d` columns), at
@@ -37,6 +43,10 @@ pub(crate) const MAX_PASSES: usize = 12;
 /// around the vertex below this, and at most `tets / 8 + 200` times per map.
 pub(crate) const LP_BELOW: f64 = 1e-3;
 
+/// Vertices on the sphere slide only for tets below this (sliding is the costlier move: its
+/// tets are the many next to the sphere).
+pub(crate) const SLIDE_BELOW: f64 = 0.01;
+
 /// What smoothing did.
 pub(crate) struct Smoothed {
     pub vertices_moved: usize,
@@ -55,7 +65,12 @@ fn quality(pos: &[Point], t: &[u32; 4]) -> f64 {
 
 /// Smooth `pos` (ball coordinates of `tets`, all positive) moving only vertices with
 /// `free[v]`. See the module doc.
-pub(crate) fn smooth(pos: &mut [Point], tets: &[[u32; 4]], free: &[bool]) -> Smoothed {
+pub(crate) fn smooth(
+    pos: &mut [Point],
+    tets: &[[u32; 4]],
+    free: &[bool],
+    sphere: &[bool],
+) -> Smoothed {
     let mut q: Vec<f64> = tets.par_iter().map(|t| quality(pos, t)).collect();
     let min_before = q.iter().copied().fold(f64::INFINITY, f64::min);
     let mut moved = vec![false; pos.len()];
@@ -73,6 +88,7 @@ pub(crate) fn smooth(pos: &mut [Point], tets: &[[u32; 4]], free: &[bool]) -> Smo
         }
     }
     let vertex_tets = Csr::from_rows(rows);
+    let vertex_faces = sphere_faces(tets, sphere);
     let mut visits_left = 2 * pos.len() * MAX_PASSES + 1000;
     let mut lps_left = tets.len() / 8 + 200;
     for _ in 0..MAX_PASSES {
@@ -88,7 +104,8 @@ pub(crate) fn smooth(pos: &mut [Point], tets: &[[u32; 4]], free: &[bool]) -> Smo
         let mut order = Vec::new();
         for &t in &bad {
             for &v in &tets[t as usize] {
-                if free[v as usize] && !seen[v as usize] {
+                let slides = sphere[v as usize] && q[t as usize] < SLIDE_BELOW;
+                if (free[v as usize] || slides) && !seen[v as usize] {
                     seen[v as usize] = true;
                     order.push(v);
                 }
@@ -100,11 +117,13 @@ pub(crate) fn smooth(pos: &mut [Point], tets: &[[u32; 4]], free: &[bool]) -> Smo
                 break;
             }
             visits_left -= 1;
+            let slide = sphere[v as usize].then(|| vertex_faces[v as usize].as_slice());
             if improve_vertex(
                 pos,
                 tets,
                 vertex_tets.row(v as usize),
                 v,
+                slide,
                 &mut q,
                 &mut lps_left,
             ) {
@@ -121,6 +140,39 @@ pub(crate) fn smooth(pos: &mut [Point], tets: &[[u32; 4]], free: &[bool]) -> Smo
         min_before,
         min_after: q.iter().copied().fold(f64::INFINITY, f64::min),
     }
+}
+
+/// For every vertex with `sphere[v]`, the outward boundary faces of `tets` around it (a face
+/// of one tet only; [`TET_FACES`] order, so the inside is on its negative side).
+fn sphere_faces(tets: &[[u32; 4]], sphere: &[bool]) -> Vec<Vec<[u32; 3]>> {
+    // Only faces with three sphere vertices can be boundary faces.
+    let mut faces: Vec<([u32; 3], [u32; 3])> = Vec::new();
+    for tet in tets {
+        for l in TET_FACES {
+            let f = l.map(|k| tet[k]);
+            if f.iter().all(|&v| sphere[v as usize]) {
+                let mut key = f;
+                key.sort_unstable();
+                faces.push((key, f));
+            }
+        }
+    }
+    faces.sort_unstable();
+    let mut rows = vec![Vec::new(); sphere.len()];
+    let mut i = 0;
+    while i < faces.len() {
+        let mut j = i + 1;
+        while j < faces.len() && faces[j].0 == faces[i].0 {
+            j += 1;
+        }
+        if j == i + 1 {
+            for &v in &faces[i].1 {
+                rows[v as usize].push(faces[i].1);
+            }
+        }
+        i = j;
+    }
+    rows
 }
 
 /// The point that makes tet `tet` regular over the face opposite `v`, on `v`'s side.
@@ -167,10 +219,24 @@ fn improve_vertex(
     tets: &[[u32; 4]],
     around: &[u32],
     v: u32,
+    slide: Option<&[[u32; 3]]>,
     q: &mut [f64],
     lps_left: &mut usize,
 ) -> bool {
     let cur = pos[v as usize];
+    // A vertex on the sphere slides along it: each candidate is projected back onto it.
+    let place = |p: Point| -> Option<Point> {
+        let p = if slide.is_some() {
+            let n = dot(&p, &p).sqrt();
+            if !(n > 0.0) {
+                return None;
+            }
+            [p[0] / n, p[1] / n, p[2] / n]
+        } else {
+            p
+        };
+        (p.iter().all(|x| x.is_finite()) && (slide.is_some() || dot(&p, &p) < 1.0)).then_some(p)
+    };
     // Σ 1/q over the tets around `v`: a barrier that the worst tets dominate, so moves that
     // lower it raise the worst tets first while still letting improvements spread.
     let energy_of = |q: &mut dyn Iterator<Item = f64>| {
@@ -180,7 +246,7 @@ fn improve_vertex(
     let energy_at =
         |pos: &[Point]| energy_of(&mut around.iter().map(|&t| quality(pos, &tets[t as usize])));
     let current = energy_of(&mut around.iter().map(|&t| q[t as usize]));
-    let mut targets: Vec<Point> = Vec::with_capacity(3);
+    let mut targets: Vec<Point> = Vec::with_capacity(4);
     let ideals: Vec<Point> = around
         .iter()
         .filter_map(|&t| ideal(pos, &tets[t as usize], v))
@@ -204,6 +270,23 @@ fn improve_vertex(
             nb.iter().map(|&w| pos[w as usize][c]).sum::<f64>() / k
         }));
     }
+    if let Some(faces) = slide {
+        // On the sphere: the centroid of the neighbours along the boundary only.
+        let mut ring: Vec<u32> = faces
+            .iter()
+            .flatten()
+            .copied()
+            .filter(|&w| w != v)
+            .collect();
+        ring.sort_unstable();
+        ring.dedup();
+        if !ring.is_empty() {
+            let k = ring.len() as f64;
+            targets.push(std::array::from_fn(|c| {
+                ring.iter().map(|&w| pos[w as usize][c]).sum::<f64>() / k
+            }));
+        }
+    }
     if let Some(&worst) = around
         .iter()
         .min_by(|&&a, &&b| q[a as usize].total_cmp(&q[b as usize]).then(a.cmp(&b)))
@@ -215,27 +298,30 @@ fn improve_vertex(
     // The best (energy, position, worst q there) among the targets, each at 1, ½, ¼, ⅛ of
     // the way.
     let mut best: Option<(f64, Point, f64)> = None;
-    let try_targets =
-        |pos: &mut [Point], targets: &[Point], best: &mut Option<(f64, Point, f64)>| {
-            for t in targets {
-                for a in [1.0, 0.5, 0.25, 0.125] {
-                    let p: Point = std::array::from_fn(|c| cur[c] + a * (t[c] - cur[c]));
-                    if !(p.iter().all(|x| x.is_finite()) && dot(&p, &p) < 1.0) {
-                        continue;
-                    }
-                    pos[v as usize] = p;
-                    let e = energy_at(pos);
-                    if e < best.map_or(current, |b| b.0) {
-                        let worst = around
-                            .iter()
-                            .map(|&t| quality(pos, &tets[t as usize]))
-                            .fold(f64::INFINITY, f64::min);
-                        *best = Some((e, p, worst));
-                    }
+    let try_targets = |pos: &mut [Point],
+                       targets: &[Point],
+                       best: &mut Option<(f64, Point, f64)>| {
+        for t in targets {
+            for a in [1.0, 0.5, 0.25, 0.125] {
+                let Some(p) = place(std::array::from_fn(|c| cur[c] + a * (t[c] - cur[c]))) else {
+                    continue;
+                };
+                if p == cur {
+                    continue;
+                }
+                pos[v as usize] = p;
+                let e = energy_at(pos);
+                if e < best.map_or(current, |b| b.0) {
+                    let worst = around
+                        .iter()
+                        .map(|&t| quality(pos, &tets[t as usize]))
+                        .fold(f64::INFINITY, f64::min);
+                    *best = Some((e, p, worst));
                 }
             }
-            pos[v as usize] = cur;
-        };
+        }
+        pos[v as usize] = cur;
+    };
     try_targets(pos, &targets, &mut best);
     // The kernel centre of the star (an LP) only when the cheap targets leave a tet around
     // `v` below `LP_BELOW`.
@@ -253,9 +339,16 @@ fn improve_vertex(
         return false;
     };
     pos[v as usize] = p;
+    let origin = [0.0; 3];
     let positive = around.iter().all(|&t| {
         let c = tets[t as usize].map(|w| &pos[w as usize]);
         orient3d(c[0], c[1], c[2], c[3]) == Sign::Positive
+    }) && slide.map_or(true, |faces| {
+        // Each boundary face around a sliding vertex keeps the origin strictly inside.
+        faces.iter().all(|f| {
+            let c = f.map(|w| &pos[w as usize]);
+            orient3d(c[0], c[1], c[2], &origin) == Sign::Negative
+        })
     });
     if !positive {
         pos[v as usize] = cur;

@@ -8,17 +8,22 @@
 //! guard); then, on the replayed mesh and the stored ball coordinates, with exact
 //! [`orient3d`]: every mapped tet positive, every mapped boundary triangle with the origin
 //! strictly on its inner side, the guard at the origin, boundary vertices on the unit sphere
-//! within [`super::SPHERE_TOLERANCE`] and all vertices in the closed unit ball.
+//! within [`super::SPHERE_TOLERANCE`], all vertices in the closed unit ball, and the mapped
+//! boundary winding exactly once around the origin.
 //!
 //! Why this proves bijectivity onto the polyhedral ball `B'` bounded by the mapped boundary:
-//! the star certificate makes every cone `(g, a, b, c)` over a boundary face positive, so the
-//! boundary has winding number 1 about `g`; scaling each vertex along its own ray keeps every
-//! cone positive (the cone's volume only gets positive factors), hence the mapped boundary has
-//! winding number 1 about the origin (checked exactly by the cone test). A PL map whose tets are
-//! all positively oriented and whose boundary image has degree 1 covers every point of `B'`
-//! exactly once.
+//! with every cone `(0, a, b, c)` over a mapped boundary face positive (the cone test), the
+//! winding number of the mapped boundary about the origin is the number of those cones that
+//! contain a generic ray, counted exactly (`winding`), and it must be 1. (For the maps
+//! [`super::ball_map`] makes it is 1 by construction: the star certificate gives winding number 1
+//! about `g`, scaling each vertex along its own ray keeps every cone positive, and smoothing
+//! slides a sphere vertex only when its cones are positive before and after, so no face
+//! crosses the origin along the straight move.) A PL map whose tets are all positively
+//! oriented and whose boundary image has degree 1 covers every point of `B'` exactly once.
 //!
-//! Cost: O(n log n) for `n` tets (adjacency), O(n) exact predicates, O(k·d) for `k` splits.
+//! Cost: O(n log n) for `n` tets (adjacency), O(n) exact predicates, O(k·d) for `k` splits,
+//! O(b) predicates per ray of the winding count for `b` boundary faces (one ray but for
+//! degenerate ones).
 
 use super::repair::Refiner;
 use super::{classify, prepare, BallMap, Construction, SPHERE_TOLERANCE};
@@ -174,6 +179,17 @@ pub fn verify(part: &TetMesh, map: &BallMap) -> VerifyReport {
             orient3d(p(0), p(1), p(2), &origin) != Sign::Negative
         })
         .count();
+    if rep.cone_violations == 0 {
+        match winding(pos, &faces) {
+            Some(1) => {}
+            Some(k) => rep.problems.push(format!(
+                "the mapped boundary winds {k} times around the origin (not once)"
+            )),
+            None => rep
+                .problems
+                .push("the winding number of the mapped boundary is undecided".into()),
+        }
+    }
     for (v, p) in pos.iter().enumerate() {
         let r = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
         rep.max_radius = rep.max_radius.max(r);
@@ -195,6 +211,42 @@ pub fn verify(part: &TetMesh, map: &BallMap) -> VerifyReport {
         && rep.sphere_error <= SPHERE_TOLERANCE
         && rep.guard_at_origin;
     rep
+}
+
+/// Largest number of rays tried by [`winding`] before it gives up.
+const WINDING_RAYS: usize = 64;
+
+/// The winding number of the closed triangle surface `faces` over `pos` about the origin,
+/// when every face has the origin strictly on its inner side (the cone test): then it is the
+/// number of faces whose cone from the origin contains a ray, decided exactly (three
+/// `orient3d` per face). The ray goes through the corner sum of a face; a ray on the plane of a
+/// cone's side is skipped for the next face's. `None` when every ray tried was such.
+fn winding(pos: &[Point], faces: &[[u32; 3]]) -> Option<usize> {
+    let origin = [0.0; 3];
+    'rays: for f in faces.iter().take(WINDING_RAYS) {
+        let q: Point = std::array::from_fn(|k| f.iter().map(|&v| pos[v as usize][k]).sum::<f64>());
+        if !q.iter().all(|x| x.is_finite()) || q == origin {
+            continue;
+        }
+        let mut count = 0;
+        for g in faces {
+            let [a, b, c] = g.map(|v| &pos[v as usize]);
+            let s = [
+                orient3d(&origin, a, b, &q),
+                orient3d(&origin, b, c, &q),
+                orient3d(&origin, c, a, &q),
+            ];
+            if s.contains(&Sign::Negative) {
+                continue;
+            }
+            if s.contains(&Sign::Zero) {
+                continue 'rays;
+            }
+            count += 1;
+        }
+        return Some(count);
+    }
+    None
 }
 
 /// A cone map ([`Construction::Cone`]): the apex strictly inside every boundary face of the
