@@ -194,3 +194,74 @@ fn same_boundary_detects_a_mesh_that_is_not_the_part() {
     moved.positions[1][0] = f64::from_bits(moved.positions[1][0].to_bits() + 1);
     assert!(same_boundary(&part, &moved).is_err());
 }
+
+/// The whole pipeline on copies exact in binary (the issue-24 ellipsoid surface on a 2⁻²⁰
+/// grid, translated by 1e3 and 1e6, scaled by 2^∓10): every copy gives TetGen the same
+/// local-frame input, so the tet meshes have the same size, the parts are the same, and the
+/// repaired ball-map tets agree within 10 %; every map is bijective (re-verified).
+#[test]
+fn pipeline_copies_exact_in_binary_repair_the_same_tets() {
+    use stardec::io::Input;
+    use stardec::pipeline::{self, RunOptions};
+    use stardec::tetrahedralize::{MaxVolume, Options as TetOptions};
+    let q = 2f64.powi(20);
+    let run = |f: &dyn Fn(f64) -> f64| -> (usize, Vec<usize>, usize) {
+        let mut s = stardec::shapes::ellipsoid(3, [1.0, 0.5, 0.3]);
+        for p in &mut s.positions {
+            *p = p.map(|x| f((x * q).round() / q));
+        }
+        let opts = RunOptions {
+            tetrahedralize: TetOptions {
+                max_volume: MaxVolume::FractionOfSolid(1.0 / 8_000.0),
+                ..TetOptions::default()
+            },
+            ..RunOptions::default()
+        };
+        let r = pipeline::run(
+            Input::Surface(s),
+            &opts,
+            &stardec::progress::Progress::hidden(),
+        )
+        .expect("pipeline");
+        let maps = r.ball_maps.as_ref().expect("ball maps");
+        for m in maps {
+            assert!(m.map.success, "part {}: not bijective", m.part);
+            assert!(verify(&m.mesh, &m.map).ok, "part {}: verify", m.part);
+        }
+        let mut parts: Vec<usize> = maps.iter().map(|m| m.mesh.tets.len()).collect();
+        parts.sort_unstable();
+        let repaired = maps
+            .iter()
+            .map(|m| m.map.initial_inverted + m.map.initial_flat)
+            .sum();
+        let tets = r
+            .decomposition
+            .as_ref()
+            .expect("decomposition")
+            .mesh
+            .tets
+            .len();
+        (tets, parts, repaired)
+    };
+    let base = run(&|x| x);
+    eprintln!("origin: {base:?}");
+    let cases: [(&str, Frame); 4] = [
+        ("+1e3", Box::new(|x| x + 1e3)),
+        ("+1e6", Box::new(|x| x + 1e6)),
+        ("*2^-10", Box::new(|x| x * 2f64.powi(-10))),
+        ("*2^10", Box::new(|x| x * 2f64.powi(10))),
+    ];
+    for (name, f) in cases {
+        let c = run(f.as_ref());
+        eprintln!("{name}: {c:?}");
+        assert_eq!(c.0, base.0, "{name}: tets");
+        assert_eq!(c.1, base.1, "{name}: parts");
+        let d = (c.2 as f64 - base.2 as f64).abs();
+        assert!(
+            d <= 0.1 * base.2 as f64,
+            "{name}: {} repaired tets against {}",
+            c.2,
+            base.2
+        );
+    }
+}

@@ -369,3 +369,34 @@ pub fn verify_meshes(part: &TetMesh, ball: &[Point], guard_vertex: u32) -> Verif
     };
     verify(part, &map)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::winding;
+
+    /// A tetrahedron's outward faces around the origin, once and twice over.
+    #[test]
+    fn winding_counts_the_turns_around_the_origin() {
+        let pos = [
+            [1.0, 1.0, 1.0],
+            [1.0, -1.0, -1.0],
+            [-1.0, -1.0, 1.0],
+            [-1.0, 1.0, -1.0],
+        ];
+        // Positive tet (0, 1, 2, 3); its outward faces in `TET_FACES` order.
+        let faces: Vec<[u32; 3]> = crate::mesh::TET_FACES
+            .iter()
+            .map(|l| l.map(|k| k as u32))
+            .collect();
+        let c = |f: &[u32; 3]| f.map(|v| &pos[v as usize]);
+        let o = [0.0; 3];
+        assert!(faces.iter().all(|f| {
+            let [a, b, d] = c(f);
+            crate::geometry::predicates::orient3d(a, b, d, &o)
+                == crate::geometry::predicates::Sign::Negative
+        }));
+        assert_eq!(winding(&pos, &faces), Some(1));
+        let twice: Vec<[u32; 3]> = faces.iter().chain(&faces).copied().collect();
+        assert_eq!(winding(&pos, &twice), Some(2));
+    }
+}
