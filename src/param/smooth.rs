@@ -228,7 +228,7 @@ fn improve_vertex(
     let place = |p: Point| -> Option<Point> {
         let p = if slide.is_some() {
             let n = dot(&p, &p).sqrt();
-            if !(n > 0.0) {
+            if n.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
                 return None;
             }
             [p[0] / n, p[1] / n, p[2] / n]
