@@ -4,8 +4,8 @@
 //! After the global rounds the leftover tets are mostly single tets or small pockets wedged
 //! between two or three large parts, at the junction of their interfaces. Every interface
 //! face must separate the two guards (each guard strictly on its own side), and a whole
-//! leftover tet usually has a face whose plane separates no pair. Each pocket then became a
-//! part of its own: on the 8 shared models, 40–55 % of all parts had fewer than 30 tets.
+//! leftover tet usually has a face whose plane separates no pair. Without absorption each
+//! pocket becomes a part of its own: the bulk of the small parts.
 //!
 //! [`absorb`] offers every leftover tet `t` that touches a part to its neighbours, in two ways:
 //! - **whole**: `t` joins part `P` when every *witness* of `P` is strictly on the inner side of

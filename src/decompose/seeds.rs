@@ -5,10 +5,10 @@
 //! boundary *vertex*. But a guard can only take the tets of its *reach*: the largest
 //! face-connected union of tets around it that is star-shaped w.r.t. it (its alive set under
 //! the face rule, `dependency`). A tet is in a guard's reach only if every tet on the way to
-//! it is, and that closure fans out far wider than the segments from the guard: on
-//! rocker-arm.obj 9,760 of the 9,778 tets that no input guard can reach have all four
-//! vertices visible from one of them (their closures, a median of 23 tet steps deep, meet a
-//! back-facing boundary face). So boundary guards leave 5–40 % of the tets to new guards.
+//! it is, and that closure fans out far wider than the segments from the guard: nearly every
+//! tet that no input guard can reach has all four vertices visible from one of them (its
+//! closure, many tet steps deep, meets a back-facing boundary face). So boundary guards leave
+//! a sizeable share of the tets to new guards (per input: `benches/RESULTS.md`).
 //!
 //! [`cover`] chooses the seeds for the tets instead: candidates are the input guards and
 //! interior points of `pool` tets spread evenly over the mesh (index order; each point
