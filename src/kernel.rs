@@ -529,16 +529,7 @@ mod tests {
 
     #[test]
     fn centre_of_a_tet_is_its_incentre() {
-        let m = TetMesh {
-            positions: vec![
-                [0.0, 0.0, 0.0],
-                [1.0, 0.0, 0.0],
-                [0.0, 1.0, 0.0],
-                [0.0, 0.0, 1.0],
-            ],
-            tets: vec![[0, 1, 2, 3]],
-            labels: None,
-        };
+        let m = crate::test_fixtures::unit_tet();
         let faces: Vec<[u32; 3]> = (0..4).map(|i| m.face(0, i)).collect();
         let (c, r) = chebyshev_centre(&m, &faces).unwrap();
         // Inradius of the corner tet: 1 / (3 + sqrt(3)); incentre (r, r, r).

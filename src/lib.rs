@@ -32,6 +32,8 @@ pub mod report;
 pub mod result;
 pub mod shapes;
 pub mod skeleton;
+#[cfg(test)]
+pub(crate) mod test_fixtures;
 pub mod tetrahedralize;
 pub mod visibility;
 

@@ -1233,32 +1233,7 @@ mod tests {
 
     /// Axis-aligned box [0, 2]^3 split into 12 outward triangles.
     fn cube() -> Surface {
-        let positions = (0..8)
-            .map(|i| {
-                [
-                    (i & 1) as f64 * 2.0,
-                    ((i >> 1) & 1) as f64 * 2.0,
-                    ((i >> 2) & 1) as f64 * 2.0,
-                ]
-            })
-            .collect();
-        let quads = [
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ];
-        let mut triangles = Vec::new();
-        for q in quads {
-            triangles.push([q[0], q[1], q[2]]);
-            triangles.push([q[0], q[2], q[3]]);
-        }
-        Surface {
-            positions,
-            triangles,
-        }
+        crate::test_fixtures::cube_surface()
     }
 
     #[test]

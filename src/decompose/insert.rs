@@ -639,17 +639,8 @@ mod tests {
 
     fn two_tets() -> TetMesh {
         // Two tets sharing face (1, 2, 3).
-        let m = TetMesh {
-            positions: vec![
-                [0.0, 0.0, 0.0],
-                [1.0, 0.0, 0.0],
-                [0.0, 1.0, 0.0],
-                [0.0, 0.0, 1.0],
-                [1.0, 1.0, 1.0],
-            ],
-            tets: vec![[0, 1, 2, 3], [1, 2, 3, 4]],
-            labels: Some(vec![7, 9]),
-        };
+        let mut m = crate::test_fixtures::two_tets();
+        m.labels = Some(vec![7, 9]);
         let c = m.corners(1);
         assert_eq!(orient3d(c[0], c[1], c[2], c[3]), Sign::Positive);
         m

@@ -129,17 +129,24 @@ impl PlaneFilter {
         let d = [x[0] - a[0], x[1] - a[1], x[2] - a[2]];
         let v = self.n[0] * d[0] + self.n[1] * d[1] + self.n[2] * d[2];
         let perm = self.m[0] * d[0].abs() + self.m[1] * d[1].abs() + self.m[2] * d[2].abs();
-        if perm > FILTER_MIN_PERM {
-            let bound = FILTER_EPS * perm;
-            if v > bound {
-                return Sign::Positive;
-            }
-            if v < -bound {
-                return Sign::Negative;
-            }
-        }
-        orient3d(a, b, c, x)
+        filtered(v, perm).unwrap_or_else(|| orient3d(a, b, c, x))
     }
+}
+
+/// The sign of a float determinant `v` whose terms' magnitudes sum to `perm`, when the
+/// orient3d error bound (`FILTER_EPS · perm`) certifies it; `None`: the exact test decides.
+#[inline]
+fn filtered(v: f64, perm: f64) -> Option<Sign> {
+    if perm > FILTER_MIN_PERM {
+        let bound = FILTER_EPS * perm;
+        if v > bound {
+            return Some(Sign::Positive);
+        }
+        if v < -bound {
+            return Some(Sign::Negative);
+        }
+    }
+    None
 }
 
 /// `orient3d(p, q, a, b)` (exact) given the rounded differences `d = fl(q − p)`,
@@ -167,16 +174,7 @@ pub fn orient3d_from_differences(
     let perm = d[0].abs() * (x0.abs() + x1.abs())
         + d[1].abs() * (y0.abs() + y1.abs())
         + d[2].abs() * (z0.abs() + z1.abs());
-    if perm > FILTER_MIN_PERM {
-        let bound = FILTER_EPS * perm;
-        if v > bound {
-            return Sign::Positive;
-        }
-        if v < -bound {
-            return Sign::Negative;
-        }
-    }
-    orient3d(p, q, a, b)
+    filtered(v, perm).unwrap_or_else(|| orient3d(p, q, a, b))
 }
 
 /// Sign of `orient3d(a, b, c, d + δ)` for the infinitesimal displacement

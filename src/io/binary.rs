@@ -22,6 +22,19 @@ pub(crate) enum Scalar {
     F64,
 }
 
+/// The `$t` (`$n` bytes) at the start of `$b`, big-endian when `$big`; the caller has checked
+/// the length.
+macro_rules! read_scalar {
+    ($b:expr, $big:expr, $t:ty, $n:expr) => {{
+        let a: [u8; $n] = $b[..$n].try_into().expect("length checked by caller");
+        if $big {
+            <$t>::from_be_bytes(a)
+        } else {
+            <$t>::from_le_bytes(a)
+        }
+    }};
+}
+
 impl Scalar {
     /// Size in bytes.
     pub fn size(self) -> usize {
@@ -94,14 +107,9 @@ impl Scalar {
     #[inline]
     pub fn get_f64(self, b: &[u8], big: bool) -> f64 {
         macro_rules! rd {
-            ($t:ty, $n:expr) => {{
-                let a: [u8; $n] = b[..$n].try_into().expect("length checked by caller");
-                if big {
-                    <$t>::from_be_bytes(a)
-                } else {
-                    <$t>::from_le_bytes(a)
-                }
-            }};
+            ($t:ty, $n:expr) => {
+                read_scalar!(b, big, $t, $n)
+            };
         }
         match self {
             Scalar::I8 => b[0] as i8 as f64,
@@ -122,14 +130,9 @@ impl Scalar {
     #[inline]
     pub fn get_i64(self, b: &[u8], big: bool) -> Option<i64> {
         macro_rules! rd {
-            ($t:ty, $n:expr) => {{
-                let a: [u8; $n] = b[..$n].try_into().expect("length checked by caller");
-                if big {
-                    <$t>::from_be_bytes(a)
-                } else {
-                    <$t>::from_le_bytes(a)
-                }
-            }};
+            ($t:ty, $n:expr) => {
+                read_scalar!(b, big, $t, $n)
+            };
         }
         match self {
             Scalar::I8 => Some(b[0] as i8 as i64),

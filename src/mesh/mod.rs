@@ -340,16 +340,7 @@ mod tests {
     use crate::geometry::predicates::{orient3d, Sign};
 
     fn unit_tet() -> TetMesh {
-        TetMesh {
-            positions: vec![
-                [0.0, 0.0, 0.0],
-                [1.0, 0.0, 0.0],
-                [0.0, 1.0, 0.0],
-                [0.0, 0.0, 1.0],
-            ],
-            tets: vec![[0, 1, 2, 3]],
-            labels: None,
-        }
+        crate::test_fixtures::unit_tet()
     }
 
     #[test]

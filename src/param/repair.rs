@@ -1170,17 +1170,7 @@ mod tests {
     #[test]
     fn split_keeps_conformity_and_volume() {
         // Two tets sharing face (1,2,3); split the shared edge (1,2).
-        let m = TetMesh {
-            positions: vec![
-                [0.0, 0.0, 0.0],
-                [1.0, 0.0, 0.0],
-                [0.0, 1.0, 0.0],
-                [0.0, 0.0, 1.0],
-                [1.0, 1.0, 1.0],
-            ],
-            tets: vec![[0, 1, 2, 3], [1, 2, 3, 4]],
-            labels: None,
-        };
+        let m = crate::test_fixtures::two_tets();
         let adj = m.adjacency().unwrap();
         let mut is_b = vec![true; 5];
         is_b[0] = true;

@@ -682,16 +682,7 @@ mod tests {
 
     #[test]
     fn strictly_in_tet_known_answers() {
-        let m = TetMesh {
-            positions: vec![
-                [0.0, 0.0, 0.0],
-                [1.0, 0.0, 0.0],
-                [0.0, 1.0, 0.0],
-                [0.0, 0.0, 1.0],
-            ],
-            tets: vec![[0, 1, 2, 3]],
-            labels: None,
-        };
+        let m = crate::test_fixtures::unit_tet();
         assert!(strictly_in_tet(&m, 0, &[0.25, 0.25, 0.25]));
         assert!(!strictly_in_tet(&m, 0, &[0.0, 0.25, 0.25]));
         assert!(!strictly_in_tet(&m, 0, &[0.5, 0.5, 0.5]));
