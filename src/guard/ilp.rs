@@ -595,20 +595,11 @@ pub fn solve_exact(
         return finish(out, best, "time limit before full ILP");
     }
     let ts = std::time::Instant::now();
-    if block.n_rows() > ROW_GENERATION_ABOVE {
-        let r = row_generation_ilp(block, &best, &lp.rows, warm_start, left(t0))?;
-        out.seconds[3] = ts.elapsed().as_secs_f64();
-        out.time_limit_reached |= r.time_limit_reached;
-        out.mip_ran = true;
-        out.warm_started = r.warm_started;
-        out.lower_bound = out.lower_bound.max(r.lower_bound);
-        if r.chosen.len() < best.len() {
-            best = r.chosen;
-        }
-        out.how = r.highs_status;
-        return finish(out, best, "");
-    }
-    let r = solve_ilp(block, warm_start.then_some(&best[..]), left(t0))?;
+    let r = if block.n_rows() > ROW_GENERATION_ABOVE {
+        row_generation_ilp(block, &best, &lp.rows, warm_start, left(t0))?
+    } else {
+        solve_ilp(block, warm_start.then_some(&best[..]), left(t0))?
+    };
     out.seconds[3] = ts.elapsed().as_secs_f64();
     out.time_limit_reached |= r.time_limit_reached;
     out.mip_ran = true;

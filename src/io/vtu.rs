@@ -694,31 +694,16 @@ fn write_array(
                     w.write_all(b" ")
                 }
             };
-            match a {
-                Arr::F64(v) => {
-                    for x in v.iter() {
-                        write!(w, "{x:?}")?;
-                        sep(w)?;
-                    }
-                }
-                Arr::I64(v) => {
-                    for x in v {
-                        write!(w, "{x}")?;
-                        sep(w)?;
-                    }
-                }
-                Arr::I32(v) => {
-                    for x in v.iter() {
-                        write!(w, "{x}")?;
-                        sep(w)?;
-                    }
-                }
-                Arr::U8(v) => {
-                    for x in v {
-                        write!(w, "{x}")?;
-                        sep(w)?;
-                    }
-                }
+            // Floats in Rust's shortest round-trip form, integers as they are.
+            let items: Box<dyn Iterator<Item = String> + '_> = match a {
+                Arr::F64(v) => Box::new(v.iter().map(|x| format!("{x:?}"))),
+                Arr::I64(v) => Box::new(v.iter().map(i64::to_string)),
+                Arr::I32(v) => Box::new(v.iter().map(i32::to_string)),
+                Arr::U8(v) => Box::new(v.iter().map(u8::to_string)),
+            };
+            for x in items {
+                w.write_all(x.as_bytes())?;
+                sep(w)?;
             }
         }
         VtuEncoding::Base64 => {
