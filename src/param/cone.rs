@@ -14,7 +14,13 @@
 //! (when orienting the tets) and in the ball (the caller's `classify`), and a configuration
 //! with any non-positive tet is rejected, never returned as a success.
 //!
-//! Cost: O(b·L) for `b` boundary faces and `L` layers, plus O(b·L) exact predicates.
+//! [`relax_sphere`] then offers a second ball map over the same mesh: the boundary's
+//! spherical triangulation relaxed (cones from the origin kept positive, exactly), the inner
+//! layers following it on their rays; the caller smooths both and keeps the one with the
+//! larger smallest scaled Jacobian.
+//!
+//! Cost: O(b·L) for `b` boundary faces and `L` layers, plus O(b·L) exact predicates; the
+//! relaxation O(b) per pass.
 
 use crate::geometry::predicates::{orient3d, Sign};
 use crate::mesh::{Point, TetMesh};
@@ -23,6 +29,8 @@ use crate::mesh::{Point, TetMesh};
 pub(crate) struct Cone {
     pub mesh: TetMesh,
     pub ball: Vec<Point>,
+    /// The part's boundary triangles over the outermost layer's ids (1..=`nb`).
+    pub faces: Vec<[u32; 3]>,
 }
 
 /// The layer parameters `t₁ < … < t_L = 1` for `layers` layers: geometric, so that cells
@@ -106,6 +114,7 @@ pub(crate) fn build(
             }
         }
     }
+    let mut faces = Vec::with_capacity(triangles.len());
     let mut tets = Vec::with_capacity(triangles.len() * (3 * l - 2));
     let push = |t: [u32; 4], tets: &mut Vec<[u32; 4]>| -> Option<()> {
         let c = |i: usize| &pos[t[i] as usize];
@@ -119,6 +128,7 @@ pub(crate) fn build(
     for tri in triangles {
         // Sorted by id, for the conforming prism split.
         let mut s = [index(tri[0])?, index(tri[1])?, index(tri[2])?];
+        faces.push(s.map(|i| id(0, i)));
         s.sort_unstable();
         let inner = l - 1;
         push(
@@ -142,5 +152,230 @@ pub(crate) fn build(
             labels: None,
         },
         ball,
+        faces,
     })
+}
+
+/// Most passes of [`relax_sphere`].
+const RELAX_PASSES: usize = 500;
+
+/// Relax the sphere positions of a cone's outermost layer (ids `1..=nb`, faces `faces`) and
+/// put every inner layer `k` on the rays again (`tₖ·s(v)`, `params` as in [`build`]).
+///
+/// Each vertex in turn (fixed order, passes until none moves) tries the normalized centroid
+/// of its neighbours on the sphere, also ½, ¼ and ⅛ of the way; a move is kept when every
+/// face around it keeps the origin strictly on its inner side (exact `orient3d` of the
+/// rounded point) and the barrier `Σ 1/q` over those faces drops (`q` the scaled Jacobian of
+/// the cone `(0, a, b, c)`). Why it is a map: the layered cone over any spherical triangulation whose cones are
+/// all positive has all its tets positive (the same homothety argument as for the radial
+/// projection); the caller checks the rounded ball exactly anyway. Cost: O(b) per pass,
+/// at most [`RELAX_PASSES`] passes. Returns the number of vertices moved.
+pub(crate) fn relax_sphere(
+    ball: &mut [Point],
+    faces: &[[u32; 3]],
+    nb: usize,
+    params: &[f64],
+) -> usize {
+    let o = [0.0; 3];
+    // Faces oriented so that the cone (0, a, b, c) is positive.
+    let mut oriented = Vec::with_capacity(faces.len());
+    for f in faces {
+        let p = |i: usize| &ball[f[i] as usize];
+        match orient3d(&o, p(0), p(1), p(2)) {
+            Sign::Positive => oriented.push(*f),
+            Sign::Negative => oriented.push([f[1], f[0], f[2]]),
+            Sign::Zero => return 0,
+        }
+    }
+    let mut around = vec![Vec::new(); nb + 1];
+    let mut nbrs = vec![Vec::new(); nb + 1];
+    for (k, f) in oriented.iter().enumerate() {
+        for j in 0..3 {
+            let v = f[j] as usize;
+            around[v].push(k);
+            nbrs[v].push(f[(j + 1) % 3]);
+            nbrs[v].push(f[(j + 2) % 3]);
+        }
+    }
+    for n in &mut nbrs {
+        n.sort_unstable();
+        n.dedup();
+    }
+    let quality = |ball: &[Point], f: &[u32; 3], v: u32, p: &Point| {
+        let q = |i: usize| if f[i] == v { p } else { &ball[f[i] as usize] };
+        super::scaled_jacobian_of(&o, q(0), q(1), q(2))
+    };
+    let valid = |ball: &[Point], f: &[u32; 3], v: u32, p: &Point| {
+        let q = |i: usize| if f[i] == v { p } else { &ball[f[i] as usize] };
+        orient3d(&o, q(0), q(1), q(2)) == Sign::Positive
+    };
+    let normalize = |p: Point| {
+        let n = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+        (n > 0.0 && n.is_finite()).then(|| [p[0] / n, p[1] / n, p[2] / n])
+    };
+    let mut moved = vec![false; nb + 1];
+    for _ in 0..RELAX_PASSES {
+        let mut any = false;
+        for v in 1..=nb {
+            if around[v].is_empty() {
+                continue;
+            }
+            let x = ball[v];
+            // The barrier Σ 1/q over the faces around v (lower is better).
+            let worst = |p: &Point| {
+                -around[v]
+                    .iter()
+                    .map(|&k| 1.0 / quality(ball, &oriented[k], v as u32, p))
+                    .sum::<f64>()
+            };
+            let mut best = (worst(&x), x);
+            let mut c = [0.0; 3];
+            for &w in &nbrs[v] {
+                for (ck, wk) in c.iter_mut().zip(&ball[w as usize]) {
+                    *ck += wk;
+                }
+            }
+            for s in [1.0, 0.5, 0.25, 0.125] {
+                let Some(p) = normalize(std::array::from_fn(|k| {
+                    x[k] + s * (c[k] - x[k] * nbrs[v].len() as f64) / nbrs[v].len() as f64
+                })) else {
+                    continue;
+                };
+                if !around[v]
+                    .iter()
+                    .all(|&k| valid(ball, &oriented[k], v as u32, &p))
+                {
+                    continue;
+                }
+                let q = worst(&p);
+                if q > best.0 {
+                    best = (q, p);
+                }
+            }
+            if best.1 != x {
+                ball[v] = best.1;
+                moved[v] = true;
+                any = true;
+            }
+        }
+        if !any {
+            break;
+        }
+    }
+    let l = params.len();
+    let layers = (ball.len() - 1) / nb.max(1);
+    for k in 1..layers.min(l) {
+        let t = params[l - 1 - k];
+        for i in 1..=nb {
+            let u = ball[i];
+            ball[k * nb + i] = [t * u[0], t * u[1], t * u[2]];
+        }
+    }
+    moved.iter().filter(|&&m| m).count()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An icosahedron subdivided `n` times, on the unit sphere, then stretched along x by `s`.
+    fn stretched_sphere(n: usize, s: f64) -> (Vec<Point>, Vec<[u32; 3]>) {
+        let g = (1.0 + 5f64.sqrt()) / 2.0;
+        let mut p: Vec<Point> = vec![
+            [-1.0, g, 0.0],
+            [1.0, g, 0.0],
+            [-1.0, -g, 0.0],
+            [1.0, -g, 0.0],
+            [0.0, -1.0, g],
+            [0.0, 1.0, g],
+            [0.0, -1.0, -g],
+            [0.0, 1.0, -g],
+            [g, 0.0, -1.0],
+            [g, 0.0, 1.0],
+            [-g, 0.0, -1.0],
+            [-g, 0.0, 1.0],
+        ];
+        let mut t: Vec<[u32; 3]> = vec![
+            [0, 11, 5],
+            [0, 5, 1],
+            [0, 1, 7],
+            [0, 7, 10],
+            [0, 10, 11],
+            [1, 5, 9],
+            [5, 11, 4],
+            [11, 10, 2],
+            [10, 7, 6],
+            [7, 1, 8],
+            [3, 9, 4],
+            [3, 4, 2],
+            [3, 2, 6],
+            [3, 6, 8],
+            [3, 8, 9],
+            [4, 9, 5],
+            [2, 4, 11],
+            [6, 2, 10],
+            [8, 6, 7],
+            [9, 8, 1],
+        ];
+        for _ in 0..n {
+            let mut mid = std::collections::BTreeMap::new();
+            let mut next = Vec::new();
+            for f in &t {
+                let mut m = [0u32; 3];
+                for j in 0..3 {
+                    let (a, b) = (f[j].min(f[(j + 1) % 3]), f[j].max(f[(j + 1) % 3]));
+                    m[j] = *mid.entry((a, b)).or_insert_with(|| {
+                        let (x, y) = (p[a as usize], p[b as usize]);
+                        p.push(std::array::from_fn(|k| (x[k] + y[k]) / 2.0));
+                        (p.len() - 1) as u32
+                    });
+                }
+                next.push([f[0], m[0], m[2]]);
+                next.push([f[1], m[1], m[0]]);
+                next.push([f[2], m[2], m[1]]);
+                next.push(m);
+            }
+            t = next;
+        }
+        for q in &mut p {
+            let r = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
+            *q = [s * q[0] / r, q[1] / r, q[2] / r];
+        }
+        (p, t)
+    }
+
+    #[test]
+    fn relaxing_the_sphere_keeps_every_tet_positive_and_lowers_the_barrier() {
+        let (p, t) = stretched_sphere(2, 10.0);
+        let params = layer_params(3, 0.8);
+        let cone = build(&p, &t, &[0.1, 0.0, 0.0], &params).unwrap();
+        let nb = (cone.ball.len() - 1) / 3;
+        let o = [0.0; 3];
+        let barrier = |b: &[Point]| -> f64 {
+            cone.faces
+                .iter()
+                .map(|f| {
+                    let c = |i: usize| &b[f[i] as usize];
+                    1.0 / crate::param::scaled_jacobian_of(&o, c(0), c(1), c(2)).abs()
+                })
+                .sum()
+        };
+        let mut ball = cone.ball.clone();
+        let moved = relax_sphere(&mut ball, &cone.faces, nb, &params);
+        assert!(moved > 0);
+        assert!(
+            barrier(&ball) < 0.5 * barrier(&cone.ball),
+            "{} vs {}",
+            barrier(&ball),
+            barrier(&cone.ball)
+        );
+        for (v, q) in ball.iter().enumerate().skip(1).take(nb) {
+            let r = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
+            assert!((r - 1.0).abs() < 1e-12, "vertex {v} off the sphere");
+        }
+        for tet in &cone.mesh.tets {
+            let c = |i: usize| &ball[tet[i] as usize];
+            assert_eq!(orient3d(c(0), c(1), c(2), c(3)), Sign::Positive);
+        }
+    }
 }

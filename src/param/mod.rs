@@ -264,6 +264,10 @@ pub enum Fix {
     /// The harmonic map was left with `bad_left` inverted or flat tets (or its repairs ran
     /// out of budget): the cone fallback ([`Construction::Cone`]) replaced it.
     ConeFallback { bad_left: usize, layers: usize },
+    /// The cone map's boundary triangulation was relaxed on the sphere before smoothing (the
+    /// inner layers following it on their rays), which gave the larger smallest scaled
+    /// Jacobian.
+    ConeRelax,
     /// The repair budget ([`Options::repair_budget`]) was spent; the portfolio stopped there.
     BudgetSpent { units: u64 },
     /// The free vertices of the worst tets of the bijective map moved to raise the smallest
@@ -751,7 +755,26 @@ fn cone_ball_map(
         let sphere: Vec<bool> = (0..ball.len())
             .map(|v| (1..=n_boundary).contains(&v))
             .collect();
-        fixes.extend(smoothed(&mut ball, &tets, &free, &sphere));
+        // Also from the boundary's relaxed spherical triangulation (inner layers on their
+        // rays; only when every rounded tet is positive): the smoothed map with the larger
+        // smallest scaled Jacobian is kept (ties: the radial one).
+        let mut relaxed = ball.clone();
+        let params = cone::layer_params(layers, ratio);
+        let relaxed_ok = cone::relax_sphere(&mut relaxed, &cone.faces, n_boundary, &params) > 0
+            && classify(&relaxed, &tets).2.is_empty();
+        let fix = smoothed(&mut ball, &tets, &free, &sphere);
+        if relaxed_ok {
+            let fix_relaxed = smoothed(&mut relaxed, &tets, &free, &sphere);
+            if min_quality(&relaxed, &tets) > min_quality(&ball, &tets) {
+                ball = relaxed;
+                fixes.push(Fix::ConeRelax);
+                fixes.extend(fix_relaxed);
+            } else {
+                fixes.extend(fix);
+            }
+        } else {
+            fixes.extend(fix);
+        }
     }
     let (inverted, flat, bad_tets) = classify(&ball, &tets);
     let stats = distortion(&cone.mesh.positions, &ball, &tets);
@@ -1307,6 +1330,20 @@ fn smoothed(ball: &mut [Point], tets: &[[u32; 4]], free: &[bool], sphere: &[bool
         min_before: s.min_before,
         min_after: s.min_after,
     })
+}
+
+/// The smallest scaled Jacobian of `tets` over `pos` (+∞ without tets).
+fn min_quality(pos: &[Point], tets: &[[u32; 4]]) -> f64 {
+    tets.par_iter()
+        .map(|t| {
+            scaled_jacobian_of(
+                &pos[t[0] as usize],
+                &pos[t[1] as usize],
+                &pos[t[2] as usize],
+                &pos[t[3] as usize],
+            )
+        })
+        .reduce(|| f64::INFINITY, f64::min)
 }
 
 /// Volume ratio and scaled Jacobian statistics, and their distribution with the symmetric
