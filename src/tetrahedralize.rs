@@ -18,6 +18,12 @@
 //!   rotation of each triangle's vertex order) over the same vertex ids. Vertex ids
 //!   `0..n` of the result are the input's vertices with bit-identical coordinates; Steiner
 //!   (interior) points are appended after them.
+//!   TetGen 1.5's `-Y` is best effort: its boundary recovery may insert Steiner points on
+//!   input edges and fail to remove them again, on valid (non-self-intersecting) surfaces
+//!   with near-degenerate "cap" triangles (an angle close to 180°). The result is then an
+//!   error naming the split input edges and triangles (with their largest angles), not a mesh;
+//!   neither the quality/volume refinement (`-q`, `-a`) nor the local frame below is the cause
+//!   (it happens with `-pzY` alone, on the coordinates as given too).
 //! - Every tet is positively oriented (exact [`orient3d`]).
 //! - Several disjoint shells are meshed together (one tet mesh with several components).
 //!   Nested shells are meshed as a solid with cavities: TetGen removes only what it reaches
@@ -466,21 +472,126 @@ fn finish_plc(surface: &Surface, raw: Raw, preserve_boundary: bool) -> Result<Te
         got.sort_unstable();
         want.sort_unstable();
         if got != want {
-            let missing = want.iter().find(|t| got.binary_search(t).is_err());
-            let extra = got.iter().find(|t| want.binary_search(t).is_err());
-            return Err(Error::stage(
-                stage,
-                format!(
-                    "the boundary of TetGen's mesh differs from the input surface \
-                     ({} boundary faces for {} input triangles; first input triangle not on \
-                     the boundary: {missing:?}; first boundary face not in the input: {extra:?})",
-                    got.len(),
-                    want.len()
-                ),
-            ));
+            return Err(boundary_mismatch(surface, &got, &want));
         }
     }
     Ok(mesh)
+}
+
+/// The error for a boundary that differs from the input surface (`got`, `want`: sorted
+/// canonical triangles), naming the input triangles and edges TetGen did not keep and the
+/// Steiner points it left on them.
+///
+/// TetGen 1.5's boundary preservation (`-Y`) is best effort: boundary recovery inserts
+/// Steiner points on input edges it cannot recover by flips, and afterwards tries to remove
+/// them again; those it fails to remove stay on the surface. This happens on valid surfaces
+/// (no self-intersection) with near-degenerate "cap" triangles (an angle close to 180°) whose
+/// long edge is far from Delaunay, so it is reported as a TetGen limitation, with the
+/// triangles' largest angles as the diagnosis.
+fn boundary_mismatch(surface: &Surface, got: &[[u32; 3]], want: &[[u32; 3]]) -> Error {
+    const SHOWN: usize = 8;
+    let n = surface.positions.len() as u32;
+    let edge = |a: u32, b: u32| (a.min(b), a.max(b));
+    let mut boundary_edges: Vec<(u32, u32)> = got
+        .iter()
+        .flat_map(|f| [edge(f[0], f[1]), edge(f[1], f[2]), edge(f[2], f[0])])
+        .collect();
+    boundary_edges.sort_unstable();
+    boundary_edges.dedup();
+    let mut steiner: Vec<u32> = got.iter().flatten().copied().filter(|&v| v >= n).collect();
+    steiner.sort_unstable();
+    steiner.dedup();
+    // Input triangles (by index) missing from the boundary, and their edges that no boundary
+    // face has (split by a Steiner point, or replaced by another edge).
+    let mut missing: Vec<usize> = Vec::new();
+    let mut split_edges: Vec<(u32, u32)> = Vec::new();
+    for (i, t) in surface.triangles.iter().enumerate() {
+        if got.binary_search(&canonical(*t)).is_ok() {
+            continue;
+        }
+        missing.push(i);
+        for k in 0..3 {
+            let e = edge(t[k], t[(k + 1) % 3]);
+            if boundary_edges.binary_search(&e).is_err() {
+                split_edges.push(e);
+            }
+        }
+    }
+    split_edges.sort_unstable();
+    split_edges.dedup();
+    let largest_angle = |t: [u32; 3]| -> f64 {
+        let p = |k: usize| surface.positions[t[k % 3] as usize];
+        (0..3)
+            .map(|k| {
+                let (a, b, c) = (p(k), p(k + 1), p(k + 2));
+                let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+                let w = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+                let dot = u[0] * w[0] + u[1] * w[1] + u[2] * w[2];
+                let nu = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
+                let nw = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+                (dot / (nu * nw)).clamp(-1.0, 1.0).acos().to_degrees()
+            })
+            .fold(0.0, f64::max)
+    };
+    let more = |shown: usize, total: usize| {
+        if total > shown {
+            format!(", … ({total} in all)")
+        } else {
+            String::new()
+        }
+    };
+    let triangles: Vec<String> = missing
+        .iter()
+        .take(SHOWN)
+        .map(|&i| {
+            let t = surface.triangles[i];
+            format!(
+                "{i} ({}, {}, {}; largest angle {:.1}°)",
+                t[0],
+                t[1],
+                t[2],
+                largest_angle(t)
+            )
+        })
+        .collect();
+    let triangles = format!("{}{}", triangles.join(", "), more(SHOWN, missing.len()));
+    let edges: Vec<String> = split_edges
+        .iter()
+        .take(SHOWN)
+        .map(|(a, b)| format!("({a}, {b})"))
+        .collect();
+    let edges = format!("{}{}", edges.join(", "), more(SHOWN, split_edges.len()));
+    let counts = format!(
+        "{} boundary faces for {} input triangles",
+        got.len(),
+        want.len()
+    );
+    if !steiner.is_empty() {
+        Error::stage(
+            "tetrahedralize",
+            format!(
+                "TetGen could not keep the input surface: its boundary recovery left {} \
+                 Steiner point(s) on the surface that it failed to remove again (TetGen's \
+                 boundary preservation, -Y, is best effort), splitting input edges {edges} of \
+                 input triangles {triangles} ({counts}). The surface passed validation (it is \
+                 closed and not self-intersecting); TetGen fails this way on near-degenerate \
+                 triangles (an angle close to 180°) whose long edge is far from Delaunay. \
+                 Remesh those triangles, or let TetGen split them (--no-preserve-boundary, \
+                 Options::preserve_boundary = false)",
+                steiner.len()
+            ),
+        )
+    } else {
+        let extra = got.iter().find(|t| want.binary_search(t).is_err());
+        Error::stage(
+            "tetrahedralize",
+            format!(
+                "the boundary of TetGen's mesh differs from the input surface ({counts}; input \
+                 triangles not on the boundary: {triangles}; their edges not on the boundary: \
+                 {edges}; first boundary face not in the input: {extra:?})"
+            ),
+        )
+    }
 }
 
 /// Drop vertices with id ≥ `keep` that no tet uses (Steiner points of removed regions),
@@ -742,5 +853,70 @@ mod tests {
         let flat: Vec<Point> = (0..6).map(|i| [i as f64, (i * i) as f64, 0.0]).collect();
         assert!(delaunay(&flat).is_err());
         assert!(delaunay(&flat[..3]).is_err());
+    }
+
+    /// The "twisted bar" of issue htet: the icosphere (5120 triangles) mapped by
+    /// `sign(x)·|x|^0.5` per axis, scaled to 2.5 × 0.5 × 0.35 and twisted by up to ±108° about x (0.6 π; gen_shapes.py's 0.75 π, and 0.65, 0.68,
+    /// 0.72 π, make TetGen 1.5 abort the process on an assertion with these Rust-computed
+    /// coordinates; 0.7 π and 0.55 π are meshed with the boundary kept).
+    /// Valid (closed, not self-intersecting) but with cap triangles of angles up to ~170°.
+    fn twisted_bar() -> Surface {
+        let mut s = crate::shapes::ellipsoid(4, [1.0, 1.0, 1.0]);
+        for p in &mut s.positions {
+            let r = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+            let b: Vec<f64> = (0..3)
+                .map(|k| (p[k] / r).signum() * (p[k] / r).abs().sqrt() * [2.5, 0.5, 0.35][k])
+                .collect();
+            let a = b[0] / 2.5 * std::f64::consts::PI * 0.6;
+            *p = [
+                b[0],
+                b[1] * a.cos() - b[2] * a.sin(),
+                b[1] * a.sin() + b[2] * a.cos(),
+            ];
+        }
+        if s.signed_volume() < 0.0 {
+            for t in &mut s.triangles {
+                t.swap(1, 2);
+            }
+        }
+        s
+    }
+
+    #[test]
+    fn twisted_bar_boundary_steiner_points_are_named() {
+        let mut s = twisted_bar();
+        validate::surface(&mut s).expect("the twisted bar is a valid surface");
+        let options = Options {
+            radius_edge_ratio: None,
+            max_volume: MaxVolume::Unbounded,
+            ..Options::default()
+        };
+        // TetGen 1.5 leaves Steiner points on input edges of this surface; the error
+        // must name them (before: "the boundary of TetGen's mesh differs ...").
+        let msg = tetrahedralize(&s, &options).unwrap_err().to_string();
+        assert!(msg.contains("Steiner point(s) on the surface"), "{msg}");
+        assert!(msg.contains("splitting input edges ("), "{msg}");
+        assert!(msg.contains("largest angle"), "{msg}");
+        assert!(msg.contains("passed validation"), "{msg}");
+    }
+
+    #[test]
+    fn boundary_mismatch_names_split_edges_and_triangles() {
+        let s = cube();
+        // Split the diagonal (0, 3) of the z = 0 face by a Steiner point 8.
+        let mut got: Vec<[u32; 3]> = s.triangles[2..].iter().map(|t| canonical(*t)).collect();
+        got.extend([[0, 2, 8], [2, 3, 8], [3, 1, 8], [1, 0, 8]].map(canonical));
+        got.sort_unstable();
+        let mut want: Vec<[u32; 3]> = s.triangles.iter().map(|t| canonical(*t)).collect();
+        want.sort_unstable();
+        let msg = boundary_mismatch(&s, &got, &want).to_string();
+        assert!(msg.contains("left 1 Steiner point(s)"), "{msg}");
+        assert!(msg.contains("splitting input edges (0, 3) of input triangles 0 (0, 2, 3; largest angle 90.0°), 1 (0, 3, 1; largest angle 90.0°) (14 boundary faces for 12 input triangles)"), "{msg}");
+        // Without Steiner points (a flipped diagonal), the other message.
+        let mut got: Vec<[u32; 3]> = s.triangles[2..].iter().map(|t| canonical(*t)).collect();
+        got.extend([[0, 2, 1], [2, 3, 1]].map(canonical));
+        got.sort_unstable();
+        let msg = boundary_mismatch(&s, &got, &want).to_string();
+        assert!(msg.contains("differs from the input surface (12 boundary faces for 12 input triangles; input triangles not on the boundary: 0 (0, 2, 3"), "{msg}");
     }
 }
