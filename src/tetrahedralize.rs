@@ -855,10 +855,10 @@ mod tests {
         assert!(delaunay(&flat[..3]).is_err());
     }
 
-    /// The "twisted bar" of issue htet: the icosphere (5120 triangles) mapped by
-    /// `sign(x)·|x|^0.5` per axis, scaled to 2.5 × 0.5 × 0.35 and twisted by up to ±108° about x (0.6 π; gen_shapes.py's 0.75 π, and 0.65, 0.68,
-    /// 0.72 π, make TetGen 1.5 abort the process on an assertion with these Rust-computed
-    /// coordinates; 0.7 π and 0.55 π are meshed with the boundary kept).
+    /// A "twisted bar": the icosphere (5120 triangles) mapped by `sign(x)·|x|^0.5` per axis,
+    /// scaled to 2.5 × 0.5 × 0.35 and twisted by up to ±108° about x (0.6 π; twists of 0.65,
+    /// 0.68, 0.72 and 0.75 π make TetGen 1.5 abort the process on an assertion, 0.55 and 0.7 π
+    /// are meshed with the boundary kept).
     /// Valid (closed, not self-intersecting) but with cap triangles of angles up to ~170°.
     fn twisted_bar() -> Surface {
         let mut s = crate::shapes::ellipsoid(4, [1.0, 1.0, 1.0]);
