@@ -278,75 +278,13 @@ pub(crate) fn relax_sphere(
 mod tests {
     use super::*;
 
-    /// An icosahedron subdivided `n` times, on the unit sphere, then stretched along x by `s`.
-    fn stretched_sphere(n: usize, s: f64) -> (Vec<Point>, Vec<[u32; 3]>) {
-        let g = (1.0 + 5f64.sqrt()) / 2.0;
-        let mut p: Vec<Point> = vec![
-            [-1.0, g, 0.0],
-            [1.0, g, 0.0],
-            [-1.0, -g, 0.0],
-            [1.0, -g, 0.0],
-            [0.0, -1.0, g],
-            [0.0, 1.0, g],
-            [0.0, -1.0, -g],
-            [0.0, 1.0, -g],
-            [g, 0.0, -1.0],
-            [g, 0.0, 1.0],
-            [-g, 0.0, -1.0],
-            [-g, 0.0, 1.0],
-        ];
-        let mut t: Vec<[u32; 3]> = vec![
-            [0, 11, 5],
-            [0, 5, 1],
-            [0, 1, 7],
-            [0, 7, 10],
-            [0, 10, 11],
-            [1, 5, 9],
-            [5, 11, 4],
-            [11, 10, 2],
-            [10, 7, 6],
-            [7, 1, 8],
-            [3, 9, 4],
-            [3, 4, 2],
-            [3, 2, 6],
-            [3, 6, 8],
-            [3, 8, 9],
-            [4, 9, 5],
-            [2, 4, 11],
-            [6, 2, 10],
-            [8, 6, 7],
-            [9, 8, 1],
-        ];
-        for _ in 0..n {
-            let mut mid = std::collections::BTreeMap::new();
-            let mut next = Vec::new();
-            for f in &t {
-                let mut m = [0u32; 3];
-                for j in 0..3 {
-                    let (a, b) = (f[j].min(f[(j + 1) % 3]), f[j].max(f[(j + 1) % 3]));
-                    m[j] = *mid.entry((a, b)).or_insert_with(|| {
-                        let (x, y) = (p[a as usize], p[b as usize]);
-                        p.push(std::array::from_fn(|k| (x[k] + y[k]) / 2.0));
-                        (p.len() - 1) as u32
-                    });
-                }
-                next.push([f[0], m[0], m[2]]);
-                next.push([f[1], m[1], m[0]]);
-                next.push([f[2], m[2], m[1]]);
-                next.push(m);
-            }
-            t = next;
-        }
-        for q in &mut p {
-            let r = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
-            *q = [s * q[0] / r, q[1] / r, q[2] / r];
-        }
-        (p, t)
-    }
-
     #[test]
     fn relaxing_the_sphere_keeps_every_tet_positive_and_lowers_the_barrier() {
-        let (p, t) = stretched_sphere(2, 10.0);
+        // An icosphere stretched 10× along x.
+        let crate::mesh::Surface {
+            positions: p,
+            triangles: t,
+        } = crate::shapes::ellipsoid(2, [10.0, 1.0, 1.0]);
         let params = layer_params(3, 0.8);
         let cone = build(&p, &t, &[0.1, 0.0, 0.0], &params).unwrap();
         let nb = (cone.ball.len() - 1) / 3;
