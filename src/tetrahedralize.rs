@@ -61,7 +61,7 @@
 
 use crate::error::{Error, Result};
 use crate::geometry::predicates::{orient3d, Sign};
-use crate::math::{Frame, Point};
+use crate::math::{dot, norm, sub, Frame, Point};
 use crate::mesh::{validate, Surface, TetMesh, NONE};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -480,13 +480,7 @@ fn finish_plc(surface: &Surface, raw: Raw, preserve_boundary: bool) -> Result<Te
 
 /// The error for a boundary that differs from the input surface (`got`, `want`: sorted
 /// canonical triangles), naming the input triangles and edges TetGen did not keep and the
-/// Steiner points it left on them.
-///
-/// TetGen 1.5's boundary preservation (`-Y`) is best effort: boundary recovery inserts
-/// Steiner points on input edges it cannot recover by flips, and afterwards tries to remove
-/// them again; those it fails to remove stay on the surface. This happens on valid surfaces
-/// (no self-intersection) with near-degenerate "cap" triangles (an angle close to 180°) whose
-/// long edge is far from Delaunay, so it is reported as a TetGen limitation, with the
+/// Steiner points it left on them (why TetGen does this: the module doc), with the
 /// triangles' largest angles as the diagnosis.
 fn boundary_mismatch(surface: &Surface, got: &[[u32; 3]], want: &[[u32; 3]]) -> Error {
     const SHOWN: usize = 8;
@@ -523,13 +517,11 @@ fn boundary_mismatch(surface: &Surface, got: &[[u32; 3]], want: &[[u32; 3]]) -> 
         let p = |k: usize| surface.positions[t[k % 3] as usize];
         (0..3)
             .map(|k| {
-                let (a, b, c) = (p(k), p(k + 1), p(k + 2));
-                let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-                let w = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-                let dot = u[0] * w[0] + u[1] * w[1] + u[2] * w[2];
-                let nu = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt();
-                let nw = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
-                (dot / (nu * nw)).clamp(-1.0, 1.0).acos().to_degrees()
+                let (u, w) = (sub(&p(k + 1), &p(k)), sub(&p(k + 2), &p(k)));
+                (dot(&u, &w) / (norm(&u) * norm(&w)))
+                    .clamp(-1.0, 1.0)
+                    .acos()
+                    .to_degrees()
             })
             .fold(0.0, f64::max)
     };
